@@ -1,0 +1,7 @@
+# host: CPU side (image IO, datasets, streaming, localization, metrics). Above engine.
+file(GLOB_RECURSE _host_sources CONFIGURE_DEPENDS *.cpp)
+list(FILTER _host_sources EXCLUDE REGEX "_test\\.cpp$")
+add_library(vircam_host STATIC ${_host_sources})
+add_library(vircam::host ALIAS vircam_host)
+target_link_libraries(vircam_host PUBLIC vircam_engine OpenImageIO::OpenImageIO PRIVATE vircam_warnings)
+set_target_properties(vircam_host PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,31 @@
+# Unit tests live next to what they test (foo_test.cpp beside foo.cpp); GPU tests are named
+# *_gpu_test.cpp and run on whatever Vulkan device is found (lavapipe in CI) with the Khronos
+# validation layer on. End-to-end tests of the CLI are here in tests/.
+file(GLOB_RECURSE _all_tests CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/engine/*_test.cpp ${PROJECT_SOURCE_DIR}/host/*_test.cpp
+  ${PROJECT_SOURCE_DIR}/tools/*_test.cpp)
+set(_gpu_tests ${_all_tests})
+list(FILTER _gpu_tests INCLUDE REGEX "_gpu_test\\.cpp$")
+set(_unit_tests ${_all_tests})
+list(FILTER _unit_tests EXCLUDE REGEX "_gpu_test\\.cpp$")
+
+set(VIRCAM_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared)
+add_library(vircam_test_support STATIC support/test_support.cpp)
+target_link_libraries(vircam_test_support PUBLIC vircam_host GTest::gtest nlohmann_json::nlohmann_json)
+target_compile_definitions(vircam_test_support PUBLIC
+  VIRCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  VIRCAM_BINARY="$<TARGET_FILE:vircam>")
+
+add_executable(vircam_unit_tests ${_unit_tests})
+target_link_libraries(vircam_unit_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings)
+gtest_discover_tests(vircam_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(vircam_gpu_tests ${_gpu_tests} support/gpu_test_main.cpp)
+target_link_libraries(vircam_gpu_tests PRIVATE vircam_test_support GTest::gtest vircam_warnings)
+gtest_discover_tests(vircam_gpu_tests PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
+
+file(GLOB _e2e_tests CONFIGURE_DEPENDS e2e/*_test.cpp)
+add_executable(vircam_e2e_tests ${_e2e_tests})
+add_dependencies(vircam_e2e_tests vircam)
+target_link_libraries(vircam_e2e_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings)
+gtest_discover_tests(vircam_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)
