@@ -1,0 +1,221 @@
+#include "engine/core/camera.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace vircam {
+namespace {
+
+template <class... Ts> struct Overload : Ts... { using Ts::operator()...; };
+template <class... Ts> Overload(Ts...) -> Overload<Ts...>;
+
+bool Finite(double v) { return std::isfinite(v); }
+
+std::string CheckFocal(double fx, double fy, double cx, double cy) {
+  if (!Finite(fx) || !Finite(fy) || fx <= 0 || fy <= 0)
+    return "focal length must be positive (fx=" + std::to_string(fx) + ", fy=" + std::to_string(fy) + ")";
+  if (!Finite(cx) || !Finite(cy)) return "principal point must be finite";
+  return "";
+}
+
+std::string CheckAlpha(double alpha) {
+  if (!Finite(alpha) || alpha < 0 || alpha > 1)
+    return "alpha must be in [0, 1] (alpha=" + std::to_string(alpha) + ")";
+  return "";
+}
+
+// Unified-projection bound of camera_math.h: w1 and the unprojection radius (sqrt of the r2 bound).
+void UnifiedBounds(double alpha, double beta, shared::f64::CameraParams& p) {
+  p.w1 = alpha <= 0.5 ? alpha / (1 - alpha) : (1 - alpha) / alpha;
+  p.r_max = alpha > 0.5 ? std::sqrt(1.0 / (beta * (2 * alpha - 1))) : 1e30;
+}
+
+// First angle in (0, pi] where Kannala-Brandt's d(theta) stops increasing, or pi.
+double KbThetaMax(const shared::f64::CameraParams& p) {
+  const double step = 1e-3;
+  double prev = 0;
+  for (double t = step; t <= M_PI + 1e-12; t += step) {
+    if (shared::f64::kb_dd(p, t) <= 0) {
+      double lo = prev, hi = t;  // bisect the sign change of d'
+      for (int i = 0; i < 60; ++i) {
+        double mid = 0.5 * (lo + hi);
+        (shared::f64::kb_dd(p, mid) > 0 ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    prev = t;
+  }
+  return M_PI;
+}
+
+shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& model,
+                                     std::optional<double> fov_deg) {
+  shared::f64::CameraParams p{};
+  p.width = width;
+  p.height = height;
+  p.cos_half_fov = fov_deg ? std::cos(*fov_deg * M_PI / 360.0) : -2.0;
+  std::visit(Overload{
+                 [&](const EquirectModel&) {
+                   p.model = CAM_EQUIRECT;
+                   p.fx = width / (2 * M_PI);  // for reference only; the math uses width/height
+                   p.fy = height / M_PI;
+                   p.cx = width / 2.0;
+                   p.cy = height / 2.0;
+                 },
+                 [&](const PinholeModel& m) {
+                   p.model = CAM_PINHOLE;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
+                 },
+                 [&](const DoubleSphereModel& m) {
+                   p.model = CAM_DOUBLE_SPHERE;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.xi, p.k1 = m.alpha;
+                   UnifiedBounds(m.alpha, 1.0, p);
+                 },
+                 [&](const KannalaBrandtModel& m) {
+                   p.model = CAM_KANNALA_BRANDT;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
+                   p.k0 = m.k[0], p.k1 = m.k[1], p.k2 = m.k[2], p.k3 = m.k[3];
+                   p.theta_max = KbThetaMax(p);
+                   p.r_max = shared::f64::kb_d(p, p.theta_max);
+                 },
+                 [&](const UnifiedModel& m) {
+                   p.model = CAM_UNIFIED;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.alpha, p.k1 = 1.0;
+                   UnifiedBounds(m.alpha, 1.0, p);
+                 },
+                 [&](const ExtUnifiedModel& m) {
+                   p.model = CAM_EXT_UNIFIED;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.alpha, p.k1 = m.beta;
+                   UnifiedBounds(m.alpha, m.beta, p);
+                 },
+             },
+             model);
+  return p;
+}
+
+}  // namespace
+
+std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames() {
+  return {EquirectModel::kName,      PinholeModel::kName, DoubleSphereModel::kName,
+          KannalaBrandtModel::kName, UnifiedModel::kName, ExtUnifiedModel::kName};
+}
+
+std::string CheckCamera(int width, int height, const CameraModel& model, std::optional<double> fov_deg) {
+  if (width <= 0 || height <= 0 || width > 65536 || height > 65536)
+    return "image size " + std::to_string(width) + "x" + std::to_string(height) +
+           " is invalid (need 1..65536 per side)";
+  if (fov_deg && (!Finite(*fov_deg) || *fov_deg <= 0 || *fov_deg > 360))
+    return "fov must be in (0, 360] degrees (fov=" + std::to_string(*fov_deg) + ")";
+  return std::visit(
+      Overload{
+          [&](const EquirectModel&) -> std::string {
+            return width == 2 * height ? "" : "an equirect image must be twice as wide as high (got " +
+                                                  std::to_string(width) + "x" + std::to_string(height) + ")";
+          },
+          [&](const PinholeModel& m) { return CheckFocal(m.fx, m.fy, m.cx, m.cy); },
+          [&](const DoubleSphereModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            if (e.empty() && (!Finite(m.xi) || m.xi < -1 || m.xi > 1))
+              e = "xi must be in [-1, 1] (xi=" + std::to_string(m.xi) + ")";
+            return e.empty() ? CheckAlpha(m.alpha) : e;
+          },
+          [&](const KannalaBrandtModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            for (double k : m.k)
+              if (e.empty() && !Finite(k)) e = "distortion coefficients k1..k4 must be finite";
+            return e;
+          },
+          [&](const UnifiedModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            return e.empty() ? CheckAlpha(m.alpha) : e;
+          },
+          [&](const ExtUnifiedModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            if (e.empty()) e = CheckAlpha(m.alpha);
+            if (e.empty() && (!Finite(m.beta) || m.beta <= 0))
+              e = "beta must be positive (beta=" + std::to_string(m.beta) + ")";
+            return e;
+          },
+      },
+      model);
+}
+
+Camera::Camera(int width, int height, CameraModel model, std::optional<double> fov_deg)
+    : width_(width), height_(height), model_(std::move(model)), fov_deg_(fov_deg) {
+  if (std::string e = CheckCamera(width_, height_, model_, fov_deg_); !e.empty())
+    throw std::invalid_argument(std::string(model_name()) + " camera: " + e);
+  params_ = MakeParams(width_, height_, model_, fov_deg_);
+}
+
+std::string_view Camera::model_name() const {
+  return std::visit([](const auto& m) { return std::decay_t<decltype(m)>::kName; }, model_);
+}
+
+std::optional<Vec2> Camera::project(const Vec3& p) const {
+  shared::f64::real2 px;
+  if (!shared::f64::cam_project(params_.model, params_, {p.x(), p.y(), p.z()}, px)) return std::nullopt;
+  return Vec2(px.x, px.y);
+}
+
+std::optional<Vec3> Camera::unproject(const Vec2& px) const {
+  shared::f64::real3 r;
+  if (!shared::f64::cam_unproject(params_.model, params_, {px.x(), px.y()}, r)) return std::nullopt;
+  return Vec3(r.x, r.y, r.z);
+}
+
+double Camera::field_of_view_deg() const {
+  if (is_equirect()) return fov_deg_.value_or(360.0);
+  double max_angle = 0;
+  auto visit_px = [&](double u, double v) {
+    if (auto r = unproject({u, v})) max_angle = std::max(max_angle, std::acos(std::clamp(r->z(), -1.0, 1.0)));
+  };
+  const int n = 2048;
+  for (int i = 0; i <= n; ++i) {
+    double u = width_ * double(i) / n, v = height_ * double(i) / n;
+    visit_px(u, 0), visit_px(u, height_), visit_px(0, v), visit_px(width_, v);
+    visit_px(u, height_ / 2.0), visit_px(width_ / 2.0, v);
+  }
+  return 2 * max_angle * 180.0 / M_PI;
+}
+
+shared::f32::CameraParams Camera::gpu_params() const {
+  const auto& d = params_;
+  shared::f32::CameraParams f{};
+  f.model = d.model, f.width = d.width, f.height = d.height;
+  f.fx = float(d.fx), f.fy = float(d.fy), f.cx = float(d.cx), f.cy = float(d.cy);
+  f.k0 = float(d.k0), f.k1 = float(d.k1), f.k2 = float(d.k2), f.k3 = float(d.k3);
+  f.cos_half_fov = float(d.cos_half_fov), f.w1 = float(d.w1), f.theta_max = float(d.theta_max);
+  f.r_max = float(std::min(d.r_max, 1e30));
+  return f;
+}
+
+std::string Camera::Describe() const {
+  std::ostringstream s;
+  s << model_name() << ' ' << width_ << 'x' << height_;
+  std::visit(Overload{
+                 [&](const EquirectModel&) {},
+                 [&](const PinholeModel& m) { s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy; },
+                 [&](const DoubleSphereModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " xi=" << m.xi
+                     << " alpha=" << m.alpha;
+                 },
+                 [&](const KannalaBrandtModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " k=" << m.k[0]
+                     << ',' << m.k[1] << ',' << m.k[2] << ',' << m.k[3];
+                 },
+                 [&](const UnifiedModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " alpha=" << m.alpha;
+                 },
+                 [&](const ExtUnifiedModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " alpha=" << m.alpha
+                     << " beta=" << m.beta;
+                 },
+             },
+             model_);
+  if (fov_deg_) s << " fov=" << *fov_deg_;
+  return s.str();
+}
+
+}  // namespace vircam

@@ -1,0 +1,38 @@
+#pragma once
+// Test helpers for remap: a smooth analytic function of the ray direction, and images of it seen
+// by any camera (each pixel's value is the function at the pixel centre's ray).
+#include <array>
+#include <cmath>
+
+#include "engine/core/camera.h"
+#include "engine/core/image.h"
+
+namespace vircam::testing {
+
+// Three smooth functions on the sphere with values in [0.1, 0.9] (scaled by `peak`).
+inline std::array<double, 4> Analytic(const Vec3& d, double peak) {
+  return {peak * (0.5 + 0.25 * d.x() + 0.15 * d.y() * d.z()), peak * (0.5 - 0.2 * d.y() + 0.2 * d.x() * d.z()),
+          peak * (0.5 + 0.3 * d.z() * d.z() - 0.1 * d.x() - 0.1), peak * (0.6 + 0.2 * d.x() * d.y())};
+}
+
+inline double PeakOf(PixelType t) { return t == PixelType::U8 ? 255.0 : t == PixelType::U16 ? 65535.0 : 1.0; }
+
+// The analytic function seen by `cam` (0 where the camera sees nothing).
+inline Image RenderAnalytic(const Camera& cam, int channels, PixelType type) {
+  Image img(cam.width(), cam.height(), channels, type);
+  const double peak = PeakOf(type);
+  for (int y = 0; y < cam.height(); ++y)
+    for (int x = 0; x < cam.width(); ++x) {
+      auto ray = cam.unproject({x + 0.5, y + 0.5});
+      if (!ray) continue;
+      auto v = Analytic(*ray, peak);
+      for (int c = 0; c < channels; ++c) {
+        if (type == PixelType::U8) img.at<uint8_t>(x, y, c) = uint8_t(std::lround(v[c]));
+        if (type == PixelType::U16) img.at<uint16_t>(x, y, c) = uint16_t(std::lround(v[c]));
+        if (type == PixelType::F32) img.at<float>(x, y, c) = float(v[c]);
+      }
+    }
+  return img;
+}
+
+}  // namespace vircam::testing

@@ -1,0 +1,147 @@
+#version 450
+// The virtual camera: for each output pixel, unproject with the output camera, rotate into the
+// input camera's frame, project with the input camera, sample the input image.
+// Pixel storage is selected at compile time (PIXEL_U8 / PIXEL_U16 / PIXEL_F32, tightly packed,
+// interleaved); models, interpolation and channel count are specialization constants, so each
+// pipeline is straight-line code for one model pair.
+// Each invocation writes REMAP_PIXELS_PER_INVOCATION consecutive pixels of the flattened output,
+// so it owns whole 32-bit words of the output and mask (no byte stores, no atomics).
+#extension GL_GOOGLE_include_directive : require
+#include "shared/shim.h"
+#include "shared/camera_math.h"
+#include "shared/remap_layout.h"
+
+layout(local_size_x = REMAP_WORKGROUP_SIZE) in;
+layout(constant_id = 0) const int SRC_MODEL = 0;
+layout(constant_id = 1) const int DST_MODEL = 1;
+layout(constant_id = 2) const int INTERP = REMAP_BILINEAR;
+layout(constant_id = 3) const int CHANNELS = 3;
+layout(constant_id = 4) const int WRITE_MASK = 1;
+
+layout(std430, set = 0, binding = 0) readonly buffer InputBuffer { uint in_words[]; };
+layout(std430, set = 0, binding = 1) writeonly buffer OutputBuffer { uint out_words[]; };
+layout(std430, set = 0, binding = 2) writeonly buffer MaskBuffer { uint mask_words[]; };
+layout(std430, set = 0, binding = 3) readonly buffer ParamsBuffer { RemapParams job; };
+
+#if defined(PIXEL_U8)
+const float kMaxValue = 255.0;
+float load_channel(uint index) { return float((in_words[index >> 2] >> ((index & 3u) * 8u)) & 0xffu); }
+#elif defined(PIXEL_U16)
+const float kMaxValue = 65535.0;
+float load_channel(uint index) { return float((in_words[index >> 1] >> ((index & 1u) * 16u)) & 0xffffu); }
+#elif defined(PIXEL_F32)
+float load_channel(uint index) { return uintBitsToFloat(in_words[index]); }
+#else
+#error "define PIXEL_U8, PIXEL_U16 or PIXEL_F32"
+#endif
+
+// One input pixel, with the input's border rule: an equirect wraps in longitude, and a row
+// beyond a pole is the row on the other side shifted by half a turn; other cameras clamp.
+vec4 fetch(int x, int y) {
+  int w = job.src.width;
+  int h = job.src.height;
+  if (SRC_MODEL == CAM_EQUIRECT) {
+    if (y < 0) { y = -1 - y; x += w / 2; }
+    else if (y >= h) { y = 2 * h - 1 - y; x += w / 2; }
+    if (x < 0) x += w;  // x >= -2 here (bicubic taps); GLSL's % is undefined for negatives
+    x = x % w;
+  } else {
+    x = clamp(x, 0, w - 1);
+    y = clamp(y, 0, h - 1);
+  }
+  uint base = (uint(y) * uint(w) + uint(x)) * uint(CHANNELS);
+  vec4 v = vec4(0.0);
+  v.x = load_channel(base);
+  if (CHANNELS > 1) v.y = load_channel(base + 1u);
+  if (CHANNELS > 2) v.z = load_channel(base + 2u);
+  if (CHANNELS > 3) v.w = load_channel(base + 3u);
+  return v;
+}
+
+// Catmull-Rom weights (Keys' cubic with a = -0.5) for the four taps around t in [0, 1).
+vec4 cubic_weights(float t) {
+  float t2 = t * t;
+  float t3 = t2 * t;
+  return vec4(-0.5 * t3 + t2 - 0.5 * t, 1.5 * t3 - 2.5 * t2 + 1.0, -1.5 * t3 + 2.0 * t2 + 0.5 * t, 0.5 * t3 - 0.5 * t2);
+}
+
+vec4 sample_input(vec2 px) {
+  if (INTERP == REMAP_NEAREST) {
+    return fetch(int(floor(px.x)), int(floor(px.y)));
+  }
+  vec2 q = px - vec2(0.5);  // pixel centres at integer + 0.5
+  vec2 f = floor(q);
+  vec2 t = q - f;
+  int x0 = int(f.x);
+  int y0 = int(f.y);
+  if (INTERP == REMAP_BILINEAR) {
+    vec4 a = mix(fetch(x0, y0), fetch(x0 + 1, y0), t.x);
+    vec4 b = mix(fetch(x0, y0 + 1), fetch(x0 + 1, y0 + 1), t.x);
+    return mix(a, b, t.y);
+  }
+  vec4 wx = cubic_weights(t.x);
+  vec4 wy = cubic_weights(t.y);
+  vec4 acc = vec4(0.0);
+  for (int j = 0; j < 4; ++j) {
+    vec4 row = wx.x * fetch(x0 - 1, y0 - 1 + j) + wx.y * fetch(x0, y0 - 1 + j) + wx.z * fetch(x0 + 1, y0 - 1 + j) +
+               wx.w * fetch(x0 + 2, y0 - 1 + j);
+    acc += wy[j] * row;
+  }
+  return acc;
+}
+
+// Output pixel (flat index) -> value and validity.
+bool remap_pixel(uint index, out vec4 value) {
+  value = vec4(0.0);
+  uint w = uint(job.dst.width);
+  vec2 px_out = vec2(float(index % w) + 0.5, float(index / w) + 0.5);
+  vec3 ray_out;
+  if (!cam_unproject(DST_MODEL, job.dst, px_out, ray_out)) return false;
+  vec3 ray_in = vec3(job.r00 * ray_out.x + job.r01 * ray_out.y + job.r02 * ray_out.z,
+                     job.r10 * ray_out.x + job.r11 * ray_out.y + job.r12 * ray_out.z,
+                     job.r20 * ray_out.x + job.r21 * ray_out.y + job.r22 * ray_out.z);
+  vec2 px_in;
+  if (!cam_project(SRC_MODEL, job.src, ray_in, px_in)) return false;
+  if (SRC_MODEL != CAM_EQUIRECT && !cam_in_image(job.src, px_in)) return false;
+  value = sample_input(px_in);
+  return true;
+}
+
+#if defined(PIXEL_F32)
+void store(uint channel_index, float v) { out_words[channel_index] = floatBitsToUint(v); }
+#endif
+
+void main() {
+  uint first = gl_GlobalInvocationID.x * uint(REMAP_PIXELS_PER_INVOCATION);
+  uint count = uint(job.dst.width) * uint(job.dst.height);
+  if (first >= count) return;
+  uint mask_word = 0u;
+  // Output channels of the 4 pixels, packed in order; at most 4 x 4 values.
+  float vals[16];
+  for (int k = 0; k < REMAP_PIXELS_PER_INVOCATION; ++k) {
+    vec4 v = vec4(0.0);
+    bool ok = first + uint(k) < count && remap_pixel(first + uint(k), v);
+    if (ok) mask_word |= 0xffu << (uint(k) * 8u);
+    for (int c = 0; c < CHANNELS; ++c) vals[k * CHANNELS + c] = v[c];
+  }
+  const int n = REMAP_PIXELS_PER_INVOCATION * CHANNELS;  // values this invocation writes
+#if defined(PIXEL_U8)
+  uint base = first * uint(CHANNELS) / 4u;  // 4 values per word
+  for (int wi = 0; wi < n / 4; ++wi) {
+    uint word = 0u;
+    for (int b = 0; b < 4; ++b) word |= uint(clamp(round(vals[wi * 4 + b]), 0.0, kMaxValue)) << (uint(b) * 8u);
+    out_words[base + uint(wi)] = word;
+  }
+#elif defined(PIXEL_U16)
+  uint base = first * uint(CHANNELS) / 2u;  // 2 values per word
+  for (int wi = 0; wi < n / 2; ++wi) {
+    uint word = uint(clamp(round(vals[wi * 2]), 0.0, kMaxValue)) |
+                (uint(clamp(round(vals[wi * 2 + 1]), 0.0, kMaxValue)) << 16u);
+    out_words[base + uint(wi)] = word;
+  }
+#else
+  uint base = first * uint(CHANNELS);
+  for (int wi = 0; wi < n; ++wi) store(base + uint(wi), vals[wi]);
+#endif
+  if (WRITE_MASK != 0) mask_words[first / 4u] = mask_word;
+}

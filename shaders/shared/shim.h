@@ -1,0 +1,71 @@
+// The few spelling differences between GLSL and C++, shimmed in one place so that the headers in
+// shaders/shared/ compile as both (pbrt-v4's approach). Shared headers use only:
+//   real, real2, real3, ints, bool; real2(x, y) / real3(x, y, z) constructors; .x .y .z (no
+//   swizzles); + - * / on vectors and scalars; dot, length, normalize, sqrt, abs, min, max, clamp,
+//   sin, cos, asin, acos, floor, fract_ (not fract), atan2_(y, x) (not atan), VC_OUT(T) for out
+//   parameters, VC_CONST for shared constants.
+// C++ includes each shared math header twice, once with real = float (what the GPU runs) and once
+// with real = double (tests and CPU references), inside namespaces vircam::shared::f32 / f64; see
+// engine/core/shared_math.h.
+#ifndef VIRCAM_SHADERS_SHARED_SHIM_H
+#define VIRCAM_SHADERS_SHARED_SHIM_H
+
+#ifdef __cplusplus
+#include <cmath>
+#include <cstdint>
+
+namespace vircam::shared {
+template <class T> struct Vec2 {
+  T x, y;
+  constexpr Vec2() : x(0), y(0) {}
+  constexpr Vec2(T x_, T y_) : x(x_), y(y_) {}
+};
+template <class T> struct Vec3 {
+  T x, y, z;
+  constexpr Vec3() : x(0), y(0), z(0) {}
+  constexpr Vec3(T x_, T y_, T z_) : x(x_), y(y_), z(z_) {}
+};
+// clang-format off
+template <class T> constexpr Vec2<T> operator+(Vec2<T> a, Vec2<T> b) { return {a.x + b.x, a.y + b.y}; }
+template <class T> constexpr Vec2<T> operator-(Vec2<T> a, Vec2<T> b) { return {a.x - b.x, a.y - b.y}; }
+template <class T> constexpr Vec2<T> operator*(Vec2<T> a, T s) { return {a.x * s, a.y * s}; }
+template <class T> constexpr Vec2<T> operator*(T s, Vec2<T> a) { return {a.x * s, a.y * s}; }
+template <class T> constexpr Vec2<T> operator/(Vec2<T> a, T s) { return {a.x / s, a.y / s}; }
+template <class T> constexpr Vec3<T> operator+(Vec3<T> a, Vec3<T> b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+template <class T> constexpr Vec3<T> operator-(Vec3<T> a, Vec3<T> b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+template <class T> constexpr Vec3<T> operator-(Vec3<T> a) { return {-a.x, -a.y, -a.z}; }
+template <class T> constexpr Vec3<T> operator*(Vec3<T> a, T s) { return {a.x * s, a.y * s, a.z * s}; }
+template <class T> constexpr Vec3<T> operator*(T s, Vec3<T> a) { return {a.x * s, a.y * s, a.z * s}; }
+template <class T> constexpr Vec3<T> operator/(Vec3<T> a, T s) { return {a.x / s, a.y / s, a.z / s}; }
+template <class T> constexpr T dot(Vec2<T> a, Vec2<T> b) { return a.x * b.x + a.y * b.y; }
+template <class T> constexpr T dot(Vec3<T> a, Vec3<T> b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class T> T length(Vec3<T> a) { return std::sqrt(dot(a, a)); }
+template <class T> Vec3<T> normalize(Vec3<T> a) { return a / length(a); }
+template <class T> T atan2_(T y, T x) { return std::atan2(y, x); }
+template <class T> T fract_(T x) { return x - std::floor(x); }
+template <class T> T clamp(T x, T lo, T hi) { return x < lo ? lo : (x > hi ? hi : x); }
+// clang-format on
+using std::abs, std::acos, std::asin, std::cos, std::floor, std::max, std::min, std::sin, std::sqrt;
+}  // namespace vircam::shared
+
+#define VC_OUT(T) T&
+#define VC_INOUT(T) T&
+#define VC_CONST constexpr
+#define VC_INLINE inline
+
+#else  // GLSL
+
+#define VC_OUT(T) out T
+#define VC_INOUT(T) inout T
+#define VC_CONST const
+#define VC_INLINE
+#define atan2_(y, x) atan(y, x)
+#define fract_(x) fract(x)
+#define real float
+#define real2 vec2
+#define real3 vec3
+#define uint32_t uint
+#define int32_t int
+
+#endif
+#endif  // VIRCAM_SHADERS_SHARED_SHIM_H
