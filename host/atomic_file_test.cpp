@@ -1,0 +1,174 @@
+#include "host/atomic_file.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+using testing::ListFiles;
+using testing::TempDir;
+using Files = std::vector<std::filesystem::path>;
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+void Spit(const std::filesystem::path& p, const std::string& s) {
+  std::ofstream f(p, std::ios::binary);
+  f << s;
+}
+
+std::span<const std::byte> Bytes(const std::string& s) { return std::as_bytes(std::span(s.data(), s.size())); }
+
+TEST(AtomicFile, WriteFileAtomicCreatesParentsAndLeavesOnlyTheFile) {
+  TempDir dir;
+  const std::string content("hello\0world", 11);  // binary-safe: the NUL is kept
+  WriteFileAtomic(dir / "a/b/c.bin", Bytes(content));
+  EXPECT_EQ(Slurp(dir / "a/b/c.bin"), content);
+  EXPECT_EQ(ListFiles(dir.path()), Files{"a/b/c.bin"});
+}
+
+TEST(AtomicFile, OverwriteReplacesTheWholeFile) {
+  TempDir dir;
+  WriteFileAtomic(dir / "f.txt", Bytes(std::string(1000, 'x')));
+  WriteFileAtomic(dir / "f.txt", Bytes("short"));
+  EXPECT_EQ(Slurp(dir / "f.txt"), "short");  // no tail of the old content
+  EXPECT_EQ(ListFiles(dir.path()), Files{"f.txt"});
+}
+
+TEST(AtomicFile, EmptyContentGivesAnEmptyFile) {
+  TempDir dir;
+  WriteFileAtomic(dir / "empty", {});
+  EXPECT_TRUE(std::filesystem::exists(dir / "empty"));
+  EXPECT_EQ(std::filesystem::file_size(dir / "empty"), 0u);
+}
+
+TEST(AtomicOutput, TempIsHiddenBesideTheDestinationAndKeepsTheExtension) {
+  TempDir dir;
+  AtomicOutput out(dir / "sub/img.png");
+  const std::filesystem::path temp = out.temp_path();
+  EXPECT_EQ(temp.parent_path(), dir / "sub");
+  const std::string name = temp.filename().string();
+  const std::string prefix = ".img.png.tmp." + std::to_string(::getpid()) + ".";
+  EXPECT_EQ(name.rfind(prefix, 0), 0u) << name;
+  EXPECT_EQ(temp.extension(), ".png") << name;
+  EXPECT_GT(name.size(), prefix.size() + 4) << "a random part follows the pid: " << name;
+  EXPECT_TRUE(std::filesystem::exists(temp));  // reserved with O_EXCL at construction
+  EXPECT_FALSE(std::filesystem::exists(dir / "sub/img.png"));
+}
+
+TEST(AtomicOutput, DestructorRemovesTheTempWhenNotCommitted) {
+  TempDir dir;
+  std::filesystem::path temp;
+  {
+    AtomicOutput out(dir / "x.exr");
+    temp = out.temp_path();
+    Spit(temp, "partial data");
+    EXPECT_TRUE(std::filesystem::exists(temp));
+  }
+  EXPECT_FALSE(std::filesystem::exists(temp));
+  EXPECT_EQ(ListFiles(dir.path()), Files{});
+}
+
+TEST(AtomicOutput, ExceptionBeforeCommitLeavesTheOldFileAndNoTemp) {
+  TempDir dir;
+  Spit(dir / "keep.txt", "old");
+  try {
+    AtomicOutput out(dir / "keep.txt");
+    Spit(out.temp_path(), "new but incomplete");
+    throw std::runtime_error("encoder failed");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_EQ(Slurp(dir / "keep.txt"), "old");
+  EXPECT_EQ(ListFiles(dir.path()), Files{"keep.txt"});
+}
+
+TEST(AtomicOutput, CommitRenamesOverTheDestination) {
+  TempDir dir;
+  Spit(dir / "f.txt", "old content that is longer");
+  AtomicOutput out(dir / "f.txt");
+  Spit(out.temp_path(), "new");
+  EXPECT_EQ(Slurp(dir / "f.txt"), "old content that is longer");  // unchanged until commit
+  out.commit();
+  EXPECT_TRUE(out.committed());
+  EXPECT_EQ(Slurp(dir / "f.txt"), "new");
+  EXPECT_EQ(ListFiles(dir.path()), Files{"f.txt"});
+  EXPECT_THROW(out.commit(), std::logic_error);
+}
+
+TEST(AtomicOutput, TwoWritersOfOnePathGetDifferentTemps) {
+  TempDir dir;
+  AtomicOutput a(dir / "same.bin"), b(dir / "same.bin");
+  EXPECT_NE(a.temp_path(), b.temp_path());
+}
+
+TEST(AtomicOutput, MoveTransfersOwnershipOfTheTemp) {
+  TempDir dir;
+  std::filesystem::path temp;
+  {
+    AtomicOutput moved_to = [&] {
+      AtomicOutput original(dir / "m.bin");
+      temp = original.temp_path();
+      return AtomicOutput(std::move(original));
+    }();
+    EXPECT_TRUE(std::filesystem::exists(temp));  // the moved-from object did not delete it
+    EXPECT_EQ(moved_to.temp_path(), temp);
+  }
+  EXPECT_FALSE(std::filesystem::exists(temp));
+}
+
+TEST(AtomicOutput, ParentThatIsAFileIsAClearError) {
+  TempDir dir;
+  Spit(dir / "file", "x");
+  const std::filesystem::path target = dir / "file/out.bin";
+  try {
+    AtomicOutput out(target);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind(target.string(), 0), 0u) << msg;
+    EXPECT_NE(msg.find("Not a directory"), std::string::npos) << msg;  // the strerror text
+  }
+  EXPECT_EQ(ListFiles(dir.path()), Files{"file"});
+}
+
+TEST(AtomicOutput, FailedRenameKeepsTheDestinationAndRemovesTheTemp) {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "busy/inner");  // a non-empty directory cannot be replaced
+  {
+    AtomicOutput out(dir / "busy");
+    Spit(out.temp_path(), "data");
+    try {
+      out.commit();
+      FAIL() << "expected an error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot rename"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(out.committed());
+  }
+  EXPECT_TRUE(std::filesystem::is_directory(dir / "busy/inner"));
+  EXPECT_EQ(ListFiles(dir.path()), Files{});
+}
+
+TEST(AtomicOutput, UnwritableDirectoryIsAClearError) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root ignores directory permissions";
+  TempDir dir;
+  std::filesystem::create_directory(dir / "ro");
+  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+  EXPECT_THROW(AtomicOutput(dir / "ro/x.bin"), std::runtime_error);
+  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_all);
+  EXPECT_EQ(ListFiles(dir.path()), Files{});
+}
+
+}  // namespace
+}  // namespace vircam

@@ -1,0 +1,123 @@
+#include "tests/support/test_support.h"
+
+#include <stdlib.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace vircam::testing {
+
+std::filesystem::path SourceDir() { return VIRCAM_SOURCE_DIR; }
+std::filesystem::path SharedDir() { return (SourceDir() / ".." / "shared").lexically_normal(); }
+std::filesystem::path VircamBinary() { return VIRCAM_BINARY; }
+
+std::vector<std::byte> RandomBytes(size_t count, uint64_t seed) {
+  // splitmix64: tiny, and unlike std::uniform_int_distribution the same on every standard library.
+  std::vector<std::byte> bytes(count);
+  uint64_t state = seed;
+  for (size_t i = 0; i < count; i += 8) {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    for (size_t j = 0; j < 8 && i + j < count; ++j) bytes[i + j] = std::byte(z >> (8 * j));
+  }
+  return bytes;
+}
+
+TempDir::TempDir() {
+  std::string templ = "/tmp/vircam_test_XXXXXX";
+  if (!::mkdtemp(templ.data())) throw std::runtime_error(std::string("mkdtemp: ") + std::strerror(errno));
+  path_ = templ;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;  // never throw from a destructor; a leftover /tmp dir is harmless
+  std::filesystem::remove_all(path_, ec);
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+namespace {
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+}  // namespace
+
+RunResult RunCommand(const std::string& cmd) {
+  TempDir dir;
+  const std::filesystem::path out = dir / "stdout", err = dir / "stderr";
+  // A subshell, so redirections inside cmd and `a; b` sequences are captured whole.
+  const std::string full = "( " + cmd + "\n) >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string());
+  const int status = std::system(full.c_str());
+  RunResult r;
+  if (status == -1) throw std::runtime_error("RunCommand: cannot start a shell: " + std::string(std::strerror(errno)));
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+  r.out = Slurp(out);
+  r.err = Slurp(err);
+  return r;
+}
+
+namespace {
+void CheckSameShape(const Image& a, const Image& b, const char* what) {
+  if (a.width != b.width || a.height != b.height || a.channels != b.channels) {
+    std::ostringstream m;
+    m << what << ": images differ in shape: " << a.width << "x" << a.height << "x" << a.channels << " vs "
+      << b.width << "x" << b.height << "x" << b.channels;
+    throw std::invalid_argument(m.str());
+  }
+}
+}  // namespace
+
+double Psnr(const Image& a, const Image& b, double peak) {
+  CheckSameShape(a, b, "Psnr");
+  double sum = 0;
+  size_t n = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      for (int c = 0; c < a.channels; ++c, ++n) {
+        const double d = double(a.get(x, y, c)) - double(b.get(x, y, c));
+        sum += d * d;
+      }
+  if (n == 0 || sum == 0) return std::numeric_limits<double>::infinity();
+  return 10.0 * std::log10(peak * peak / (sum / double(n)));
+}
+
+double MaxAbsDiff(const Image& a, const Image& b) {
+  CheckSameShape(a, b, "MaxAbsDiff");
+  double m = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      for (int c = 0; c < a.channels; ++c) {
+        const double d = std::abs(double(a.get(x, y, c)) - double(b.get(x, y, c)));
+        if (std::isnan(d)) return d;  // a NaN cannot pass a tolerance, so report it as one
+        m = std::max(m, d);
+      }
+  return m;
+}
+
+std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (!e.is_directory()) files.push_back(e.path().lexically_relative(dir));
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace vircam::testing

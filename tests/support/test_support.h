@@ -1,0 +1,59 @@
+#pragma once
+// Helpers shared by the unit, GPU and end-to-end tests.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "engine/core/image.h"
+
+namespace vircam::testing {
+
+std::filesystem::path SourceDir();    // the project root (compile definition VIRCAM_SOURCE_DIR)
+std::filesystem::path SharedDir();    // SourceDir()/../shared: conventions/vectors.json, shared data
+std::filesystem::path VircamBinary(); // the built `vircam` command line (compile definition VIRCAM_BINARY)
+
+// `count` bytes from a fixed-seed generator: the same seed gives the same bytes everywhere.
+std::vector<std::byte> RandomBytes(size_t count, uint64_t seed);
+
+// A fresh directory under /tmp (from mkdtemp), removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::filesystem::path& rel) const { return path_ / rel; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Runs `cmd` through /bin/sh (std::system) with stdout and stderr captured separately.
+// exit_code is the command's exit status, or 128 + signal if a signal ended it (as the shell says).
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+RunResult RunCommand(const std::string& cmd);
+
+// Single-quotes `s` for the shell, so paths with spaces or quotes survive RunCommand.
+std::string ShellQuote(const std::string& s);
+
+// Image comparisons on Image::get() values (each type's natural scale: U8 0..255, U16 0..65535,
+// F32 as stored), over all pixels and channels. Both images must have the same width, height and
+// channel count (std::invalid_argument otherwise); pixel types may differ.
+// Psnr = 10 log10(peak^2 / MSE) in dB; +infinity for identical images.
+double Psnr(const Image& a, const Image& b, double peak);
+double MaxAbsDiff(const Image& a, const Image& b);
+
+// Every non-directory entry below `dir` (recursive, hidden files included), as paths relative to
+// `dir`, sorted: for checking that an operation left exactly the files it should and no temp or
+// partial ones, e.g. EXPECT_EQ(ListFiles(d), std::vector<std::filesystem::path>{"a.png"}).
+std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir);
+
+}  // namespace vircam::testing
