@@ -1,0 +1,288 @@
+#include "host/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <type_traits>
+#include <vector>
+
+#include "host/atomic_file.h"
+
+namespace vircam {
+namespace {
+
+[[noreturn]] void ReadFail(const std::filesystem::path& path, const std::string& why) {
+  throw std::runtime_error(path.string() + ": cannot read image: " + why);
+}
+[[noreturn]] void WriteFail(const std::filesystem::path& path, const std::string& why) {
+  throw std::runtime_error(path.string() + ": cannot write image: " + why);
+}
+
+// OIIO error strings can hold several lines and end in a newline; a log wants one line, and an
+// empty message helps nobody.
+std::string Tidy(std::string msg, const char* fallback) {
+  while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back()))) msg.pop_back();
+  for (size_t i = 0; (i = msg.find('\n', i)) != std::string::npos;) msg.replace(i, 1, "; ");
+  return msg.empty() ? fallback : msg;
+}
+
+std::optional<PixelType> PixelTypeOf(OIIO::TypeDesc t) {
+  switch (t.basetype) {
+    case OIIO::TypeDesc::UINT8: return PixelType::U8;
+    case OIIO::TypeDesc::UINT16: return PixelType::U16;
+    case OIIO::TypeDesc::HALF:
+    case OIIO::TypeDesc::FLOAT:
+    case OIIO::TypeDesc::DOUBLE: return PixelType::F32;
+    default: return std::nullopt;
+  }
+}
+
+OIIO::TypeDesc TypeDescOf(PixelType t) {
+  switch (t) {
+    case PixelType::U8: return OIIO::TypeDesc::UINT8;
+    case PixelType::U16: return OIIO::TypeDesc::UINT16;
+    case PixelType::F32: return OIIO::TypeDesc::FLOAT;
+  }
+  return OIIO::TypeDesc::UNKNOWN;
+}
+
+// True if the JPEG stream gets to its end-of-image marker (FF D9). libjpeg decodes a truncated
+// file with only a warning and fills the missing rows grey, so this is the check that catches it.
+// The marker structure is walked rather than the last two bytes tested: data after EOI is legal
+// (phones append videos to "motion photos"), and an EXIF thumbnail carries its own FF D9 inside the
+// APP1 segment, which must not count.
+bool JpegReachesEnd(std::span<const uint8_t> b) {
+  if (b.size() < 4 || b[0] != 0xFF || b[1] != 0xD8) return false;
+  size_t i = 2;
+  for (;;) {
+    while (i < b.size() && b[i] != 0xFF) ++i;  // garbage between segments: libjpeg skips it too
+    while (i < b.size() && b[i] == 0xFF) ++i;  // fill bytes
+    if (i >= b.size()) return false;
+    const uint8_t marker = b[i++];
+    if (marker == 0xD9) return true;
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) continue;  // TEM, RSTn: no length
+    if (i + 2 > b.size()) return false;
+    const size_t length = size_t(b[i]) << 8 | b[i + 1];
+    if (length < 2 || i + length > b.size()) return false;
+    i += length;
+    if (marker == 0xDA) {
+      // Entropy-coded data runs to the next marker; FF 00 is a stuffed data byte, FF D0-D7 a restart.
+      for (; i + 1 < b.size(); ++i) {
+        const uint8_t next = b[i + 1];
+        if (b[i] == 0xFF && next != 0x00 && !(next >= 0xD0 && next <= 0xD7)) break;
+      }
+      if (i + 1 >= b.size()) return false;
+    }
+  }
+}
+
+std::vector<uint8_t> ReadBytes(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (f.bad()) ReadFail(path, "I/O error");
+  return bytes;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+struct FileFormat {
+  const char* oiio_name;  // OIIO plugin name, so the writer does not depend on the temp file's name
+  bool u8, u16, f32;      // pixel types stored exactly
+  int channel_mask;       // bit c set: c channels allowed
+  const char* channel_text;
+};
+
+std::optional<FileFormat> FormatForExtension(const std::string& ext) {
+  constexpr int k1234 = 0b11110, k13 = 0b01010;
+  if (ext == ".png") return FileFormat{"png", true, true, false, k1234, "1-4"};
+  if (ext == ".jpg" || ext == ".jpeg") return FileFormat{"jpeg", true, false, false, k13, "1 or 3 (no alpha)"};
+  if (ext == ".exr") return FileFormat{"openexr", false, false, true, k1234, "1-4"};
+  if (ext == ".tif" || ext == ".tiff") return FileFormat{"tiff", true, true, true, k1234, "1-4"};
+  // OIIO 2.4's PNM writer garbles 16-bit samples, so PNM is written as U8 only.
+  if (ext == ".ppm") return FileFormat{"pnm", true, false, false, 1 << 3, "3"};
+  if (ext == ".pgm") return FileFormat{"pnm", true, false, false, 1 << 1, "1"};
+  if (ext == ".hdr") return FileFormat{"hdr", false, false, true, 1 << 3, "3"};
+  return std::nullopt;
+}
+
+}  // namespace
+
+void WriteOptions::Check() const {
+  if (jpeg_quality < 1 || jpeg_quality > 100)
+    throw std::invalid_argument("jpeg_quality " + std::to_string(jpeg_quality) + " is out of range 1..100");
+}
+
+Image ReadImage(const std::filesystem::path& path) {
+  // OIIO's messages for these cases are vague ("could not find a format reader"), so say it first.
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) ReadFail(path, "no such file");
+  if (!std::filesystem::is_regular_file(status)) ReadFail(path, "not a regular file");
+  if (std::filesystem::file_size(path, ec) == 0) ReadFail(path, "file is empty");
+
+  // Keep alpha as stored: by default OIIO premultiplies PNG/TIFF colour by alpha on read.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path.string(), &config);
+  if (!in) ReadFail(path, Tidy(OIIO::geterror(), "not an image file OIIO can read"));
+
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.deep) ReadFail(path, "deep images are not supported");
+  if (spec.depth > 1) ReadFail(path, "volume images are not supported");
+  if (spec.nchannels < 1 || spec.nchannels > 4)
+    ReadFail(path, "has " + std::to_string(spec.nchannels) + " channels; vircam images have 1-4");
+  if (spec.width <= 0 || spec.height <= 0) ReadFail(path, "has no pixels");
+
+  std::optional<PixelType> type = PixelTypeOf(spec.format);
+  for (int c = 0; c < int(spec.channelformats.size()) && type; ++c) {
+    const std::optional<PixelType> t = PixelTypeOf(spec.channelformats[c]);
+    if (!t) type = std::nullopt;
+    else if (*t != *type) type = PixelType::F32;  // mixed channel types: float holds them all
+  }
+  if (!type) {
+    OIIO::TypeDesc bad = spec.format;
+    for (const OIIO::TypeDesc& t : spec.channelformats)
+      if (!PixelTypeOf(t)) bad = t;
+    ReadFail(path, std::string("pixel type ") + bad.c_str() +
+                       " is not supported (uint8, uint16, half, float, double are); convert it first");
+  }
+
+  Image image(spec.width, spec.height, spec.nchannels, *type);
+  const bool ok = in->read_image(0, 0, 0, spec.nchannels, TypeDescOf(*type), image.data.data());
+  // A decoder warning (libjpeg's "premature end of data", "corrupt data") is also an error here:
+  // the pixels it produced are not the file's.
+  if (!ok || in->has_error()) ReadFail(path, Tidy(in->geterror(), "decoding failed"));
+  const std::string format = in->format_name();
+  in->close();
+  if (format == "jpeg" && !JpegReachesEnd(ReadBytes(path))) ReadFail(path, "truncated JPEG (no end-of-image marker)");
+  return image;
+}
+
+void WriteImage(const std::filesystem::path& path, const Image& image, const WriteOptions& options) {
+  options.Check();
+  const std::string ext = Lower(path.extension().string());
+  const std::optional<FileFormat> format = FormatForExtension(ext);
+  if (!format)
+    WriteFail(path, "unknown extension \"" + path.extension().string() +
+                        "\" (known: .png .jpg .jpeg .exr .tif .tiff .ppm .pgm .hdr)");
+  if (image.channels < 1 || image.channels > 4 || image.width <= 0 || image.height <= 0 ||
+      image.data.size() != size_t(image.height) * image.row_bytes())
+    WriteFail(path, "image is empty or its size does not match its data");
+  const bool type_ok = image.type == PixelType::U8    ? format->u8
+                       : image.type == PixelType::U16 ? format->u16
+                                                      : format->f32;
+  if (!type_ok)
+    WriteFail(path, std::string(ext) + " cannot store " + PixelTypeName(image.type) +
+                        " pixels exactly; convert with ConvertPixelType first");
+  if (!(format->channel_mask >> image.channels & 1))
+    WriteFail(path, ext + " stores " + format->channel_text + " channels, not " + std::to_string(image.channels) +
+                        "; convert with ConvertChannels first");
+
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, TypeDescOf(image.type));
+  static const std::vector<std::string> kNames[5] = {
+      {}, {"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
+  spec.channelnames = kNames[image.channels];
+  spec.alpha_channel = image.channels == 2 || image.channels == 4 ? image.channels - 1 : -1;
+  spec.attribute("oiio:UnassociatedAlpha", 1);  // our alpha is straight: write it as is
+  // OIIO 2.4 with Debian's libtiff fails to write the (empty) TIFF Exif directory and reports it as
+  // an error after a good write; there is no Exif to keep, so do not write it.
+  spec.attribute("tiff:write_exif", 0);
+  if (std::string(format->oiio_name) == "jpeg")
+    spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
+
+  AtomicOutput out(path);  // from here on, any throw removes the temp file
+  auto writer = OIIO::ImageOutput::create(format->oiio_name);
+  if (!writer) WriteFail(path, Tidy(OIIO::geterror(), "no OIIO writer for this format"));
+  if (!writer->open(out.temp_path().string(), spec))
+    WriteFail(path, Tidy(writer->geterror(), "cannot open the temp file"));
+  const bool wrote = writer->write_image(TypeDescOf(image.type), image.data.data());
+  const bool closed = writer->close();  // flushes; a full disk shows up here
+  if (!wrote || !closed || writer->has_error()) WriteFail(path, Tidy(writer->geterror(), "encoding failed"));
+  writer.reset();
+  out.commit();
+}
+
+Image ConvertPixelType(const Image& src, PixelType type) {
+  if (src.type == type) return src;
+  Image dst(src.width, src.height, src.channels, type);
+  const size_t n = size_t(src.width) * src.height * src.channels;
+  auto to_float = [&](size_t i) -> float {  // normalized 0..1 for integer sources
+    switch (src.type) {
+      case PixelType::U8: return src.ptr<uint8_t>()[i] / 255.f;
+      case PixelType::U16: return src.ptr<uint16_t>()[i] / 65535.f;
+      case PixelType::F32: return src.ptr<float>()[i];
+    }
+    return 0.f;
+  };
+  // NaN fails both comparisons and maps to 0, as promised in the header.
+  auto quantize = [](float v, float max) { return v > 0.f ? std::round(std::min(v, 1.f) * max) : 0.f; };
+  for (size_t i = 0; i < n; ++i) {
+    if (src.type == PixelType::U8 && type == PixelType::U16) {
+      dst.ptr<uint16_t>()[i] = uint16_t(src.ptr<uint8_t>()[i] * 257);
+    } else if (src.type == PixelType::U16 && type == PixelType::U8) {
+      dst.ptr<uint8_t>()[i] = uint8_t((src.ptr<uint16_t>()[i] + 128) / 257);  // == round(v / 257)
+    } else if (type == PixelType::F32) {
+      dst.ptr<float>()[i] = to_float(i);
+    } else if (type == PixelType::U8) {
+      dst.ptr<uint8_t>()[i] = uint8_t(quantize(to_float(i), 255.f));
+    } else {
+      dst.ptr<uint16_t>()[i] = uint16_t(quantize(to_float(i), 65535.f));
+    }
+  }
+  return dst;
+}
+
+namespace {
+
+template <class T>
+void ConvertChannelsTyped(const Image& src, Image& dst, float max) {
+  const bool src_alpha = src.channels == 2 || src.channels == 4;
+  const bool dst_alpha = dst.channels == 2 || dst.channels == 4;
+  const bool src_rgb = src.channels >= 3, dst_rgb = dst.channels >= 3;
+  const size_t pixels = size_t(src.width) * src.height;
+  const T* s = src.ptr<T>();
+  T* d = dst.ptr<T>();
+  for (size_t p = 0; p < pixels; ++p, s += src.channels, d += dst.channels) {
+    if (src_rgb == dst_rgb) {
+      for (int c = 0; c < (dst_rgb ? 3 : 1); ++c) d[c] = s[c];
+    } else if (dst_rgb) {
+      d[0] = d[1] = d[2] = s[0];
+    } else {
+      const float y = 0.2126f * float(s[0]) + 0.7152f * float(s[1]) + 0.0722f * float(s[2]);
+      // The weights sum to 1, so integer luma stays within range; rounding is all it needs.
+      if constexpr (std::is_floating_point_v<T>) d[0] = y;
+      else d[0] = T(std::min(std::round(y), max));
+    }
+    if (dst_alpha) d[dst.channels - 1] = src_alpha ? s[src.channels - 1] : T(max);
+  }
+}
+
+}  // namespace
+
+Image ConvertChannels(const Image& src, int channels) {
+  if (channels < 1 || channels > 4)
+    throw std::invalid_argument("ConvertChannels: " + std::to_string(channels) + " channels requested; need 1-4");
+  if (src.channels == channels) return src;
+  Image dst(src.width, src.height, channels, src.type);
+  switch (src.type) {
+    case PixelType::U8: ConvertChannelsTyped<uint8_t>(src, dst, 255.f); break;
+    case PixelType::U16: ConvertChannelsTyped<uint16_t>(src, dst, 65535.f); break;
+    case PixelType::F32: ConvertChannelsTyped<float>(src, dst, 1.f); break;
+  }
+  return dst;
+}
+
+}  // namespace vircam

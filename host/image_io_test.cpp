@@ -1,0 +1,416 @@
+#include "host/image_io.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+using testing::ListFiles;
+using testing::MaxAbsDiff;
+using testing::Psnr;
+using testing::RunCommand;
+using testing::ShellQuote;
+using testing::TempDir;
+using Files = std::vector<std::filesystem::path>;
+using namespace std::string_literals;
+
+// Every bit pattern matters for a lossless round trip, so fill with seeded noise.
+Image Noise(int w, int h, int c, PixelType t, uint32_t seed = 1) {
+  Image img(w, h, c, t);
+  std::mt19937 rng(seed);
+  for (size_t i = 0; i < size_t(w) * h * c; ++i) {
+    switch (t) {
+      case PixelType::U8: img.ptr<uint8_t>()[i] = uint8_t(rng()); break;
+      case PixelType::U16: img.ptr<uint16_t>()[i] = uint16_t(rng()); break;
+      // Values a half could not hold (1/3, 1e-8, 1e6, negatives) show that EXR stores float.
+      case PixelType::F32: img.ptr<float>()[i] = std::ldexp(float(rng()) / 4294967296.f - 0.5f, int(rng() % 60) - 30); break;
+    }
+  }
+  return img;
+}
+
+// A smooth colour image (what JPEG is made for), U8.
+Image Smooth(int w, int h, int c) {
+  Image img(w, h, c, PixelType::U8);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int k = 0; k < c; ++k)
+        img.at<uint8_t>(x, y, k) = uint8_t(std::lround(127.5 + 100 * std::sin(0.09 * x + 0.6 * k) * std::cos(0.07 * y)));
+  return img;
+}
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+void Spit(const std::filesystem::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+bool StartsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+// Runs f, expects a std::runtime_error, returns its message.
+template <class F> std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected a std::runtime_error";
+  return {};
+}
+
+void ExpectSameImage(const Image& a, const Image& b) {
+  ASSERT_EQ(a.width, b.width);
+  ASSERT_EQ(a.height, b.height);
+  ASSERT_EQ(a.channels, b.channels);
+  ASSERT_EQ(a.type, b.type);
+  EXPECT_TRUE(a.data == b.data) << "max abs diff " << MaxAbsDiff(a, b);
+}
+
+void Oiiotool(const std::string& args) {
+  const auto r = RunCommand("oiiotool " + args);
+  ASSERT_EQ(r.exit_code, 0) << "oiiotool " << args << "\n" << r.out << r.err;
+}
+
+// --- Lossless round trips ---------------------------------------------------------------------
+
+struct Lossless {
+  const char* ext;
+  PixelType type;
+  int channels;
+};
+class LosslessRoundTrip : public ::testing::TestWithParam<Lossless> {};
+
+TEST_P(LosslessRoundTrip, IsExact) {
+  const Lossless p = GetParam();
+  TempDir dir;
+  const Image img = Noise(13, 7, p.channels, p.type);  // odd sizes catch stride mistakes
+  const auto path = dir / (std::string("img") + p.ext);
+  WriteImage(path, img);
+  ExpectSameImage(ReadImage(path), img);
+  EXPECT_EQ(ListFiles(dir.path()), Files{path.filename()});
+}
+
+std::vector<Lossless> LosslessCases() {
+  std::vector<Lossless> v;
+  for (int c = 1; c <= 4; ++c) {
+    // 2 and 4 channels carry random alpha: OIIO would premultiply it on PNG/TIFF by default.
+    v.push_back({".png", PixelType::U8, c});
+    v.push_back({".png", PixelType::U16, c});
+    v.push_back({".exr", PixelType::F32, c});
+    v.push_back({".tif", PixelType::U8, c});
+    v.push_back({".tiff", PixelType::U16, c});
+    v.push_back({".tif", PixelType::F32, c});
+  }
+  v.push_back({".ppm", PixelType::U8, 3});
+  v.push_back({".pgm", PixelType::U8, 1});
+  v.push_back({".PNG", PixelType::U8, 3});  // extensions are case-insensitive
+  return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, LosslessRoundTrip, ::testing::ValuesIn(LosslessCases()),
+                         [](const auto& info) {
+                           std::string ext = info.param.ext + 1;
+                           if (ext == "PNG") ext = "PNGupper";
+                           return ext + "_" + PixelTypeName(info.param.type) + "_c" + std::to_string(info.param.channels);
+                         });
+
+// --- Lossy formats ----------------------------------------------------------------------------
+
+TEST(ImageIo, JpegAtQuality95IsAbove40dB) {
+  TempDir dir;
+  for (int c : {1, 3}) {
+    const Image img = Smooth(64, 48, c);
+    const auto path = dir / ("smooth" + std::to_string(c) + ".jpg");
+    WriteImage(path, img);
+    const Image back = ReadImage(path);
+    ASSERT_EQ(back.channels, c);
+    ASSERT_EQ(back.type, PixelType::U8);
+    EXPECT_GE(Psnr(back, img, 255.0), 40.0) << c << " channels";
+  }
+}
+
+TEST(ImageIo, JpegQualityOptionIsApplied) {
+  TempDir dir;
+  const Image img = Smooth(64, 48, 3);
+  WriteImage(dir / "q95.jpeg", img);
+  WriteImage(dir / "q10.jpeg", img, {.jpeg_quality = 10});
+  EXPECT_LT(std::filesystem::file_size(dir / "q10.jpeg"), std::filesystem::file_size(dir / "q95.jpeg"));
+  EXPECT_LT(Psnr(ReadImage(dir / "q10.jpeg"), img, 255.0), Psnr(ReadImage(dir / "q95.jpeg"), img, 255.0));
+  EXPECT_THROW(WriteImage(dir / "bad.jpg", img, {.jpeg_quality = 0}), std::invalid_argument);
+  EXPECT_THROW(WriteImage(dir / "bad.jpg", img, {.jpeg_quality = 101}), std::invalid_argument);
+}
+
+TEST(ImageIo, HdrIsWithinRgbePrecision) {
+  TempDir dir;
+  Image img(9, 5, 3, PixelType::F32);
+  for (size_t i = 0; i < img.data.size() / 4; ++i) img.ptr<float>()[i] = 0.01f + 37.f * float(i % 17) / 16.f;
+  WriteImage(dir / "x.hdr", img);
+  const Image back = ReadImage(dir / "x.hdr");
+  ASSERT_EQ(back.type, PixelType::F32);
+  ASSERT_EQ(back.channels, 3);
+  // RGBE: one shared exponent, 8-bit mantissas, truncated: error < 2^-7 of the pixel's largest channel.
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const float m = std::max({img.get(x, y, 0), img.get(x, y, 1), img.get(x, y, 2)});
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(back.get(x, y, c), img.get(x, y, c), m / 128.f) << x << "," << y;
+    }
+}
+
+// --- Files made by a third-party tool ---------------------------------------------------------
+
+TEST(ImageIo, ReadsOiiotoolUint16GradientPng) {
+  TempDir dir;
+  const auto path = dir / "grad.png";
+  // oiiotool's vertical fill: row y holds top + (bottom - top) * y / (height - 1).
+  Oiiotool("--pattern fill:top=0,0,0:bottom=1,1,1 64x32 3 -d uint16 -o " + ShellQuote(path.string()));
+  const Image img = ReadImage(path);
+  ASSERT_EQ(img.width, 64);
+  ASSERT_EQ(img.height, 32);
+  ASSERT_EQ(img.channels, 3);
+  ASSERT_EQ(img.type, PixelType::U16);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.get(x, y, c), 65535.0 * y / 31.0, 1.0) << x << "," << y;
+}
+
+TEST(ImageIo, ReadsOiiotoolHalfExrAsFloat) {
+  TempDir dir;
+  const auto path = dir / "grad.exr";
+  Oiiotool("--pattern fill:left=0,0:right=2,-4 33x4 2 -d half -o " + ShellQuote(path.string()));
+  const Image img = ReadImage(path);
+  ASSERT_EQ(img.type, PixelType::F32);
+  ASSERT_EQ(img.channels, 2);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 33; ++x) {
+      // Half has an 11-bit significand: relative error <= 2^-11.
+      EXPECT_NEAR(img.get(x, y, 0), 2.0 * x / 32.0, 2.0 / 2048) << x;
+      EXPECT_NEAR(img.get(x, y, 1), -4.0 * x / 32.0, 4.0 / 2048) << x;
+    }
+}
+
+TEST(ImageIo, RejectsUnsupportedStoredTypesAndChannelCounts) {
+  TempDir dir;
+  const auto u32 = dir / "ids.tif", five = dir / "five.exr";
+  Oiiotool("--pattern constant:color=0.5 4x4 1 -d uint32 -o " + ShellQuote(u32.string()));
+  Oiiotool("--pattern constant:color=1,2,3,4,5 4x4 5 -d float -o " + ShellQuote(five.string()));
+  std::string msg = ErrorOf([&] { ReadImage(u32); });
+  EXPECT_TRUE(StartsWith(msg, u32.string() + ": cannot read image: ")) << msg;
+  EXPECT_NE(msg.find("uint"), std::string::npos) << msg;
+  msg = ErrorOf([&] { ReadImage(five); });
+  EXPECT_NE(msg.find("5 channels"), std::string::npos) << msg;
+}
+
+// --- Corrupt and missing input ----------------------------------------------------------------
+
+class JpegDamage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    WriteImage(dir / "ok.jpg", Smooth(64, 48, 3));
+    bytes = Slurp(dir / "ok.jpg");
+    ASSERT_EQ(bytes.substr(bytes.size() - 2), "\xFF\xD9");
+  }
+  void ExpectReadFails(const std::string& name, const std::string& content) {
+    const auto path = dir / name;
+    Spit(path, content);
+    const std::string msg = ErrorOf([&] { ReadImage(path); });
+    EXPECT_TRUE(StartsWith(msg, path.string() + ": cannot read image: ")) << msg;
+  }
+  TempDir dir;
+  std::string bytes;
+};
+
+TEST_F(JpegDamage, CutInHalfIsAnError) { ExpectReadFails("half.jpg", bytes.substr(0, bytes.size() / 2)); }
+
+TEST_F(JpegDamage, MissingOnlyTheEndMarkerIsAnError) {
+  ExpectReadFails("noeoi.jpg", bytes.substr(0, bytes.size() - 2));
+}
+
+TEST_F(JpegDamage, EndMarkerInsideAnAppSegmentDoesNotCount) {
+  // An APP1 segment holding FF D9 (as an EXIF thumbnail does), then the image cut short.
+  const std::string payload = "Exif\0\0\xFF\xD8\xFF\xD9"s;
+  std::string app1 = "\xFF\xE1"s + char(0) + char(payload.size() + 2) + payload;
+  ExpectReadFails("thumb.jpg", bytes.substr(0, 2) + app1 + bytes.substr(2, bytes.size() / 2));
+}
+
+TEST_F(JpegDamage, DataAfterTheEndMarkerIsAccepted) {
+  // Phones append a video after EOI ("motion photos"); the image itself is whole.
+  Spit(dir / "trailer.jpg", bytes + "ftypmp42 some trailing video bytes \xFF\xD8 junk");
+  ExpectSameImage(ReadImage(dir / "trailer.jpg"), ReadImage(dir / "ok.jpg"));
+}
+
+TEST(ImageIo, TruncatedLosslessFilesAreErrors) {
+  TempDir dir;
+  for (const auto& [ext, type] : {std::pair{".png", PixelType::U8}, {".exr", PixelType::F32}, {".tif", PixelType::U16}}) {
+    WriteImage(dir / (std::string("ok") + ext), Noise(32, 32, 3, type));
+    const std::string bytes = Slurp(dir / (std::string("ok") + ext));
+    const auto cut = dir / (std::string("cut") + ext);
+    Spit(cut, bytes.substr(0, bytes.size() / 2));
+    const std::string msg = ErrorOf([&] { ReadImage(cut); });
+    EXPECT_TRUE(StartsWith(msg, cut.string() + ": cannot read image: ")) << msg;
+  }
+}
+
+TEST(ImageIo, MissingEmptyAndNonImageFilesAreClearErrors) {
+  TempDir dir;
+  Spit(dir / "empty.png", "");
+  Spit(dir / "text.png", "this is not an image, just some text\n");
+  const struct {
+    std::filesystem::path path;
+    const char* reason;
+  } cases[] = {{dir / "missing.png", "no such file"},
+               {dir / "empty.png", "empty"},
+               {dir / "text.png", ""},
+               {dir.path(), "not a regular file"}};
+  for (const auto& c : cases) {
+    const std::string msg = ErrorOf([&] { ReadImage(c.path); });
+    EXPECT_TRUE(StartsWith(msg, c.path.string() + ": cannot read image: ")) << msg;
+    EXPECT_NE(msg.find(c.reason), std::string::npos) << msg;
+    EXPECT_GT(msg.size(), c.path.string().size() + 22) << "a reason follows: " << msg;
+  }
+}
+
+// --- Write errors lose nothing ----------------------------------------------------------------
+
+TEST(ImageIo, WriteErrorsLeaveNoFile) {
+  TempDir dir;
+  const auto out = dir / "out";
+  const Image u8 = Noise(4, 4, 3, PixelType::U8);
+  const struct {
+    std::filesystem::path path;
+    Image image;
+    const char* reason;
+  } cases[] = {{out / "x.bmpx", u8, "unknown extension"},
+               {out / "noext", u8, "unknown extension"},
+               {out / "x.jpg", Noise(4, 4, 3, PixelType::U16), "uint16"},
+               {out / "x.jpg", Noise(4, 4, 4, PixelType::U8), "alpha"},
+               {out / "x.exr", u8, "uint8"},
+               {out / "x.png", Noise(4, 4, 3, PixelType::F32), "float32"},
+               {out / "x.ppm", Noise(4, 4, 1, PixelType::U8), "channels"},
+               {out / "x.pgm", Noise(4, 4, 1, PixelType::U16), "uint16"}};
+  for (const auto& c : cases) {
+    const std::string msg = ErrorOf([&] { WriteImage(c.path, c.image); });
+    EXPECT_TRUE(StartsWith(msg, c.path.string() + ": cannot write image: ")) << msg;
+    EXPECT_NE(msg.find(c.reason), std::string::npos) << msg;
+  }
+  EXPECT_EQ(ListFiles(dir.path()), Files{});
+}
+
+TEST(ImageIo, UnwritableDirectoryIsAnErrorAndLeavesNoFile) {
+  TempDir dir;
+  Spit(dir / "file", "x");  // a directory that cannot exist: its parent is a regular file
+  const auto path = dir / "file/sub/img.png";
+  const std::string msg = ErrorOf([&] { WriteImage(path, Noise(4, 4, 3, PixelType::U8)); });
+  EXPECT_TRUE(StartsWith(msg, path.string())) << msg;
+  EXPECT_EQ(ListFiles(dir.path()), Files{"file"});
+
+  if (::geteuid() != 0) {  // root ignores permissions
+    std::filesystem::create_directory(dir / "ro");
+    std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    EXPECT_THROW(WriteImage(dir / "ro/img.png", Noise(4, 4, 3, PixelType::U8)), std::runtime_error);
+    std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_all);
+    EXPECT_EQ(ListFiles(dir / "ro"), Files{});
+  }
+}
+
+TEST(ImageIo, OverwriteReplacesTheFileWhole) {
+  TempDir dir;
+  const auto path = dir / "img.png";
+  WriteImage(path, Noise(40, 30, 4, PixelType::U16, 1));
+  const Image small = Noise(5, 3, 1, PixelType::U8, 2);
+  WriteImage(path, small);
+  ExpectSameImage(ReadImage(path), small);
+  EXPECT_EQ(ListFiles(dir.path()), Files{"img.png"});
+}
+
+TEST(ImageIo, FailedOverwriteKeepsTheOldFile) {
+  TempDir dir;
+  const auto path = dir / "img.jpg";
+  WriteImage(path, Smooth(16, 16, 3));
+  const std::string before = Slurp(path);
+  EXPECT_THROW(WriteImage(path, Noise(16, 16, 3, PixelType::F32)), std::runtime_error);
+  EXPECT_EQ(Slurp(path), before);
+  EXPECT_EQ(ListFiles(dir.path()), Files{"img.jpg"});
+}
+
+// --- Conversions ------------------------------------------------------------------------------
+
+TEST(ConvertPixelType, U8AndU16ScaleBy257) {
+  Image u8(256, 1, 1, PixelType::U8);
+  for (int v = 0; v < 256; ++v) u8.at<uint8_t>(v, 0, 0) = uint8_t(v);
+  const Image u16 = ConvertPixelType(u8, PixelType::U16);
+  for (int v = 0; v < 256; ++v) EXPECT_EQ(u16.at<uint16_t>(v, 0, 0), v * 257);
+  ExpectSameImage(ConvertPixelType(u16, PixelType::U8), u8);
+
+  Image all(65536, 1, 1, PixelType::U16);
+  for (int v = 0; v < 65536; ++v) all.at<uint16_t>(v, 0, 0) = uint16_t(v);
+  const Image down = ConvertPixelType(all, PixelType::U8);
+  for (int v = 0; v < 65536; ++v) ASSERT_EQ(down.at<uint8_t>(v, 0, 0), std::lround(v / 257.0)) << v;
+}
+
+TEST(ConvertPixelType, FloatIsNormalized) {
+  Image u8(3, 1, 1, PixelType::U8);
+  u8.at<uint8_t>(0, 0, 0) = 0;
+  u8.at<uint8_t>(1, 0, 0) = 51;
+  u8.at<uint8_t>(2, 0, 0) = 255;
+  const Image f = ConvertPixelType(u8, PixelType::F32);
+  EXPECT_FLOAT_EQ(f.get(1, 0, 0), 0.2f);
+  EXPECT_FLOAT_EQ(f.get(2, 0, 0), 1.0f);
+  ExpectSameImage(ConvertPixelType(f, PixelType::U8), u8);
+
+  const Image u16 = Noise(64, 64, 2, PixelType::U16);
+  ExpectSameImage(ConvertPixelType(ConvertPixelType(u16, PixelType::F32), PixelType::U16), u16);
+  EXPECT_FLOAT_EQ(ConvertPixelType(u16, PixelType::F32).get(5, 5, 1), u16.get(5, 5, 1) / 65535.f);
+
+  Image odd(5, 1, 1, PixelType::F32);
+  const float in[5] = {-1.f, 2.f, std::numeric_limits<float>::quiet_NaN(), 0.5f, 0.25f};
+  for (int i = 0; i < 5; ++i) odd.at<float>(i, 0, 0) = in[i];
+  const Image q = ConvertPixelType(odd, PixelType::U8);
+  const int want[5] = {0, 255, 0, 128, 64};  // clamped; NaN -> 0; 127.5 and 63.75 round to nearest
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(q.at<uint8_t>(i, 0, 0), want[i]) << i;
+}
+
+TEST(ConvertChannels, FollowsTheMeaningOfTheChannelCount) {
+  Image rgba(2, 1, 4, PixelType::U8);
+  const uint8_t px[8] = {255, 0, 0, 7, 10, 200, 30, 99};
+  for (int i = 0; i < 8; ++i) rgba.ptr<uint8_t>()[i] = px[i];
+
+  const Image rgb = ConvertChannels(rgba, 3);  // alpha dropped
+  EXPECT_EQ(std::vector<uint8_t>(rgb.ptr<uint8_t>(), rgb.ptr<uint8_t>() + 6),
+            (std::vector<uint8_t>{255, 0, 0, 10, 200, 30}));
+
+  const Image gray = ConvertChannels(rgb, 1);  // Rec.709: 54.21 -> 54; 2.126 + 143.04 + 2.166 = 147.33 -> 147
+  EXPECT_EQ(gray.at<uint8_t>(0, 0, 0), 54);
+  EXPECT_EQ(gray.at<uint8_t>(1, 0, 0), 147);
+
+  const Image ya = ConvertChannels(rgba, 2);  // luma, alpha kept
+  EXPECT_EQ(std::vector<uint8_t>(ya.ptr<uint8_t>(), ya.ptr<uint8_t>() + 4), (std::vector<uint8_t>{54, 7, 147, 99}));
+
+  const Image back = ConvertChannels(gray, 4);  // replicated, opaque alpha
+  EXPECT_EQ(std::vector<uint8_t>(back.ptr<uint8_t>(), back.ptr<uint8_t>() + 8),
+            (std::vector<uint8_t>{54, 54, 54, 255, 147, 147, 147, 255}));
+
+  Image f(1, 1, 3, PixelType::F32);
+  f.at<float>(0, 0, 0) = 1.f, f.at<float>(0, 0, 1) = 0.5f, f.at<float>(0, 0, 2) = -2.f;
+  EXPECT_FLOAT_EQ(ConvertChannels(f, 1).get(0, 0, 0), 0.2126f + 0.7152f * 0.5f - 0.0722f * 2.f);
+  EXPECT_FLOAT_EQ(ConvertChannels(f, 4).get(0, 0, 3), 1.f);
+  EXPECT_EQ(ConvertChannels(Noise(3, 3, 1, PixelType::U16), 2).get(1, 1, 1), 65535.f);
+
+  const Image same = Noise(4, 4, 3, PixelType::U16);
+  ExpectSameImage(ConvertChannels(same, 3), same);
+  EXPECT_THROW(ConvertChannels(same, 5), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vircam
