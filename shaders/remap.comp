@@ -112,7 +112,10 @@ void store(uint channel_index, float v) { out_words[channel_index] = floatBitsTo
 #endif
 
 void main() {
-  uint first = gl_GlobalInvocationID.x * uint(REMAP_PIXELS_PER_INVOCATION);
+  // Groups are laid out 2D only because one dimension is limited to 65535 groups.
+  uint invocation = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * uint(REMAP_WORKGROUP_SIZE) +
+                    gl_LocalInvocationID.x;
+  uint first = invocation * uint(REMAP_PIXELS_PER_INVOCATION);
   uint count = uint(job.dst.width) * uint(job.dst.height);
   if (first >= count) return;
   uint mask_word = 0u;

@@ -2,6 +2,7 @@ find_package(CLI11 REQUIRED)
 file(GLOB _cli_sources CONFIGURE_DEPENDS vircam/*.cpp)
 list(FILTER _cli_sources EXCLUDE REGEX "_test\\.cpp$")
 add_executable(vircam ${_cli_sources})
+target_compile_definitions(vircam PRIVATE VIRCAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(vircam PRIVATE vircam_host CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp vircam_warnings)
 
 if(VIRCAM_BUILD_BENCHMARKS)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ostream>
 #include <sstream>
 #include <stdexcept>
 
@@ -217,5 +218,7 @@ std::string Camera::Describe() const {
   if (fov_deg_) s << " fov=" << *fov_deg_;
   return s.str();
 }
+
+std::ostream& operator<<(std::ostream& os, const Camera& camera) { return os << camera.Describe(); }
 
 }  // namespace vircam

@@ -11,6 +11,7 @@
 // length, Double Sphere alpha outside [0, 1], ...) throw std::invalid_argument saying which and
 // why. project / unproject never throw: they return std::nullopt outside the model's domain.
 #include <array>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -124,6 +125,9 @@ class Camera {
   std::optional<double> fov_deg_;
   shared::f64::CameraParams params_;
 };
+
+// Describe(), for logs and test failure messages.
+std::ostream& operator<<(std::ostream& os, const Camera& camera);
 
 // What is wrong with these parameters, or "" if nothing (used by Camera's constructor).
 std::string CheckCamera(int width, int height, const CameraModel& model, std::optional<double> fov_deg);

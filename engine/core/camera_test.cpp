@@ -12,7 +12,6 @@
 #include "engine/core/rotation.h"
 
 namespace vircam {
-void PrintTo(const Camera& c, std::ostream* os) { *os << c.Describe(); }
 namespace {
 
 nlohmann::json Vectors() {

@@ -1,0 +1,207 @@
+// The GPU remap (engine/ops/remap.h): one storage buffer per image, one RemapParams per job, one
+// dispatch per job, all jobs in one submission.
+#include "engine/ops/remap.h"
+
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/context.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/gpu/shaders.h"
+
+namespace vircam {
+
+namespace shared::f32 {
+#include "shaders/shared/remap_layout.h"
+}  // namespace shared::f32
+using GpuRemapParams = shared::f32::RemapParams;
+static_assert(sizeof(GpuRemapParams) == 176);
+static_assert(offsetof(GpuRemapParams, dst) == 64);
+static_assert(offsetof(GpuRemapParams, r00) == 128);
+static_assert(offsetof(GpuRemapParams, r20) == 160);
+
+namespace {
+
+constexpr uint64_t kPixelsPerInvocation = REMAP_PIXELS_PER_INVOCATION;
+constexpr uint32_t kWorkgroupSize = REMAP_WORKGROUP_SIZE;
+
+uint64_t RoundUp(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
+
+std::string ImageDesc(const Image& im) {
+  return std::to_string(im.width) + "x" + std::to_string(im.height) + "x" + std::to_string(im.channels) + " " +
+         PixelTypeName(im.type);
+}
+
+const char* ShaderFor(PixelType t) {
+  switch (t) {
+    case PixelType::U8: return "remap_u8";
+    case PixelType::U16: return "remap_u16";
+    case PixelType::F32: return "remap_f32";
+  }
+  return "";
+}
+
+GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out) {
+  GpuRemapParams p{};
+  p.src = src.gpu_params();
+  p.dst = out.camera.gpu_params();
+  const Mat3& r = out.input_from_output;
+  p.r00 = float(r(0, 0)), p.r01 = float(r(0, 1)), p.r02 = float(r(0, 2));
+  p.r10 = float(r(1, 0)), p.r11 = float(r(1, 1)), p.r12 = float(r(1, 2));
+  p.r20 = float(r(2, 0)), p.r21 = float(r(2, 1)), p.r22 = float(r(2, 2));
+  return p;
+}
+
+}  // namespace
+
+struct Remapper::Impl {
+  gpu::Context& ctx;
+  // (src model, dst model, interp, channels, pixel type, mask) -> pipeline
+  std::map<std::tuple<int, int, int, int, int, int>, gpu::ComputePipeline> pipelines;
+
+  const gpu::ComputePipeline& Pipeline(int src_model, int dst_model, Interp interp, int channels, PixelType type,
+                                       bool mask) {
+    auto key = std::make_tuple(src_model, dst_model, int(interp), channels, int(type), int(mask));
+    auto it = pipelines.find(key);
+    if (it != pipelines.end()) return it->second;
+    gpu::ComputePipelineDesc desc{
+        .spirv = gpu::FindShader(ShaderFor(type)),
+        .storage_buffers = 4,
+        .push_constant_bytes = 0,
+        .specialization = {{0, uint32_t(src_model)},
+                           {1, uint32_t(dst_model)},
+                           {2, uint32_t(interp)},
+                           {3, uint32_t(channels)},
+                           {4, uint32_t(mask)}},
+        .name = std::string(ShaderFor(type)),
+    };
+    return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
+  }
+};
+
+Remapper::Remapper(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Remapper::~Remapper() = default;
+Remapper::Remapper(Remapper&&) noexcept = default;
+Remapper& Remapper::operator=(Remapper&&) noexcept = default;
+
+RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const RemapOutput& output) {
+  Input in{&input, input_camera};
+  Job job{0, output, true};
+  return std::move(Run({&in, 1}, {&job, 1})[0]);
+}
+
+std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<const Job> jobs) {
+  gpu::Context& ctx = impl_->ctx;
+  const uint64_t align = std::max<uint64_t>(ctx.limits().minStorageBufferOffsetAlignment, 16);
+
+  // Check everything before any GPU work, so a bad job fails the whole call cleanly.
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    const Image& im = *inputs[i].image;
+    if (im.width != inputs[i].camera.width() || im.height != inputs[i].camera.height())
+      throw std::invalid_argument("remap input " + std::to_string(i) + " is " + ImageDesc(im) + " but its camera is " +
+                                  std::to_string(inputs[i].camera.width()) + "x" +
+                                  std::to_string(inputs[i].camera.height()));
+    gpu::RequireStorageRange(ctx, RoundUp(im.byte_size(), 4), "input image " + ImageDesc(im));
+  }
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    if (jobs[j].input >= inputs.size())
+      throw std::invalid_argument("remap job " + std::to_string(j) + " names input " + std::to_string(jobs[j].input) +
+                                  " of " + std::to_string(inputs.size()));
+    const Image& im = *inputs[jobs[j].input].image;
+    const Camera& oc = jobs[j].output.camera;
+    uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
+    gpu::RequireStorageRange(ctx, pixels * im.pixel_bytes(),
+                             "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
+  }
+
+  // Inputs: written straight into mapped device memory where the device is unified (lavapipe),
+  // else through staging.
+  std::vector<gpu::Buffer> in_bufs;
+  in_bufs.reserve(inputs.size());
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    const Image& im = *inputs[i].image;
+    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = RoundUp(im.byte_size(), 4),
+                                              .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                              .memory = gpu::MemoryUsage::DeviceLocal,
+                                              .name = "remap input " + std::to_string(i)});
+    gpu::UploadToBuffer(ctx, in_bufs.back(), im.data);
+  }
+
+  const uint64_t params_stride = RoundUp(sizeof(GpuRemapParams), align);
+  gpu::Buffer params_buf(ctx, {.size = std::max<uint64_t>(params_stride * jobs.size(), params_stride),
+                               .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                               .memory = gpu::MemoryUsage::DeviceLocal,
+                               .name = "remap params"});
+  {
+    std::vector<std::byte> bytes(params_buf.size());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      GpuRemapParams p = MakeParams(inputs[jobs[j].input].camera, jobs[j].output);
+      std::memcpy(bytes.data() + j * params_stride, &p, sizeof p);
+    }
+    gpu::UploadToBuffer(ctx, params_buf, bytes);
+  }
+  gpu::Buffer dummy_mask(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                               .memory = gpu::MemoryUsage::DeviceLocal, .name = "remap no mask"});
+
+  std::vector<gpu::Buffer> out_bufs, mask_bufs;
+  gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
+  std::vector<gpu::DescriptorSet> sets;
+  std::vector<const gpu::ComputePipeline*> pipes;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Job& job = jobs[j];
+    const Image& im = *inputs[job.input].image;
+    const Camera& oc = job.output.camera;
+    const uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
+    out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
+                                               .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                               .memory = gpu::MemoryUsage::DeviceLocal,
+                                               .name = "remap output " + std::to_string(j)});
+    if (job.want_mask)
+      mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                                  .memory = gpu::MemoryUsage::DeviceLocal,
+                                                  .name = "remap mask " + std::to_string(j)});
+    pipes.push_back(&impl_->Pipeline(inputs[job.input].camera.model_id(), oc.model_id(), job.output.interp,
+                                     im.channels, im.type, job.want_mask));
+    gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+    set.Bind(0, in_bufs[job.input]);
+    set.Bind(1, out_bufs.back());
+    set.Bind(2, job.want_mask ? mask_bufs.back() : dummy_mask);
+    set.Bind(3, params_buf, j * params_stride, sizeof(GpuRemapParams));
+    sets.push_back(set);
+  }
+
+  ctx.Submit([&](VkCommandBuffer cmd) {
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const Camera& oc = jobs[j].output.camera;
+      const uint32_t groups =
+          gpu::DivUp(gpu::DivUp(uint64_t(oc.width()) * oc.height(), uint32_t(kPixelsPerInvocation)), kWorkgroupSize);
+      const uint32_t gx = std::min<uint32_t>(groups, 32768);
+      gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gx, gpu::DivUp(groups, gx), 1);
+    }
+    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+  });
+
+  std::vector<RemapResult> results;
+  results.reserve(jobs.size());
+  size_t mask_index = 0;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Image& im = *inputs[jobs[j].input].image;
+    const Camera& oc = jobs[j].output.camera;
+    RemapResult r{Image(oc.width(), oc.height(), im.channels, im.type), Image()};
+    gpu::DownloadFromBuffer(ctx, out_bufs[j], r.image.data);
+    if (jobs[j].want_mask) {
+      r.mask = Image(oc.width(), oc.height(), 1, PixelType::U8);
+      gpu::DownloadFromBuffer(ctx, mask_bufs[mask_index++], r.mask.data);
+    }
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
+}  // namespace vircam

@@ -1,0 +1,151 @@
+// The vircam command line end to end: what a user types, what they get, and what a bad input
+// does (a message naming the file and the reason, a nonzero exit code, no output file).
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "engine/core/camera.h"
+#include "engine/core/rotation.h"
+#include "engine/ops/remap.h"
+#include "engine/ops/remap_test_util.h"
+#include "host/image_io.h"
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+using testing::ListFiles;
+using testing::RunCommand;
+using testing::ShellQuote;
+
+std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+
+void WriteText(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    pano_ = dir_ / "in" / "pano.png";
+    std::filesystem::create_directories(pano_.parent_path());
+    WriteImage(pano_, testing::RenderAnalytic(Camera(256, 128, EquirectModel{}), 3, PixelType::U8));
+    std::filesystem::create_directories(dir_ / "out");
+  }
+  testing::TempDir dir_;
+  std::filesystem::path pano_;
+};
+
+TEST_F(Cli, RemapWritesTheCropAndItsMask) {
+  WriteText(dir_ / "in" / "small.yaml", "model: pinhole\nimgw: 64\nimgh: 48\nfx: 40\nfy: 40\ncx: 32\ncy: 24\n");
+  auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to " + ShellQuote(dir_ / "in" / "small.yaml") +
+                             " --rotate 90,10,0 --interp bicubic --out " + ShellQuote(dir_ / "out" / "crop.png") +
+                             " --mask " + ShellQuote(dir_ / "out" / "mask.png")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Image crop = ReadImage(dir_ / "out" / "crop.png");
+  Image mask = ReadImage(dir_ / "out" / "mask.png");
+  EXPECT_EQ(crop.width, 64);
+  EXPECT_EQ(crop.height, 48);
+  EXPECT_EQ(mask.channels, 1);
+  // The same remap in the library's CPU reference (independent of the CLI's parsing and IO).
+  RemapResult ref = RemapCpu(ReadImage(pano_), Camera(256, 128, EquirectModel{}),
+                             {Camera(64, 48, PinholeModel{40, 40, 32, 24}), RotationFromYawPitchRoll(90, 10, 0),
+                              Interp::Bicubic});
+  EXPECT_LE(testing::MaxAbsDiff(crop, ref.image), 1.0);
+  EXPECT_EQ(mask.data, ref.mask.data);
+  EXPECT_EQ(ListFiles(dir_ / "out"), (std::vector<std::filesystem::path>{"crop.png", "mask.png"}));
+}
+
+TEST_F(Cli, InverseRemapPaintsAFisheyeBackOntoThePanorama) {
+  auto fish = dir_ / "out" / "fish.png";
+  ASSERT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to fisheye3 --out " + ShellQuote(fish))).exit_code, 0);
+  auto r = RunCommand(Vircam("remap " + ShellQuote(fish) + " --from fisheye3 --to equirect:256x128 --out " +
+                             ShellQuote(dir_ / "out" / "back.png") + " --mask " + ShellQuote(dir_ / "out" / "m.png")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Image back = ReadImage(dir_ / "out" / "back.png"), m = ReadImage(dir_ / "out" / "m.png"), orig = ReadImage(pano_);
+  // The identity puts the fisheye at the panorama's centre: the centre is seen, the back is not.
+  EXPECT_EQ(m.at<uint8_t>(128, 64, 0), 255);
+  EXPECT_EQ(m.at<uint8_t>(2, 64, 0), 0);
+  // Where painted back, it is the original panorama (two resamplings of a smooth image).
+  double worst = 0;
+  for (int y = 0; y < 128; ++y)
+    for (int x = 0; x < 256; ++x)
+      if (m.at<uint8_t>(x, y, 0) && std::abs(x - 128) < 60 && std::abs(y - 64) < 40)
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(back.get(x, y, c) - orig.get(x, y, c))));
+  EXPECT_LE(worst, 3.0);
+}
+
+TEST_F(Cli, TruncatedJpegIsReportedAndNothingIsWritten) {
+  auto jpg = dir_ / "in" / "pano.jpg";
+  WriteImage(jpg, ReadImage(pano_));
+  std::filesystem::resize_file(jpg, std::filesystem::file_size(jpg) / 2);
+  auto r = RunCommand(Vircam("remap " + ShellQuote(jpg) + " --to pinhole --out " + ShellQuote(dir_ / "out" / "x.png")));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find(jpg.string()), std::string::npos) << r.err;
+  EXPECT_TRUE(ListFiles(dir_ / "out").empty());
+}
+
+TEST_F(Cli, ImpossibleCameraFilesAreReportedAndNothingIsWritten) {
+  const std::pair<std::string, std::string> cases[] = {
+      {"model: double_sphere\nimgw: 64\nimgh: 64\nfx: 20\nfy: 20\ncx: 32\ncy: 32\nxi: 0.1\nalpha: 1.5\n",
+       "alpha must be in [0, 1]"},
+      {"imgw: 64\nimgh: 48\nfx: -40\nfy: 40\ncx: 32\ncy: 24\n", "focal length must be positive"},
+  };
+  for (const auto& [text, reason] : cases) {
+    auto yaml = dir_ / "in" / "bad.yaml";
+    WriteText(yaml, text);
+    auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to " + ShellQuote(yaml) + " --out " +
+                               ShellQuote(dir_ / "out" / "x.png")));
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find(yaml.string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(reason), std::string::npos) << r.err;
+    EXPECT_TRUE(ListFiles(dir_ / "out").empty());
+  }
+}
+
+TEST_F(Cli, UnknownPresetIsReported) {
+  auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to fisheye9 --out " + ShellQuote(dir_ / "out" / "x.png")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("fisheye9"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("fisheye3"), std::string::npos) << "should list the presets: " << r.err;
+  EXPECT_TRUE(ListFiles(dir_ / "out").empty());
+}
+
+TEST_F(Cli, InputTooLargeForTheDeviceIsReported) {
+  // 16384 x 8192 x 2 channels, 8-bit: 256 MiB, above lavapipe's 128 MiB maxStorageBufferRange.
+  auto big = dir_ / "in" / "big.png";
+  WriteImage(big, Image(16384, 8192, 2, PixelType::U8));
+  auto r = RunCommand(Vircam("remap " + ShellQuote(big) + " --to pinhole --out " + ShellQuote(dir_ / "out" / "x.png")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("maxStorageBufferRange"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("16384x8192"), std::string::npos) << r.err;
+  EXPECT_TRUE(ListFiles(dir_ / "out").empty());
+}
+
+TEST_F(Cli, BadCommandLinesExitWithUsageOrFailure) {
+  EXPECT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_))).exit_code, 2);  // --to, --out missing
+  EXPECT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to pinhole --out x.png --interp cubic")).exit_code, 2);
+  auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to pinhole --rotate 1,2 --out " +
+                             ShellQuote(dir_ / "out" / "x.png")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--rotate"), std::string::npos) << r.err;
+  EXPECT_TRUE(ListFiles(dir_ / "out").empty());
+}
+
+TEST_F(Cli, CamerasListsThePresetsAndPrintsOne) {
+  auto r = RunCommand(Vircam("cameras"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* n : {"360", "pinhole", "fisheye1", "fisheye2", "fisheye3"})
+    EXPECT_NE(r.out.find(n), std::string::npos) << r.out;
+  r = RunCommand(Vircam("cameras fisheye3"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("xi:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("imgw: 1280"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, DevicesListsTheVulkanDevices) {
+  auto r = RunCommand(Vircam("devices"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("maxStorageBufferRange"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace vircam
