@@ -43,8 +43,11 @@ vec4 fetch(int x, int y) {
   if (SRC_MODEL == CAM_EQUIRECT) {
     if (y < 0) { y = -1 - y; x += w / 2; }
     else if (y >= h) { y = 2 * h - 1 - y; x += w / 2; }
-    if (x < 0) x += w;  // x >= -2 here (bicubic taps); GLSL's % is undefined for negatives
-    x = x % w;
+    // x is in [-2, 1.5 w + 2] here (bicubic taps, half-turn shift): selects, not an integer
+    // modulo, which CPU drivers scalarize.
+    if (x < 0) x += w;
+    if (x >= w) x -= w;
+    if (x >= w) x -= w;
   } else {
     x = clamp(x, 0, w - 1);
     y = clamp(y, 0, h - 1);
@@ -91,10 +94,9 @@ vec4 sample_input(vec2 px) {
 }
 
 // Output pixel (flat index) -> value and validity.
-bool remap_pixel(uint index, out vec4 value) {
+bool remap_pixel(uint x, uint y, out vec4 value) {
   value = vec4(0.0);
-  uint w = uint(job.dst.width);
-  vec2 px_out = vec2(float(index % w) + 0.5, float(index / w) + 0.5);
+  vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
   vec3 ray_out;
   if (!cam_unproject(DST_MODEL, job.dst, px_out, ray_out)) return false;
   vec3 ray_in = vec3(job.r00 * ray_out.x + job.r01 * ray_out.y + job.r02 * ray_out.z,
@@ -107,44 +109,94 @@ bool remap_pixel(uint index, out vec4 value) {
   return true;
 }
 
-#if defined(PIXEL_F32)
-void store(uint channel_index, float v) { out_words[channel_index] = floatBitsToUint(v); }
+#if defined(PIXEL_U8)
+uint q(float v) { return uint(clamp(round(v), 0.0, kMaxValue)); }
+uint pack4(float a, float b, float c, float d) { return q(a) | (q(b) << 8u) | (q(c) << 16u) | (q(d) << 24u); }
+#elif defined(PIXEL_U16)
+uint q(float v) { return uint(clamp(round(v), 0.0, kMaxValue)); }
+uint pack2(float a, float b) { return q(a) | (q(b) << 16u); }
 #endif
+
+// Writes the CHANNELS values of 4 consecutive pixels, starting at the word of pixel `first`
+// (first is a multiple of 4, so that word boundary is exact for every channel count and type).
+void store4(uint first, vec4 v0, vec4 v1, vec4 v2, vec4 v3) {
+#if defined(PIXEL_U8)
+  uint b = first * uint(CHANNELS) / 4u;
+  if (CHANNELS == 1) {
+    out_words[b] = pack4(v0.x, v1.x, v2.x, v3.x);
+  } else if (CHANNELS == 2) {
+    out_words[b] = pack4(v0.x, v0.y, v1.x, v1.y);
+    out_words[b + 1u] = pack4(v2.x, v2.y, v3.x, v3.y);
+  } else if (CHANNELS == 3) {
+    out_words[b] = pack4(v0.x, v0.y, v0.z, v1.x);
+    out_words[b + 1u] = pack4(v1.y, v1.z, v2.x, v2.y);
+    out_words[b + 2u] = pack4(v2.z, v3.x, v3.y, v3.z);
+  } else {
+    out_words[b] = pack4(v0.x, v0.y, v0.z, v0.w);
+    out_words[b + 1u] = pack4(v1.x, v1.y, v1.z, v1.w);
+    out_words[b + 2u] = pack4(v2.x, v2.y, v2.z, v2.w);
+    out_words[b + 3u] = pack4(v3.x, v3.y, v3.z, v3.w);
+  }
+#elif defined(PIXEL_U16)
+  uint b = first * uint(CHANNELS) / 2u;
+  if (CHANNELS == 1) {
+    out_words[b] = pack2(v0.x, v1.x);
+    out_words[b + 1u] = pack2(v2.x, v3.x);
+  } else if (CHANNELS == 2) {
+    out_words[b] = pack2(v0.x, v0.y);
+    out_words[b + 1u] = pack2(v1.x, v1.y);
+    out_words[b + 2u] = pack2(v2.x, v2.y);
+    out_words[b + 3u] = pack2(v3.x, v3.y);
+  } else if (CHANNELS == 3) {
+    out_words[b] = pack2(v0.x, v0.y);
+    out_words[b + 1u] = pack2(v0.z, v1.x);
+    out_words[b + 2u] = pack2(v1.y, v1.z);
+    out_words[b + 3u] = pack2(v2.x, v2.y);
+    out_words[b + 4u] = pack2(v2.z, v3.x);
+    out_words[b + 5u] = pack2(v3.y, v3.z);
+  } else {
+    out_words[b] = pack2(v0.x, v0.y);
+    out_words[b + 1u] = pack2(v0.z, v0.w);
+    out_words[b + 2u] = pack2(v1.x, v1.y);
+    out_words[b + 3u] = pack2(v1.z, v1.w);
+    out_words[b + 4u] = pack2(v2.x, v2.y);
+    out_words[b + 5u] = pack2(v2.z, v2.w);
+    out_words[b + 6u] = pack2(v3.x, v3.y);
+    out_words[b + 7u] = pack2(v3.z, v3.w);
+  }
+#else
+  uint b = first * uint(CHANNELS);
+  uint c = uint(CHANNELS);
+  for (uint k = 0u; k < c; ++k) {
+    out_words[b + k] = floatBitsToUint(v0[k]);
+    out_words[b + c + k] = floatBitsToUint(v1[k]);
+    out_words[b + 2u * c + k] = floatBitsToUint(v2[k]);
+    out_words[b + 3u * c + k] = floatBitsToUint(v3[k]);
+  }
+#endif
+}
 
 void main() {
   // Groups are laid out 2D only because one dimension is limited to 65535 groups.
   uint invocation = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * uint(REMAP_WORKGROUP_SIZE) +
                     gl_LocalInvocationID.x;
   uint first = invocation * uint(REMAP_PIXELS_PER_INVOCATION);
-  uint count = uint(job.dst.width) * uint(job.dst.height);
+  uint w = uint(job.dst.width);
+  uint count = w * uint(job.dst.height);
   if (first >= count) return;
+  // Row and column of the first pixel without an integer division (scalarized on CPU drivers):
+  // a float estimate, corrected by one.
+  uint y = uint(float(first) / float(w));
+  if (y * w > first) --y;
+  else if ((y + 1u) * w <= first) ++y;
+  uint x = first - y * w;
+  vec4 v[4];
   uint mask_word = 0u;
-  // Output channels of the 4 pixels, packed in order; at most 4 x 4 values.
-  float vals[16];
   for (int k = 0; k < REMAP_PIXELS_PER_INVOCATION; ++k) {
-    vec4 v = vec4(0.0);
-    bool ok = first + uint(k) < count && remap_pixel(first + uint(k), v);
-    if (ok) mask_word |= 0xffu << (uint(k) * 8u);
-    for (int c = 0; c < CHANNELS; ++c) vals[k * CHANNELS + c] = v[c];
+    v[k] = vec4(0.0);
+    if (first + uint(k) < count && remap_pixel(x, y, v[k])) mask_word |= 0xffu << (uint(k) * 8u);
+    if (++x == w) { x = 0u; ++y; }
   }
-  const int n = REMAP_PIXELS_PER_INVOCATION * CHANNELS;  // values this invocation writes
-#if defined(PIXEL_U8)
-  uint base = first * uint(CHANNELS) / 4u;  // 4 values per word
-  for (int wi = 0; wi < n / 4; ++wi) {
-    uint word = 0u;
-    for (int b = 0; b < 4; ++b) word |= uint(clamp(round(vals[wi * 4 + b]), 0.0, kMaxValue)) << (uint(b) * 8u);
-    out_words[base + uint(wi)] = word;
-  }
-#elif defined(PIXEL_U16)
-  uint base = first * uint(CHANNELS) / 2u;  // 2 values per word
-  for (int wi = 0; wi < n / 2; ++wi) {
-    uint word = uint(clamp(round(vals[wi * 2]), 0.0, kMaxValue)) |
-                (uint(clamp(round(vals[wi * 2 + 1]), 0.0, kMaxValue)) << 16u);
-    out_words[base + uint(wi)] = word;
-  }
-#else
-  uint base = first * uint(CHANNELS);
-  for (int wi = 0; wi < n; ++wi) store(base + uint(wi), vals[wi]);
-#endif
+  store4(first, v[0], v[1], v[2], v[3]);
   if (WRITE_MASK != 0) mask_words[first / 4u] = mask_word;
 }
