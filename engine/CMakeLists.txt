@@ -16,3 +16,20 @@ add_library(vircam_engine STATIC ${_gpu_sources} $<TARGET_OBJECTS:vircam_shaders
 add_library(vircam::engine ALIAS vircam_engine)
 target_link_libraries(vircam_engine PUBLIC vircam_core Vulkan::Vulkan Threads::Threads PRIVATE vircam_warnings)
 set_target_properties(vircam_engine PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Camera presets: assets/cameras/<name>.yaml embedded into vircam_core (docs/cameras.md), so an
+# installed binary needs no assets/. Editing a preset file re-runs CMake and regenerates the source.
+set(_camera_presets 360 pinhole fisheye1 fisheye2 fisheye3)
+set(VIRCAM_CAMERA_PRESET_ENTRIES "")
+foreach(_name IN LISTS _camera_presets)
+  set(_file ${PROJECT_SOURCE_DIR}/assets/cameras/${_name}.yaml)
+  file(READ ${_file} _text)
+  if(_text MATCHES "\\)vircam_preset\"")
+    message(FATAL_ERROR "${_file} contains the raw-string delimiter )vircam_preset\"")
+  endif()
+  string(APPEND VIRCAM_CAMERA_PRESET_ENTRIES
+         "    EmbeddedPreset{\"${_name}\", R\"vircam_preset(${_text})vircam_preset\"},\n")
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
+endforeach()
+configure_file(core/camera_presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/camera_presets.cpp @ONLY)
+target_sources(vircam_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/camera_presets.cpp)
