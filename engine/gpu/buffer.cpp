@@ -1,0 +1,123 @@
+#include "engine/gpu/buffer.h"
+
+#include <cstring>
+
+#include "engine/gpu/check.h"
+#include "engine/gpu/context.h"
+#include "engine/gpu/pipeline.h"
+
+namespace vircam::gpu {
+
+Buffer::Buffer(Context& context, const BufferDesc& desc)
+    : size_(desc.size),
+      usage_(desc.usage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT),
+      memory_usage_(desc.memory),
+      name_(desc.name) {
+  if (desc.size == 0) throw std::invalid_argument("buffer \"" + name_ + "\" has size 0");
+  VkBufferCreateInfo info{};
+  info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
+  info.size = size_;
+  info.usage = usage_;
+  info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  VkBuffer buffer = VK_NULL_HANDLE;
+  Check(vkCreateBuffer(context.device(), &info, nullptr, &buffer), "vkCreateBuffer");
+  buffer_ = UniqueBuffer(context.device(), buffer);
+
+  VkMemoryRequirements requirements{};
+  vkGetBufferMemoryRequirements(context.device(), buffer, &requirements);
+  Allocator::Request request;
+  request.requirements = requirements;
+  request.usage = desc.memory;
+  // So that any offset this buffer is bound at can also start at the memory's own alignment.
+  if (usage_ & VK_BUFFER_USAGE_STORAGE_BUFFER_BIT) {
+    request.extra_alignment = context.limits().minStorageBufferOffsetAlignment;
+  }
+  request.name = name_;
+  memory_ = context.allocator().Allocate(request);
+  Check(vkBindBufferMemory(context.device(), buffer, memory_.memory(), memory_.offset()),
+        "vkBindBufferMemory");
+  context.SetObjectName(VK_OBJECT_TYPE_BUFFER, reinterpret_cast<uint64_t>(buffer), name_);
+}
+
+void RequireStorageRange(const Context& context, uint64_t bytes, std::string_view what) {
+  RequireStorageRange(context.info().max_storage_buffer_range, bytes, what);
+}
+
+void RequireStorageRange(uint64_t limit, uint64_t bytes, std::string_view what) {
+  if (bytes > limit) {
+    throw std::runtime_error(std::string(what) + " needs a storage buffer of " + FormatMiB(bytes) +
+                             ", more than this device's maxStorageBufferRange (" +
+                             FormatMiB(limit) + ")");
+  }
+}
+
+namespace {
+
+void CheckRange(const Buffer& buffer, VkDeviceSize offset, size_t bytes, const char* what) {
+  if (offset > buffer.size() || bytes > buffer.size() - offset) {
+    throw std::out_of_range(std::string(what) + " of " + std::to_string(bytes) +
+                            " bytes at offset " + std::to_string(offset) + " does not fit buffer \"" +
+                            buffer.name() + "\" of " + std::to_string(buffer.size()) + " bytes");
+  }
+}
+
+}  // namespace
+
+void UploadToBuffer(Context& context, const Buffer& dst, std::span<const std::byte> src,
+                    VkDeviceSize dst_offset, TransferPath path) {
+  CheckRange(dst, dst_offset, src.size(), "upload");
+  if (src.empty()) return;
+  if (path == TransferPath::Auto && dst.mapped() != nullptr) {
+    std::memcpy(static_cast<std::byte*>(dst.mapped()) + dst_offset, src.data(), src.size());
+    dst.flush(dst_offset, src.size());  // a later vkQueueSubmit makes host writes visible
+    return;
+  }
+  Buffer staging(context, {.size = src.size(),
+                           .usage = VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                           .memory = MemoryUsage::Upload,
+                           .name = "upload staging for " + dst.name()});
+  std::memcpy(staging.mapped(), src.data(), src.size());
+  staging.flush();
+  context.Submit([&](VkCommandBuffer cmd) {
+    // Earlier work on dst (kernels reading or writing it) comes before this copy overwrites it.
+    PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                    VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
+    const VkBufferCopy region{0, dst_offset, src.size()};
+    vkCmdCopyBuffer(cmd, staging.handle(), dst.handle(), 1, &region);
+    // Barriers order commands across submissions on one queue, so later kernels see the copy.
+    PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                    VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT |
+                        VK_ACCESS_TRANSFER_READ_BIT);
+  });
+}
+
+void DownloadFromBuffer(Context& context, const Buffer& src, std::span<std::byte> dst,
+                        VkDeviceSize src_offset, TransferPath path) {
+  CheckRange(src, src_offset, dst.size(), "download");
+  if (dst.empty()) return;
+  if (path == TransferPath::Auto && src.mapped() != nullptr) {
+    src.invalidate(src_offset, dst.size());
+    std::memcpy(dst.data(), static_cast<const std::byte*>(src.mapped()) + src_offset, dst.size());
+    return;
+  }
+  Buffer staging(context, {.size = dst.size(),
+                           .usage = VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                           .memory = MemoryUsage::Readback,
+                           .name = "readback staging for " + src.name()});
+  context.Submit([&](VkCommandBuffer cmd) {
+    // Kernels or copies that wrote src in earlier submissions come before this read.
+    PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                    VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+    const VkBufferCopy region{src_offset, 0, dst.size()};
+    vkCmdCopyBuffer(cmd, src.handle(), staging.handle(), 1, &region);
+    PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+  });
+  staging.invalidate();
+  std::memcpy(dst.data(), staging.mapped(), dst.size());
+}
+
+}  // namespace vircam::gpu

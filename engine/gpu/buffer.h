@@ -1,0 +1,94 @@
+#pragma once
+// Buffers: a VkBuffer with its sub-allocated memory, created from a BufferDesc, plus upload and
+// download helpers that write mapped memory directly or go through a staging buffer.
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "engine/gpu/handle.h"
+#include "engine/gpu/memory.h"
+
+namespace vircam::gpu {
+
+class Context;
+
+struct BufferDesc {
+  VkDeviceSize size = 0;  // bytes, > 0
+  // What the buffer is bound as. TRANSFER_SRC and TRANSFER_DST are always added, so every buffer
+  // can take part in UploadToBuffer / DownloadFromBuffer whichever path they take.
+  VkBufferUsageFlags usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  MemoryUsage memory = MemoryUsage::DeviceLocal;
+  std::string name = {};  // shown in errors and validation messages
+};
+
+// Move-only; must be destroyed before the Context it was created from.
+class Buffer {
+ public:
+  Buffer() = default;
+  Buffer(Context& context, const BufferDesc& desc);
+
+  VkBuffer handle() const noexcept { return buffer_.get(); }
+  VkDeviceSize size() const noexcept { return size_; }  // as asked for in BufferDesc
+  VkBufferUsageFlags usage() const noexcept { return usage_; }
+  MemoryUsage memory_usage() const noexcept { return memory_usage_; }
+  const std::string& name() const noexcept { return name_; }
+  const MemoryAllocation& memory() const noexcept { return memory_; }
+
+  // The buffer's bytes in host memory, or nullptr where the memory is not host-visible. Device-
+  // local buffers are mapped on unified-memory devices (lavapipe, integrated GPUs).
+  void* mapped() const noexcept { return memory_.mapped(); }
+  bool host_coherent() const noexcept { return memory_.host_coherent(); }
+  // The mapped bytes as T (size() / sizeof(T) elements). Throws std::logic_error if unmapped.
+  template <class T>
+  std::span<T> map_as() const {
+    if (mapped() == nullptr) {
+      throw std::logic_error("buffer \"" + name_ + "\" is not host-visible; it cannot be mapped");
+    }
+    return {static_cast<T*>(mapped()), static_cast<size_t>(size_ / sizeof(T))};
+  }
+
+  // After host writes / before host reads of mapped memory: no-ops where memory is coherent.
+  void flush(VkDeviceSize offset = 0, VkDeviceSize size = VK_WHOLE_SIZE) const {
+    memory_.Flush(offset, size);
+  }
+  void invalidate(VkDeviceSize offset = 0, VkDeviceSize size = VK_WHOLE_SIZE) const {
+    memory_.Invalidate(offset, size);
+  }
+
+ private:
+  // The memory outlives the VkBuffer bound to it: members are destroyed in reverse order.
+  MemoryAllocation memory_;
+  UniqueBuffer buffer_;
+  VkDeviceSize size_ = 0;
+  VkBufferUsageFlags usage_ = 0;
+  MemoryUsage memory_usage_ = MemoryUsage::DeviceLocal;
+  std::string name_;
+};
+
+// Throws std::runtime_error("<what> needs a storage buffer of N MiB, more than this device's
+// maxStorageBufferRange (M MiB)") when `bytes` cannot be bound as one storage buffer range.
+void RequireStorageRange(const Context& context, uint64_t bytes, std::string_view what);
+// The same check against a limit given directly.
+void RequireStorageRange(uint64_t max_storage_buffer_range, uint64_t bytes, std::string_view what);
+
+// How UploadToBuffer / DownloadFromBuffer move bytes. Auto writes or reads mapped memory directly
+// when the buffer is host-visible; Staging always copies through a temporary buffer with
+// vkCmdCopyBuffer (to test that path on unified-memory devices, or to compare the two).
+enum class TransferPath { Auto, Staging };
+
+// Copies `src` into `dst` at `dst_offset` and returns when the device can see it. Throws
+// std::out_of_range if it does not fit.
+void UploadToBuffer(Context& context, const Buffer& dst, std::span<const std::byte> src,
+                    VkDeviceSize dst_offset = 0, TransferPath path = TransferPath::Auto);
+
+// Copies dst.size() bytes from `src` at `src_offset` into `dst`, after all submitted work has
+// finished (Context::Submit waits). Throws std::out_of_range if the range is outside `src`.
+void DownloadFromBuffer(Context& context, const Buffer& src, std::span<std::byte> dst,
+                        VkDeviceSize src_offset = 0, TransferPath path = TransferPath::Auto);
+
+}  // namespace vircam::gpu

@@ -1,0 +1,145 @@
+#pragma once
+// Compute pipelines whose set 0 holds storage buffers 0..N-1, descriptor sets for them, and the
+// record helpers (Dispatch, barriers) that kernels in engine/ops use.
+//
+//   ComputePipeline fill(ctx, {.spirv = FindShader("test_fill"), .storage_buffers = 1,
+//                              .push_constant_bytes = 8, .specialization = {{0, 7}}});
+//   DescriptorArena arena(ctx);
+//   DescriptorSet set = arena.Allocate(fill);
+//   set.Bind(0, buffer);
+//   ctx.Submit([&](VkCommandBuffer cmd) {
+//     Dispatch(cmd, fill, set, push, DivUp(n, 64), 1, 1);
+//     ComputeToHostBarrier(cmd);
+//   });
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "engine/gpu/handle.h"
+
+namespace vircam::gpu {
+
+class Buffer;
+class Context;
+
+struct ComputePipelineDesc {
+  std::span<const uint32_t> spirv = {};  // only read while the pipeline is created
+  uint32_t storage_buffers = 0;     // bindings 0..storage_buffers-1 of set 0
+  uint32_t push_constant_bytes = 0;  // a multiple of 4, at most maxPushConstantsSize
+  // Specialization constants: (constant_id, 4-byte value); use std::bit_cast for floats.
+  std::vector<std::pair<uint32_t, uint32_t>> specialization = {};
+  std::string name = {};  // shown in errors and validation messages
+};
+
+// Move-only; must be destroyed before its Context.
+class ComputePipeline {
+ public:
+  ComputePipeline() = default;
+  ComputePipeline(Context& context, const ComputePipelineDesc& desc);
+
+  VkPipeline handle() const noexcept { return pipeline_.get(); }
+  VkPipelineLayout layout() const noexcept { return layout_.get(); }
+  VkDescriptorSetLayout set_layout() const noexcept { return set_layout_.get(); }
+  uint32_t storage_buffers() const noexcept { return storage_buffers_; }
+  uint32_t push_constant_bytes() const noexcept { return push_constant_bytes_; }
+  const std::string& name() const noexcept { return name_; }
+  const uint32_t* max_group_count() const noexcept { return max_group_count_; }
+
+ private:
+  // The shader module is needed only while the pipeline is created, so it is not kept.
+  UniqueDescriptorSetLayout set_layout_;
+  UniquePipelineLayout layout_;
+  UniquePipeline pipeline_;
+  uint32_t storage_buffers_ = 0;
+  uint32_t push_constant_bytes_ = 0;
+  uint32_t max_group_count_[3] = {0, 0, 0};
+  std::string name_;
+};
+
+// A descriptor set for one pipeline's layout. It does not own the VkDescriptorSet: its
+// DescriptorArena does, until the arena is reset or destroyed.
+class DescriptorSet {
+ public:
+  DescriptorSet() = default;
+
+  // Points binding `binding` at [offset, offset + range) of `buffer` (range VK_WHOLE_SIZE: to the
+  // end). Throws if the binding does not exist, the buffer has no storage usage, the offset is
+  // not a multiple of minStorageBufferOffsetAlignment, the range is outside the buffer, or it is
+  // larger than maxStorageBufferRange (see RequireStorageRange).
+  DescriptorSet& Bind(uint32_t binding, const Buffer& buffer, VkDeviceSize offset = 0,
+                      VkDeviceSize range = VK_WHOLE_SIZE);
+
+  VkDescriptorSet handle() const noexcept { return set_; }
+  bool complete() const noexcept;  // every binding has been bound
+
+ private:
+  friend class DescriptorArena;
+  // Copies, not pointers, so moving the Context or the pipeline cannot leave them dangling.
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkDeviceSize min_offset_alignment_ = 1;
+  VkDeviceSize max_range_ = 0;
+  std::string pipeline_name_;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  std::vector<bool> bound_;
+};
+
+// Owns descriptor pools and hands out sets from them; Reset() recycles every set at once (after
+// the submissions that use them have finished). Grows by another pool when one is full.
+// Not thread-safe: use one arena per thread.
+class DescriptorArena {
+ public:
+  DescriptorArena() = default;
+  explicit DescriptorArena(Context& context, uint32_t sets_per_pool = 64);
+
+  DescriptorSet Allocate(const ComputePipeline& pipeline);
+  void Reset();
+
+ private:
+  void AddPool(uint32_t storage_buffers);
+
+  Context* context_ = nullptr;
+  uint32_t sets_per_pool_ = 0;
+  std::vector<UniqueDescriptorPool> pools_;
+  size_t current_ = 0;  // pools before it are full
+};
+
+// Binds `pipeline` and `set`, pushes `push_size` bytes of push constants and dispatches
+// gx × gy × gz workgroups. Throws std::invalid_argument if push_size differs from the pipeline's
+// push_constant_bytes or a count exceeds maxComputeWorkGroupCount. `set` may be VK_NULL_HANDLE
+// for a pipeline without storage buffers.
+void Dispatch(VkCommandBuffer cmd, const ComputePipeline& pipeline, VkDescriptorSet set,
+              const void* push, uint32_t push_size, uint32_t gx, uint32_t gy, uint32_t gz);
+// The same, and also throws if a binding of `set` was never bound.
+void Dispatch(VkCommandBuffer cmd, const ComputePipeline& pipeline, const DescriptorSet& set,
+              const void* push, uint32_t push_size, uint32_t gx, uint32_t gy, uint32_t gz);
+
+template <class Push>
+void Dispatch(VkCommandBuffer cmd, const ComputePipeline& pipeline, const DescriptorSet& set,
+              const Push& push, uint32_t gx, uint32_t gy, uint32_t gz) {
+  static_assert(std::is_trivially_copyable_v<Push>, "push constants are copied byte for byte");
+  Dispatch(cmd, pipeline, set, &push, static_cast<uint32_t>(sizeof(Push)), gx, gy, gz);
+}
+
+// Workgroups needed to cover `items` with `local_size` invocations each.
+constexpr uint32_t DivUp(uint64_t items, uint32_t local_size) {
+  return static_cast<uint32_t>((items + local_size - 1) / local_size);
+}
+
+// A global memory barrier: writes in src_stage/src_access become visible to dst_stage/dst_access.
+void PipelineBarrier(VkCommandBuffer cmd, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
+                     VkPipelineStageFlags dst_stage, VkAccessFlags dst_access);
+// Kernel writes -> a later kernel's reads and writes.
+void ComputeToComputeBarrier(VkCommandBuffer cmd);
+// Kernel writes -> vkCmdCopyBuffer reads (e.g. a download through staging).
+void ComputeToTransferBarrier(VkCommandBuffer cmd);
+// Kernel writes -> the host reading mapped memory after the fence.
+void ComputeToHostBarrier(VkCommandBuffer cmd);
+// vkCmdCopyBuffer / vkCmdFillBuffer writes -> kernel reads.
+void TransferToComputeBarrier(VkCommandBuffer cmd);
+
+}  // namespace vircam::gpu
