@@ -21,16 +21,48 @@ layout(constant_id = 4) const int WRITE_MASK = 1;
 layout(std430, set = 0, binding = 0) readonly buffer InputBuffer { uint in_words[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer OutputBuffer { uint out_words[]; };
 layout(std430, set = 0, binding = 2) writeonly buffer MaskBuffer { uint mask_words[]; };
-layout(std430, set = 0, binding = 3) readonly buffer ParamsBuffer { RemapParams job; };
+layout(std430, set = 0, binding = 3) readonly buffer ParamsBuffer { RemapParams job_in_buffer; };
+// Copied once per invocation: CPU drivers load storage-buffer fields per lane, so reading them
+// in every camera call was the kernel's largest cost.
+RemapParams job;
 
+// One input pixel (channels in x, y, z, w) with as few 32-bit loads as its layout allows: the
+// loads are per-lane gathers on CPU drivers, the main cost of sampling. The input buffer has 4
+// spare bytes past the image, so the second word of the last pixel can be read.
 #if defined(PIXEL_U8)
 const float kMaxValue = 255.0;
-float load_channel(uint index) { return float((in_words[index >> 2] >> ((index & 3u) * 8u)) & 0xffu); }
+vec4 load_pixel(uint i) {
+  if (CHANNELS == 1) return vec4(float((in_words[i >> 2] >> ((i & 3u) * 8u)) & 0xffu), 0.0, 0.0, 0.0);
+  if (CHANNELS == 4) return unpackUnorm4x8(in_words[i]) * 255.0;
+  if (CHANNELS == 2) return vec4(unpackUnorm4x8(in_words[i >> 1] >> ((i & 1u) * 16u)).xy * 255.0, 0.0, 0.0);
+  uint b = 3u * i;  // RGB: 3 bytes at byte b, within the words b/4 and b/4 + 1
+  uint s = (b & 3u) * 8u;
+  uint w0 = in_words[b >> 2];
+  uint w1 = in_words[(b >> 2) + 1u];
+  uint word = s == 0u ? w0 : (w0 >> s) | (w1 << (32u - s));
+  return vec4(unpackUnorm4x8(word).xyz * 255.0, 0.0);
+}
 #elif defined(PIXEL_U16)
 const float kMaxValue = 65535.0;
-float load_channel(uint index) { return float((in_words[index >> 1] >> ((index & 1u) * 16u)) & 0xffffu); }
+vec2 u16x2(uint w) { return vec2(float(w & 0xffffu), float(w >> 16)); }
+vec4 load_pixel(uint i) {
+  if (CHANNELS == 1) return vec4(float((in_words[i >> 1] >> ((i & 1u) * 16u)) & 0xffffu), 0.0, 0.0, 0.0);
+  if (CHANNELS == 2) return vec4(u16x2(in_words[i]), 0.0, 0.0);
+  if (CHANNELS == 4) return vec4(u16x2(in_words[2u * i]), u16x2(in_words[2u * i + 1u]));
+  uint h = 3u * i;  // RGB: 3 half-words from half-word h
+  uint w0 = in_words[h >> 1];
+  uint w1 = in_words[(h >> 1) + 1u];
+  return (h & 1u) == 0u ? vec4(u16x2(w0), float(w1 & 0xffffu), 0.0) : vec4(float(w0 >> 16), u16x2(w1), 0.0);
+}
 #elif defined(PIXEL_F32)
-float load_channel(uint index) { return uintBitsToFloat(in_words[index]); }
+vec4 load_pixel(uint i) {
+  uint b = i * uint(CHANNELS);
+  vec4 v = vec4(uintBitsToFloat(in_words[b]), 0.0, 0.0, 0.0);
+  if (CHANNELS > 1) v.y = uintBitsToFloat(in_words[b + 1u]);
+  if (CHANNELS > 2) v.z = uintBitsToFloat(in_words[b + 2u]);
+  if (CHANNELS > 3) v.w = uintBitsToFloat(in_words[b + 3u]);
+  return v;
+}
 #else
 #error "define PIXEL_U8, PIXEL_U16 or PIXEL_F32"
 #endif
@@ -52,13 +84,7 @@ vec4 fetch(int x, int y) {
     x = clamp(x, 0, w - 1);
     y = clamp(y, 0, h - 1);
   }
-  uint base = (uint(y) * uint(w) + uint(x)) * uint(CHANNELS);
-  vec4 v = vec4(0.0);
-  v.x = load_channel(base);
-  if (CHANNELS > 1) v.y = load_channel(base + 1u);
-  if (CHANNELS > 2) v.z = load_channel(base + 2u);
-  if (CHANNELS > 3) v.w = load_channel(base + 3u);
-  return v;
+  return load_pixel(uint(y) * uint(w) + uint(x));
 }
 
 // Catmull-Rom weights (Keys' cubic with a = -0.5) for the four taps around t in [0, 1).
@@ -181,6 +207,7 @@ void main() {
   uint invocation = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * uint(REMAP_WORKGROUP_SIZE) +
                     gl_LocalInvocationID.x;
   uint first = invocation * uint(REMAP_PIXELS_PER_INVOCATION);
+  job = job_in_buffer;
   uint w = uint(job.dst.width);
   uint count = w * uint(job.dst.height);
   if (first >= count) return;

@@ -56,14 +56,18 @@ TEST(CameraGolden, UnprojectAndProject) {
       auto ray = cam.unproject(JVec2(s["px"]));
       bool valid = !s.contains("valid") || s["valid"].get<bool>();
       ASSERT_EQ(ray.has_value(), valid) << cam.Describe() << " px " << s["px"];
-      if (valid) EXPECT_LT(AngleBetween(*ray, JVec3(s["ray"])), 1e-6) << cam.Describe() << " px " << s["px"];
+      if (valid) {
+        EXPECT_LT(AngleBetween(*ray, JVec3(s["ray"])), 1e-6) << cam.Describe() << " px " << s["px"];
+      }
       ++checked;
     }
     if (!c.contains("project")) continue;
     for (const auto& s : c["project"]) {
       auto px = cam.project(JVec3(s["ray"]));
       ASSERT_EQ(px.has_value(), s["valid"].get<bool>()) << cam.Describe() << " ray " << s["ray"];
-      if (px) EXPECT_LT((*px - JVec2(s["px"])).norm(), 1e-3) << cam.Describe() << " ray " << s["ray"];
+      if (px) {
+        EXPECT_LT((*px - JVec2(s["px"])).norm(), 1e-3) << cam.Describe() << " ray " << s["ray"];
+      }
       ++checked;
     }
   }

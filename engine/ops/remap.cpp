@@ -105,7 +105,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       throw std::invalid_argument("remap input " + std::to_string(i) + " is " + ImageDesc(im) + " but its camera is " +
                                   std::to_string(inputs[i].camera.width()) + "x" +
                                   std::to_string(inputs[i].camera.height()));
-    gpu::RequireStorageRange(ctx, RoundUp(im.byte_size(), 4), "input image " + ImageDesc(im));
+    gpu::RequireStorageRange(ctx, RoundUp(im.byte_size(), 4) + 4, "input image " + ImageDesc(im));
   }
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].input >= inputs.size())
@@ -124,7 +124,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   in_bufs.reserve(inputs.size());
   for (size_t i = 0; i < inputs.size(); ++i) {
     const Image& im = *inputs[i].image;
-    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = RoundUp(im.byte_size(), 4),
+    // + 4 bytes: the kernel reads whole words, up to one past a 3-channel image's last byte.
+    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = RoundUp(im.byte_size(), 4) + 4,
                                               .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                               .memory = gpu::MemoryUsage::DeviceLocal,
                                               .name = "remap input " + std::to_string(i)});

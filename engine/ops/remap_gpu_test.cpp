@@ -178,8 +178,11 @@ TEST_F(RemapGpu, BatchEqualsSingleRuns) {
   for (size_t j = 0; j < jobs.size(); ++j) {
     RemapResult single = remapper.Run(*inputs[jobs[j].input].image, pano, jobs[j].output);
     EXPECT_EQ(batch[j].image.data, single.image.data) << j;
-    if (jobs[j].want_mask) EXPECT_EQ(batch[j].mask.data, single.mask.data) << j;
-    else EXPECT_TRUE(batch[j].mask.empty());
+    if (jobs[j].want_mask) {
+      EXPECT_EQ(batch[j].mask.data, single.mask.data) << j;
+    } else {
+      EXPECT_TRUE(batch[j].mask.empty());
+    }
   }
 }
 
