@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "engine/gpu/handle.h"
 #include "engine/gpu/memory.h"
@@ -31,6 +32,20 @@ class Buffer {
  public:
   Buffer() = default;
   Buffer(Context& context, const BufferDesc& desc);
+  Buffer(Buffer&&) noexcept = default;
+  // Destroys this VkBuffer before returning its memory, as the destructor does.
+  Buffer& operator=(Buffer&& other) noexcept {
+    if (this != &other) {
+      buffer_.reset();
+      memory_ = std::move(other.memory_);
+      buffer_ = std::move(other.buffer_);
+      size_ = other.size_;
+      usage_ = other.usage_;
+      memory_usage_ = other.memory_usage_;
+      name_ = std::move(other.name_);
+    }
+    return *this;
+  }
 
   VkBuffer handle() const noexcept { return buffer_.get(); }
   VkDeviceSize size() const noexcept { return size_; }  // as asked for in BufferDesc

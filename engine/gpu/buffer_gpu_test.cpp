@@ -103,6 +103,24 @@ TEST_F(BufferTest, MapAsViewsTheBytes) {
   EXPECT_EQ(f, 1.5f);
 }
 
+TEST_F(BufferTest, MoveAssignmentReleasesTheOldBuffer) {
+  Buffer a(ctx(), {.size = 256, .name = "a"});
+  Buffer b(ctx(), {.size = 512, .name = "b"});
+  const VkBuffer b_handle = b.handle();
+  const uint32_t before = ctx().allocator().stats().allocation_count;
+  a = std::move(b);
+  EXPECT_EQ(ctx().allocator().stats().allocation_count, before - 1);
+  EXPECT_EQ(a.handle(), b_handle);
+  EXPECT_EQ(a.size(), 512u);
+  EXPECT_EQ(a.name(), "b");
+  EXPECT_EQ(b.handle(), VK_NULL_HANDLE);
+  const std::vector<std::byte> data = RandomBytes(512, 5);
+  UploadToBuffer(ctx(), a, data, 0, TransferPath::Staging);
+  std::vector<std::byte> back(512);
+  DownloadFromBuffer(ctx(), a, back, 0, TransferPath::Staging);
+  EXPECT_EQ(back, data);
+}
+
 TEST_F(BufferTest, ZeroSizeIsRefused) {
   EXPECT_THROW(Buffer(ctx(), {.size = 0, .name = "empty"}), std::invalid_argument);
 }

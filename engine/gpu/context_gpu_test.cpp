@@ -4,11 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "engine/gpu/buffer.h"
@@ -151,6 +153,29 @@ TEST_F(ContextTest, ExceptionWhileRecordingSubmitsNothingAndLeavesTheContextUsab
   int ran = 0;
   ctx().Submit([&](VkCommandBuffer) { ++ran; });
   EXPECT_EQ(ran, 1);
+}
+
+TEST_F(ContextTest, ConcurrentSubmitsAndAllocations) {
+  // The validation layer's thread checks would report unsynchronized use of the pool or queue.
+  std::vector<std::thread> threads;
+  std::atomic<int> wrong{0};
+  for (uint32_t t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (uint32_t i = 0; i < 10; ++i) {
+        Buffer buffer(ctx(), {.size = 256, .memory = MemoryUsage::Readback, .name = "threaded"});
+        const uint32_t value = t * 100 + i;
+        ctx().Submit([&](VkCommandBuffer cmd) {
+          vkCmdFillBuffer(cmd, buffer.handle(), 0, VK_WHOLE_SIZE, value);
+          PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                          VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+        });
+        buffer.invalidate();
+        for (uint32_t word : buffer.map_as<uint32_t>()) wrong += word != value;
+      }
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  EXPECT_EQ(wrong, 0);
 }
 
 TEST_F(ContextTest, MovedContextKeepsWorking) {
