@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/core/camera.h"
 #include "engine/core/rotation.h"
@@ -56,19 +57,22 @@ TEST_F(Cli, RemapWritesTheCropAndItsMask) {
 
 TEST_F(Cli, InverseRemapPaintsAFisheyeBackOntoThePanorama) {
   auto fish = dir_ / "out" / "fish.png";
-  ASSERT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to fisheye3 --out " + ShellQuote(fish))).exit_code, 0);
-  auto r = RunCommand(Vircam("remap " + ShellQuote(fish) + " --from fisheye3 --to equirect:256x128 --out " +
-                             ShellQuote(dir_ / "out" / "back.png") + " --mask " + ShellQuote(dir_ / "out" / "m.png")));
+  ASSERT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to fisheye3 --rotate 40,10,0 --out " + ShellQuote(fish)))
+                .exit_code,
+            0);
+  auto r = RunCommand(Vircam("remap " + ShellQuote(fish) + " --from fisheye3 --to equirect:256x128 --rotate 40,10,0 " +
+                             "--invert-rotation --out " + ShellQuote(dir_ / "out" / "back.png") + " --mask " +
+                             ShellQuote(dir_ / "out" / "m.png")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   Image back = ReadImage(dir_ / "out" / "back.png"), m = ReadImage(dir_ / "out" / "m.png"), orig = ReadImage(pano_);
-  // The identity puts the fisheye at the panorama's centre: the centre is seen, the back is not.
-  EXPECT_EQ(m.at<uint8_t>(128, 64, 0), 255);
-  EXPECT_EQ(m.at<uint8_t>(2, 64, 0), 0);
+  // The fisheye looked at lon 40, lat 10 (u = 156.4, v = 56.9): painted back there, not behind.
+  EXPECT_EQ(m.at<uint8_t>(156, 57, 0), 255);
+  EXPECT_EQ(m.at<uint8_t>(28, 57, 0), 0);
   // Where painted back, it is the original panorama (two resamplings of a smooth image).
   double worst = 0;
   for (int y = 0; y < 128; ++y)
     for (int x = 0; x < 256; ++x)
-      if (m.at<uint8_t>(x, y, 0) && std::abs(x - 128) < 60 && std::abs(y - 64) < 40)
+      if (m.at<uint8_t>(x, y, 0) && std::abs(x - 156) < 50 && std::abs(y - 57) < 35)
         for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(back.get(x, y, c) - orig.get(x, y, c))));
   EXPECT_LE(worst, 3.0);
 }
@@ -142,9 +146,16 @@ TEST_F(Cli, CamerasListsThePresetsAndPrintsOne) {
 }
 
 TEST_F(Cli, DevicesListsTheVulkanDevices) {
-  auto r = RunCommand(Vircam("devices"));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("maxStorageBufferRange"), std::string::npos) << r.out;
+  auto json = RunCommand(Vircam("devices --json"));
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  auto devices = nlohmann::json::parse(json.out);
+  ASSERT_GE(devices.size(), 1u);
+  auto table = RunCommand(Vircam("devices"));
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  for (const auto& d : devices) {
+    EXPECT_GT(d["max_storage_buffer_range"].get<uint64_t>(), 0u);
+    EXPECT_NE(table.out.find(d["name"].get<std::string>()), std::string::npos) << table.out;
+  }
 }
 
 }  // namespace

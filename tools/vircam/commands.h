@@ -1,0 +1,22 @@
+#pragma once
+// The vircam subcommands. Each Add*Command registers its options on the app and returns the
+// function that runs it; main() runs the one that was chosen and maps exceptions to exit codes.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace vircam::cli {
+
+// Exit codes: 0 success, 1 something failed (the message says what), 2 bad command line.
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+using Runner = std::function<int()>;
+
+Runner AddRemapCommand(CLI::App& app);
+Runner AddCamerasCommand(CLI::App& app);
+Runner AddDevicesCommand(CLI::App& app);
+Runner AddDemoCommand(CLI::App& app);
+
+}  // namespace vircam::cli

@@ -1,0 +1,40 @@
+// vircam: the command line. See docs/cli.md.
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "tools/vircam/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace vircam::cli;
+  CLI::App app{"vircam: virtual cameras for omnidirectional visual localization (Vulkan compute)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "vircam 0.1.0");
+  std::map<const CLI::App*, Runner> runners;
+  auto add = [&](Runner (*f)(CLI::App&)) {
+    size_t before = app.get_subcommands({}).size();
+    Runner r = f(app);
+    runners[app.get_subcommands({})[before]] = std::move(r);
+  };
+  add(AddRemapCommand);
+  add(AddCamerasCommand);
+  add(AddDevicesCommand);
+  add(AddDemoCommand);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+  for (const CLI::App* sub : app.get_subcommands()) {
+    try {
+      return runners.at(sub)();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
+      return kExitFailure;
+    }
+  }
+  return kExitUsage;
+}

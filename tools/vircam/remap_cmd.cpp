@@ -1,0 +1,92 @@
+// vircam remap: one image of one camera -> another camera (docs/cli.md).
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "engine/core/camera_file.h"
+#include "engine/core/rotation.h"
+#include "engine/gpu/context.h"
+#include "engine/ops/remap.h"
+#include "host/image_io.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+namespace {
+
+std::vector<double> ParseNumbers(const std::string& text, size_t count, const char* what) {
+  std::vector<double> v;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(std::string(what) + " '" + text + "': '" + item + "' is not a number");
+    }
+  }
+  if (v.size() != count)
+    throw std::invalid_argument(std::string(what) + " '" + text + "': expected " + std::to_string(count) +
+                                " comma-separated numbers");
+  return v;
+}
+
+}  // namespace
+
+Mat3 RotationFromCli(const std::string& rotate, const std::string& quat) {
+  if (!quat.empty()) {
+    auto q = ParseNumbers(quat, 4, "--quat");
+    return RotationFromQuaternion(q[0], q[1], q[2], q[3]);
+  }
+  if (!rotate.empty()) {
+    auto r = ParseNumbers(rotate, 3, "--rotate");
+    return RotationFromYawPitchRoll(r[0], r[1], r[2]);
+  }
+  return Mat3::Identity();
+}
+
+Runner AddRemapCommand(CLI::App& app) {
+  struct Options {
+    std::string input, to, from, rotate, quat, interp = "bilinear", out, mask, device;
+    bool invert = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "remap", "Render camera --to from an image of camera --from (a virtual camera, or painting one back)");
+  cmd->add_option("INPUT", o->input, "input image (png, jpg, exr, tif, ...)")->required();
+  cmd->add_option("--to", o->to, "output camera: preset name, camera file, equirect or equirect:WxH")->required();
+  cmd->add_option("--from", o->from, "input camera (default: an equirect of the input's size)");
+  auto* rot = cmd->add_option("--rotate", o->rotate,
+                              "YAW,PITCH,ROLL degrees: the output camera's orientation in the input camera's frame");
+  cmd->add_option("--quat", o->quat, "W,X,Y,Z: the same rotation as a unit quaternion")->excludes(rot);
+  cmd->add_flag("--invert-rotation", o->invert,
+                "use the inverse rotation: paints back (--from CAM --to equirect) a crop made with the same --rotate");
+  cmd->add_option("--interp", o->interp, "nearest | bilinear | bicubic")
+      ->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
+  cmd->add_option("--out", o->out, "output image")->required();
+  cmd->add_option("--mask", o->mask, "also write the validity mask (8-bit, 255 valid, 0 not)");
+  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  return [o]() -> int {
+    Mat3 input_from_output = RotationFromCli(o->rotate, o->quat);
+    if (o->invert) input_from_output.transposeInPlace();
+    Image input = ReadImage(o->input);
+    Camera from = o->from.empty() ? Camera::Equirect(input.width, input.height)
+                                  : ResolveCamera(o->from, std::make_pair(input.width, input.height));
+    if (from.width() != input.width || from.height() != input.height)
+      throw std::runtime_error(o->input + ": image is " + std::to_string(input.width) + "x" +
+                               std::to_string(input.height) + " but camera --from is " + from.Describe());
+    Camera to = ResolveCamera(o->to, std::make_pair(from.width(), from.height()));
+    gpu::Context ctx({.device = o->device});
+    Remapper remapper(ctx);
+    RemapResult r = remapper.Run(input, from, {to, input_from_output, *InterpFromName(o->interp)});
+    WriteImage(o->out, r.image);
+    if (!o->mask.empty()) WriteImage(o->mask, r.mask);
+    std::printf("%s -> %s (%s) on %s\n", o->input.c_str(), o->out.c_str(), to.Describe().c_str(),
+                ctx.info().name.c_str());
+    return kExitOk;
+  };
+}
+
+}  // namespace vircam::cli
