@@ -125,7 +125,15 @@ void WriteOptions::Check() const {
     throw std::invalid_argument("jpeg_quality " + std::to_string(jpeg_quality) + " is out of range 1..100");
 }
 
-Image ReadImage(const std::filesystem::path& path) {
+namespace {
+
+struct OpenedImage {
+  std::unique_ptr<OIIO::ImageInput> in;
+  ImageInfo info;
+};
+
+// Opens the file and checks its header: what ReadImage and ProbeImage share.
+OpenedImage OpenImage(const std::filesystem::path& path) {
   // OIIO's messages for these cases are vague ("could not find a format reader"), so say it first.
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
@@ -159,9 +167,20 @@ Image ReadImage(const std::filesystem::path& path) {
     ReadFail(path, std::string("pixel type ") + bad.c_str() +
                        " is not supported (uint8, uint16, half, float, double are); convert it first");
   }
+  ImageInfo info{spec.width, spec.height, spec.nchannels, *type};
+  return {std::move(in), info};
+}
 
-  Image image(spec.width, spec.height, spec.nchannels, *type);
-  const bool ok = in->read_image(0, 0, 0, spec.nchannels, TypeDescOf(*type), image.data.data());
+}  // namespace
+
+ImageInfo ProbeImage(const std::filesystem::path& path) { return OpenImage(path).info; }
+
+Image ReadImage(const std::filesystem::path& path) {
+  OpenedImage opened = OpenImage(path);
+  OIIO::ImageInput* in = opened.in.get();
+  const ImageInfo& info = opened.info;
+  Image image(info.width, info.height, info.channels, info.type);
+  const bool ok = in->read_image(0, 0, 0, info.channels, TypeDescOf(info.type), image.data.data());
   // A decoder warning (libjpeg's "premature end of data", "corrupt data") is also an error here:
   // the pixels it produced are not the file's.
   if (!ok || in->has_error()) ReadFail(path, Tidy(in->geterror(), "decoding failed"));

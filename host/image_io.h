@@ -39,6 +39,17 @@ struct WriteOptions {
 };
 
 Image ReadImage(const std::filesystem::path& path);
+
+// What ReadImage would return, from the file's header alone (no pixels are decoded): to check an
+// image against a device's limits before spending the time and memory to read it. Throws as
+// ReadImage does for a missing file or an unsupported header.
+struct ImageInfo {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  PixelType type = PixelType::U8;
+};
+ImageInfo ProbeImage(const std::filesystem::path& path);
 void WriteImage(const std::filesystem::path& path, const Image& image, const WriteOptions& options = {});
 
 // Pixel type conversion. The rule: integer types are fixed-point fractions of their maximum, and

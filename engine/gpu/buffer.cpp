@@ -120,4 +120,32 @@ void DownloadFromBuffer(Context& context, const Buffer& src, std::span<std::byte
   std::memcpy(dst.data(), staging.mapped(), dst.size());
 }
 
+BufferView::BufferView(Context& context, const Buffer& buffer, VkFormat format, uint32_t texel_bytes,
+                       VkDeviceSize offset, VkDeviceSize range)
+    : name_(buffer.name()) {
+  if (!(buffer.usage() & (VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT))) {
+    throw std::invalid_argument("buffer \"" + buffer.name() + "\" was not created with a TEXEL_BUFFER usage");
+  }
+  const VkDeviceSize bytes = range == VK_WHOLE_SIZE ? buffer.size() - offset : range;
+  RequireTexelBufferElements(context, bytes / texel_bytes, "buffer \"" + buffer.name() + "\"");
+  VkBufferViewCreateInfo info{};
+  info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
+  info.buffer = buffer.handle();
+  info.format = format;
+  info.offset = offset;
+  info.range = bytes / texel_bytes * texel_bytes;
+  VkBufferView view = VK_NULL_HANDLE;
+  Check(vkCreateBufferView(context.device(), &info, nullptr, &view), "vkCreateBufferView");
+  view_ = UniqueBufferView(context.device(), view);
+}
+
+void RequireTexelBufferElements(const Context& context, uint64_t texels, std::string_view what) {
+  const uint64_t limit = context.limits().maxTexelBufferElements;
+  if (texels > limit) {
+    throw std::runtime_error(std::string(what) + " needs " + std::to_string(texels) +
+                             " texels of a texel buffer, more than this device's maxTexelBufferElements (" +
+                             std::to_string(limit) + ")");
+  }
+}
+
 }  // namespace vircam::gpu

@@ -85,6 +85,32 @@ class Buffer {
   std::string name_;
 };
 
+// A typed view of a buffer's bytes, bound as a uniform texel buffer (texelFetch on a
+// samplerBuffer) or a storage texel buffer (imageLoad / imageStore on an imageBuffer). Kernels
+// read and write images this way: CPU drivers (lavapipe) turn storage-buffer loads and stores
+// into a loop over lanes, texel fetches and image stores into vector code, and
+// maxTexelBufferElements (128 Mi texels on lavapipe, i.e. 512 MiB of R32_UINT) is far above
+// maxStorageBufferRange. The buffer needs UNIFORM_ or STORAGE_TEXEL_BUFFER usage and must
+// outlive the view.
+class BufferView {
+ public:
+  BufferView() = default;
+  // Throws std::runtime_error if the range has more texels than maxTexelBufferElements, and
+  // std::invalid_argument for a buffer without UNIFORM_TEXEL_BUFFER usage.
+  BufferView(Context& context, const Buffer& buffer, VkFormat format, uint32_t texel_bytes,
+             VkDeviceSize offset = 0, VkDeviceSize range = VK_WHOLE_SIZE);
+  VkBufferView handle() const noexcept { return view_.get(); }
+  const std::string& name() const noexcept { return name_; }
+
+ private:
+  UniqueBufferView view_;
+  std::string name_;
+};
+
+// Throws std::runtime_error("<what> needs N texels of a texel buffer, more than this device's
+// maxTexelBufferElements (M)") when `texels` cannot be viewed as one texel buffer.
+void RequireTexelBufferElements(const Context& context, uint64_t texels, std::string_view what);
+
 // Throws std::runtime_error("<what> needs a storage buffer of N MiB, more than this device's
 // maxStorageBufferRange (M MiB)") when `bytes` cannot be bound as one storage buffer range.
 void RequireStorageRange(const Context& context, uint64_t bytes, std::string_view what);

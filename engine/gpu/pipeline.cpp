@@ -18,6 +18,9 @@ std::string Quoted(const std::string& name) { return "\"" + name + "\""; }
 
 ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& desc)
     : storage_buffers_(desc.storage_buffers),
+      uniform_buffers_(desc.uniform_buffers),
+      texel_buffers_(desc.texel_buffers),
+      storage_texel_buffers_(desc.storage_texel_buffers),
       push_constant_bytes_(desc.push_constant_bytes),
       name_(desc.name) {
   const std::string what = "compute pipeline " + Quoted(name_);
@@ -37,6 +40,12 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
                                 " storage buffers; this device allows " +
                                 std::to_string(max_buffers) + " per stage");
   }
+  if (uniform_buffers_ > context.limits().maxPerStageDescriptorUniformBuffers) {
+    throw std::invalid_argument(what + ": " + std::to_string(uniform_buffers_) +
+                                " uniform buffers; this device allows " +
+                                std::to_string(context.limits().maxPerStageDescriptorUniformBuffers) +
+                                " per stage");
+  }
   const VkDevice device = context.device();
   std::copy_n(context.limits().maxComputeWorkGroupCount, 3, max_group_count_);
 
@@ -48,16 +57,22 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
   Check(vkCreateShaderModule(device, &module_info, nullptr, &module_handle), "vkCreateShaderModule");
   const UniqueShaderModule module(device, module_handle);
 
-  std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffers_);
-  for (uint32_t i = 0; i < storage_buffers_; ++i) {
+  const uint32_t binding_count = this->binding_count();
+  std::vector<VkDescriptorSetLayoutBinding> bindings(binding_count);
+  for (uint32_t i = 0; i < binding_count; ++i) {
     bindings[i].binding = i;
-    bindings[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    const uint32_t uniform_first = storage_buffers_, texel_first = uniform_first + uniform_buffers_,
+                   storage_texel_first = texel_first + texel_buffers_;
+    bindings[i].descriptorType = i < uniform_first         ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+                                 : i < texel_first         ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+                                 : i < storage_texel_first ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                                                           : VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
     bindings[i].descriptorCount = 1;
     bindings[i].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
   }
   VkDescriptorSetLayoutCreateInfo set_info{};
   set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-  set_info.bindingCount = storage_buffers_;
+  set_info.bindingCount = binding_count;
   set_info.pBindings = bindings.data();
   VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
   Check(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout),
@@ -105,15 +120,20 @@ ComputePipeline::ComputePipeline(Context& context, const ComputePipelineDesc& de
 DescriptorArena::DescriptorArena(Context& context, uint32_t sets_per_pool)
     : context_(&context), sets_per_pool_(std::max(sets_per_pool, 1u)) {}
 
-void DescriptorArena::AddPool(uint32_t storage_buffers) {
-  // Sized for sets of up to 8 buffers on average; a pipeline with more gets a pool that fits.
-  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                  std::max(sets_per_pool_ * 8, storage_buffers)};
+void DescriptorArena::AddPool(const ComputePipeline& pipeline) {
+  // Sized for sets of up to 8 storage and 2 uniform buffers on average; a pipeline with more gets
+  // a pool that fits.
+  const VkDescriptorPoolSize sizes[] = {
+      {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, std::max(sets_per_pool_ * 8, pipeline.storage_buffers())},
+      {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, std::max(sets_per_pool_ * 2, pipeline.uniform_buffers())},
+      {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, std::max(sets_per_pool_ * 2, pipeline.texel_buffers())},
+      {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, std::max(sets_per_pool_ * 2, pipeline.storage_texel_buffers())},
+  };
   VkDescriptorPoolCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   info.maxSets = sets_per_pool_;
-  info.poolSizeCount = 1;
-  info.pPoolSizes = &size;
+  info.poolSizeCount = 4;
+  info.pPoolSizes = sizes;
   VkDescriptorPool pool = VK_NULL_HANDLE;
   Check(vkCreateDescriptorPool(context_->device(), &info, nullptr, &pool), "vkCreateDescriptorPool");
   pools_.emplace_back(context_->device(), pool);
@@ -129,7 +149,7 @@ DescriptorSet DescriptorArena::Allocate(const ComputePipeline& pipeline) {
   DescriptorSet set;
   for (;; ++current_) {
     const bool fresh = current_ == pools_.size();
-    if (fresh) AddPool(pipeline.storage_buffers());
+    if (fresh) AddPool(pipeline);
     info.descriptorPool = pools_[current_].get();
     const VkResult result = vkAllocateDescriptorSets(context_->device(), &info, &set.set_);
     if (result == VK_SUCCESS) break;
@@ -142,7 +162,12 @@ DescriptorSet DescriptorArena::Allocate(const ComputePipeline& pipeline) {
   set.min_offset_alignment_ = context_->limits().minStorageBufferOffsetAlignment;
   set.max_range_ = context_->info().max_storage_buffer_range;
   set.pipeline_name_ = pipeline.name();
-  set.bound_.assign(pipeline.storage_buffers(), false);
+  set.storage_buffers_ = pipeline.storage_buffers();
+  set.buffer_bindings_ = pipeline.storage_buffers() + pipeline.uniform_buffers();
+  set.min_uniform_offset_alignment_ = context_->limits().minUniformBufferOffsetAlignment;
+  set.max_uniform_range_ = context_->limits().maxUniformBufferRange;
+  set.storage_texel_first_ = set.buffer_bindings_ + pipeline.texel_buffers();
+  set.bound_.assign(pipeline.binding_count(), false);
   return set;
 }
 
@@ -158,17 +183,22 @@ DescriptorSet& DescriptorSet::Bind(uint32_t binding, const Buffer& buffer, VkDev
   const std::string where = "binding " + std::to_string(binding) + " of pipeline " +
                             Quoted(pipeline_name_) + " (buffer " + Quoted(buffer.name()) + ")";
   if (set_ == VK_NULL_HANDLE) throw std::logic_error("DescriptorSet::Bind on an empty set");
-  if (binding >= bound_.size()) {
-    throw std::invalid_argument(where + ": the pipeline has " + std::to_string(bound_.size()) +
-                                " storage buffer bindings");
+  if (binding >= buffer_bindings_) {
+    throw std::invalid_argument(where + ": the pipeline has " + std::to_string(buffer_bindings_) +
+                                " buffer bindings (texel buffers bind a BufferView)");
   }
-  if (!(buffer.usage() & VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)) {
+  const bool uniform = binding >= storage_buffers_;
+  if (!uniform && !(buffer.usage() & VK_BUFFER_USAGE_STORAGE_BUFFER_BIT)) {
     throw std::invalid_argument(where + ": the buffer was not created with STORAGE_BUFFER usage");
   }
-  if (offset % min_offset_alignment_ != 0) {
-    throw std::invalid_argument(where + ": offset " + std::to_string(offset) +
-                                " is not a multiple of minStorageBufferOffsetAlignment (" +
-                                std::to_string(min_offset_alignment_) + ")");
+  if (uniform && !(buffer.usage() & VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT)) {
+    throw std::invalid_argument(where + ": the buffer was not created with UNIFORM_BUFFER usage");
+  }
+  const VkDeviceSize alignment = uniform ? min_uniform_offset_alignment_ : min_offset_alignment_;
+  if (offset % alignment != 0) {
+    throw std::invalid_argument(where + ": offset " + std::to_string(offset) + " is not a multiple of min" +
+                                (uniform ? "Uniform" : "Storage") + "BufferOffsetAlignment (" +
+                                std::to_string(alignment) + ")");
   }
   if (offset >= buffer.size()) {
     throw std::out_of_range(where + ": offset " + std::to_string(offset) + " is past its end (" +
@@ -180,15 +210,39 @@ DescriptorSet& DescriptorSet::Bind(uint32_t binding, const Buffer& buffer, VkDev
                             std::to_string(offset) + " is outside the buffer (" +
                             std::to_string(buffer.size()) + " bytes)");
   }
-  RequireStorageRange(max_range_, bytes, where);
+  if (uniform && bytes > max_uniform_range_) {
+    throw std::invalid_argument(where + ": " + std::to_string(bytes) + " bytes, more than this device's maxUniformBufferRange (" +
+                                std::to_string(max_uniform_range_) + ")");
+  }
+  if (!uniform) RequireStorageRange(max_range_, bytes, where);
   const VkDescriptorBufferInfo info{buffer.handle(), offset, bytes};
   VkWriteDescriptorSet write{};
   write.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
   write.dstSet = set_;
   write.dstBinding = binding;
   write.descriptorCount = 1;
-  write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  write.descriptorType = uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   write.pBufferInfo = &info;
+  vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
+  bound_[binding] = true;
+  return *this;
+}
+
+DescriptorSet& DescriptorSet::Bind(uint32_t binding, const BufferView& view) {
+  if (set_ == VK_NULL_HANDLE) throw std::logic_error("DescriptorSet::Bind on an empty set");
+  if (binding < buffer_bindings_ || binding >= bound_.size()) {
+    throw std::invalid_argument("binding " + std::to_string(binding) + " of pipeline " + Quoted(pipeline_name_) +
+                                " (view of " + Quoted(view.name()) + ") is not a texel buffer binding");
+  }
+  const VkBufferView handle = view.handle();
+  VkWriteDescriptorSet write{};
+  write.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+  write.dstSet = set_;
+  write.dstBinding = binding;
+  write.descriptorCount = 1;
+  write.descriptorType = binding >= storage_texel_first_ ? VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER
+                                                         : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  write.pTexelBufferView = &handle;
   vkUpdateDescriptorSets(device_, 1, &write, 0, nullptr);
   bound_[binding] = true;
   return *this;
@@ -216,8 +270,8 @@ void Dispatch(VkCommandBuffer cmd, const ComputePipeline& pipeline, VkDescriptor
           std::to_string(pipeline.max_group_count()[i]) + "); split the work");
     }
   }
-  if (set == VK_NULL_HANDLE && pipeline.storage_buffers() > 0) {
-    throw std::invalid_argument(what + ": no descriptor set for its storage buffers");
+  if (set == VK_NULL_HANDLE && pipeline.binding_count() > 0) {
+    throw std::invalid_argument(what + ": no descriptor set for its buffers");
   }
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.handle());
   if (set != VK_NULL_HANDLE) {
@@ -234,7 +288,7 @@ void Dispatch(VkCommandBuffer cmd, const ComputePipeline& pipeline, const Descri
               const void* push, uint32_t push_size, uint32_t gx, uint32_t gy, uint32_t gz) {
   if (!set.complete()) {
     throw std::invalid_argument("dispatch of " + Quoted(pipeline.name()) +
-                                ": a storage buffer binding was never bound");
+                                ": a buffer binding was never bound");
   }
   Dispatch(cmd, pipeline, set.handle(), push, push_size, gx, gy, gz);
 }

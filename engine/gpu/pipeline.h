@@ -25,11 +25,20 @@
 namespace vircam::gpu {
 
 class Buffer;
+class BufferView;
 class Context;
 
 struct ComputePipelineDesc {
   std::span<const uint32_t> spirv = {};  // only read while the pipeline is created
   uint32_t storage_buffers = 0;     // bindings 0..storage_buffers-1 of set 0
+  // Uniform buffers follow: bindings storage_buffers..storage_buffers+uniform_buffers-1. Small
+  // per-dispatch parameters belong there: CPU drivers (lavapipe) load storage-buffer fields per
+  // invocation, but uniform-buffer fields once.
+  uint32_t uniform_buffers = 0;
+  // Then uniform texel buffers (samplerBuffer / usamplerBuffer), then storage texel buffers
+  // (imageBuffer / uimageBuffer), both bound with a BufferView.
+  uint32_t texel_buffers = 0;
+  uint32_t storage_texel_buffers = 0;
   uint32_t push_constant_bytes = 0;  // a multiple of 4, at most maxPushConstantsSize
   // Specialization constants: (constant_id, 4-byte value); use std::bit_cast for floats.
   std::vector<std::pair<uint32_t, uint32_t>> specialization = {};
@@ -46,6 +55,12 @@ class ComputePipeline {
   VkPipelineLayout layout() const noexcept { return layout_.get(); }
   VkDescriptorSetLayout set_layout() const noexcept { return set_layout_.get(); }
   uint32_t storage_buffers() const noexcept { return storage_buffers_; }
+  uint32_t uniform_buffers() const noexcept { return uniform_buffers_; }
+  uint32_t texel_buffers() const noexcept { return texel_buffers_; }
+  uint32_t storage_texel_buffers() const noexcept { return storage_texel_buffers_; }
+  uint32_t binding_count() const noexcept {
+    return storage_buffers_ + uniform_buffers_ + texel_buffers_ + storage_texel_buffers_;
+  }
   uint32_t push_constant_bytes() const noexcept { return push_constant_bytes_; }
   const std::string& name() const noexcept { return name_; }
   const uint32_t* max_group_count() const noexcept { return max_group_count_; }
@@ -56,6 +71,9 @@ class ComputePipeline {
   UniquePipelineLayout layout_;
   UniquePipeline pipeline_;
   uint32_t storage_buffers_ = 0;
+  uint32_t uniform_buffers_ = 0;
+  uint32_t texel_buffers_ = 0;
+  uint32_t storage_texel_buffers_ = 0;
   uint32_t push_constant_bytes_ = 0;
   uint32_t max_group_count_[3] = {0, 0, 0};
   std::string name_;
@@ -70,9 +88,13 @@ class DescriptorSet {
   // Points binding `binding` at [offset, offset + range) of `buffer` (range VK_WHOLE_SIZE: to the
   // end). Throws if the binding does not exist, the buffer has no storage usage, the offset is
   // not a multiple of minStorageBufferOffsetAlignment, the range is outside the buffer, or it is
-  // larger than maxStorageBufferRange (see RequireStorageRange).
+  // larger than maxStorageBufferRange (see RequireStorageRange). Uniform-buffer bindings check
+  // UNIFORM_BUFFER usage, minUniformBufferOffsetAlignment and maxUniformBufferRange instead.
   DescriptorSet& Bind(uint32_t binding, const Buffer& buffer, VkDeviceSize offset = 0,
                       VkDeviceSize range = VK_WHOLE_SIZE);
+
+  // Points texel-buffer binding `binding` (uniform or storage) at `view`.
+  DescriptorSet& Bind(uint32_t binding, const BufferView& view);
 
   VkDescriptorSet handle() const noexcept { return set_; }
   bool complete() const noexcept;  // every binding has been bound
@@ -83,6 +105,11 @@ class DescriptorSet {
   VkDevice device_ = VK_NULL_HANDLE;
   VkDeviceSize min_offset_alignment_ = 1;
   VkDeviceSize max_range_ = 0;
+  uint32_t storage_buffers_ = 0;  // bindings at or past this one are uniform buffers,
+  uint32_t buffer_bindings_ = 0;  // and at or past this one texel buffers,
+  uint32_t storage_texel_first_ = 0;  // of which these on are storage texel buffers
+  VkDeviceSize min_uniform_offset_alignment_ = 1;
+  VkDeviceSize max_uniform_range_ = 0;
   std::string pipeline_name_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
   std::vector<bool> bound_;
@@ -100,7 +127,7 @@ class DescriptorArena {
   void Reset();
 
  private:
-  void AddPool(uint32_t storage_buffers);
+  void AddPool(const ComputePipeline& pipeline);
 
   Context* context_ = nullptr;
   uint32_t sets_per_pool_ = 0;

@@ -31,10 +31,10 @@ constexpr uint32_t kWorkgroupSize = REMAP_WORKGROUP_SIZE;
 
 uint64_t RoundUp(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
-std::string ImageDesc(const Image& im) {
-  return std::to_string(im.width) + "x" + std::to_string(im.height) + "x" + std::to_string(im.channels) + " " +
-         PixelTypeName(im.type);
+std::string ImageDesc(int w, int h, int c, PixelType t) {
+  return std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(c) + " " + PixelTypeName(t);
 }
+std::string ImageDesc(const Image& im) { return ImageDesc(im.width, im.height, im.channels, im.type); }
 
 const char* ShaderFor(PixelType t) {
   switch (t) {
@@ -43,6 +43,12 @@ const char* ShaderFor(PixelType t) {
     case PixelType::F32: return "remap_f32";
   }
   return "";
+}
+
+// Words of an input image's texel buffer: one spare word for 3-channel integer images, whose
+// kernel reads two whole words per pixel, one past the last byte for the last pixel.
+uint64_t InputWords(uint64_t bytes, int channels, PixelType type) {
+  return RoundUp(bytes, 4) / 4 + (channels == 3 && type != PixelType::F32 ? 1 : 0);
 }
 
 GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out) {
@@ -70,7 +76,9 @@ struct Remapper::Impl {
     if (it != pipelines.end()) return it->second;
     gpu::ComputePipelineDesc desc{
         .spirv = gpu::FindShader(ShaderFor(type)),
-        .storage_buffers = 4,
+        .uniform_buffers = 1,          // binding 0: RemapParams
+        .texel_buffers = 1,            // binding 1: the input image's words
+        .storage_texel_buffers = 2,    // bindings 2, 3: the output image's and the mask's words
         .push_constant_bytes = 0,
         .specialization = {{0, uint32_t(src_model)},
                            {1, uint32_t(dst_model)},
@@ -88,6 +96,13 @@ Remapper::~Remapper() = default;
 Remapper::Remapper(Remapper&&) noexcept = default;
 Remapper& Remapper::operator=(Remapper&&) noexcept = default;
 
+void Remapper::RequireInputFits(int width, int height, int channels, PixelType type) const {
+  const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
+  gpu::RequireTexelBufferElements(impl_->ctx, InputWords(bytes, channels, type),
+                                  "input image " + ImageDesc(width, height, channels, type) + " (" +
+                                      std::to_string(bytes >> 20) + " MiB)");
+}
+
 RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const RemapOutput& output) {
   Input in{&input, input_camera};
   Job job{0, output, true};
@@ -96,7 +111,7 @@ RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const 
 
 std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<const Job> jobs) {
   gpu::Context& ctx = impl_->ctx;
-  const uint64_t align = std::max<uint64_t>(ctx.limits().minStorageBufferOffsetAlignment, 16);
+  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
 
   // Check everything before any GPU work, so a bad job fails the whole call cleanly.
   for (size_t i = 0; i < inputs.size(); ++i) {
@@ -105,7 +120,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       throw std::invalid_argument("remap input " + std::to_string(i) + " is " + ImageDesc(im) + " but its camera is " +
                                   std::to_string(inputs[i].camera.width()) + "x" +
                                   std::to_string(inputs[i].camera.height()));
-    gpu::RequireStorageRange(ctx, RoundUp(im.byte_size(), 4) + 4, "input image " + ImageDesc(im));
+    RequireInputFits(im.width, im.height, im.channels, im.type);
   }
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].input >= inputs.size())
@@ -114,27 +129,29 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     const Image& im = *inputs[jobs[j].input].image;
     const Camera& oc = jobs[j].output.camera;
     uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
-    gpu::RequireStorageRange(ctx, pixels * im.pixel_bytes(),
-                             "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
+    gpu::RequireTexelBufferElements(ctx, pixels * im.pixel_bytes() / 4,
+                                    "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
   }
 
   // Inputs: written straight into mapped device memory where the device is unified (lavapipe),
   // else through staging.
   std::vector<gpu::Buffer> in_bufs;
+  std::vector<gpu::BufferView> in_views;
   in_bufs.reserve(inputs.size());
+  in_views.reserve(inputs.size());
   for (size_t i = 0; i < inputs.size(); ++i) {
     const Image& im = *inputs[i].image;
-    // + 4 bytes: the kernel reads whole words, up to one past a 3-channel image's last byte.
-    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = RoundUp(im.byte_size(), 4) + 4,
-                                              .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.byte_size(), im.channels, im.type),
+                                              .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                                               .memory = gpu::MemoryUsage::DeviceLocal,
                                               .name = "remap input " + std::to_string(i)});
     gpu::UploadToBuffer(ctx, in_bufs.back(), im.data);
+    in_views.emplace_back(ctx, in_bufs.back(), VK_FORMAT_R32_UINT, 4);
   }
 
   const uint64_t params_stride = RoundUp(sizeof(GpuRemapParams), align);
   gpu::Buffer params_buf(ctx, {.size = std::max<uint64_t>(params_stride * jobs.size(), params_stride),
-                               .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                               .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
                                .memory = gpu::MemoryUsage::DeviceLocal,
                                .name = "remap params"});
   {
@@ -145,10 +162,14 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     }
     gpu::UploadToBuffer(ctx, params_buf, bytes);
   }
-  gpu::Buffer dummy_mask(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+  gpu::Buffer dummy_mask(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                .memory = gpu::MemoryUsage::DeviceLocal, .name = "remap no mask"});
+  gpu::BufferView dummy_mask_view(ctx, dummy_mask, VK_FORMAT_R32_UINT, 4);
 
   std::vector<gpu::Buffer> out_bufs, mask_bufs;
+  std::vector<gpu::BufferView> out_views, mask_views;
+  out_bufs.reserve(jobs.size()), mask_bufs.reserve(jobs.size());
+  out_views.reserve(jobs.size()), mask_views.reserve(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
   std::vector<gpu::DescriptorSet> sets;
   std::vector<const gpu::ComputePipeline*> pipes;
@@ -158,20 +179,23 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     const Camera& oc = job.output.camera;
     const uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
     out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
-                                               .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                               .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                                .memory = gpu::MemoryUsage::DeviceLocal,
                                                .name = "remap output " + std::to_string(j)});
-    if (job.want_mask)
-      mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+    out_views.emplace_back(ctx, out_bufs.back(), VK_FORMAT_R32_UINT, 4);
+    if (job.want_mask) {
+      mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                                   .memory = gpu::MemoryUsage::DeviceLocal,
                                                   .name = "remap mask " + std::to_string(j)});
+      mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
+    }
     pipes.push_back(&impl_->Pipeline(inputs[job.input].camera.model_id(), oc.model_id(), job.output.interp,
                                      im.channels, im.type, job.want_mask));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
-    set.Bind(0, in_bufs[job.input]);
-    set.Bind(1, out_bufs.back());
-    set.Bind(2, job.want_mask ? mask_bufs.back() : dummy_mask);
-    set.Bind(3, params_buf, j * params_stride, sizeof(GpuRemapParams));
+    set.Bind(0, params_buf, j * params_stride, sizeof(GpuRemapParams));
+    set.Bind(1, in_views[job.input]);
+    set.Bind(2, out_views.back());
+    set.Bind(3, job.want_mask ? mask_views.back() : dummy_mask_view);
     sets.push_back(set);
   }
 

@@ -67,10 +67,16 @@ class Remapper {
 
   // All jobs in one submission. Results are in job order. Throws std::invalid_argument for a bad
   // job (input index, size mismatch) and std::runtime_error when an image is larger than the
-  // device can bind (the message gives the sizes and the device limit).
+  // device can bind (the message gives the sizes and the device limit: images are bound as
+  // R32_UINT texel buffers, so the limit is 4 x maxTexelBufferElements bytes, 512 MiB on
+  // lavapipe).
   std::vector<RemapResult> Run(std::span<const Input> inputs, std::span<const Job> jobs);
 
   RemapResult Run(const Image& input, const Camera& input_camera, const RemapOutput& output);
+
+  // Throws std::runtime_error if an input image of this size and type is more than the device can
+  // bind (Run checks it too; a caller can check before reading a large file).
+  void RequireInputFits(int width, int height, int channels, PixelType type) const;
 
  private:
   struct Impl;

@@ -187,20 +187,23 @@ TEST_F(RemapGpu, BatchEqualsSingleRuns) {
 }
 
 TEST_F(RemapGpu, InputLargerThanTheDeviceCanBindIsAClearError) {
-  const uint64_t range = ctx().limits().maxStorageBufferRange;
-  // The smallest 2-channel equirect above the limit.
+  // Images are bound as R32_UINT texel buffers: 4 bytes x maxTexelBufferElements at most.
+  const uint64_t limit_bytes = uint64_t(ctx().limits().maxTexelBufferElements) * 4;
+  // The smallest 2-channel float equirect above the limit.
   int h = 1024;
-  while (uint64_t(2 * h) * h * 2 <= range) h *= 2;
+  while (uint64_t(2 * h) * h * 2 * 4 <= limit_bytes) h *= 2;
   if (2 * h > 65536) GTEST_SKIP() << "device binds more than any image vircam accepts";
-  Image big(2 * h, h, 2, PixelType::U8);
   Remapper remapper(ctx());
   try {
-    remapper.Run(big, Camera(2 * h, h, EquirectModel{}), {Camera(8, 8, PinholeModel{4, 4, 4, 4})});
+    remapper.RequireInputFits(2 * h, h, 2, PixelType::F32);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("maxStorageBufferRange"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("maxTexelBufferElements"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(std::to_string(2 * h) + "x" + std::to_string(h)), std::string::npos) << e.what();
   }
+  // Half that size fits (and Run takes it: checked on a 1-row-smaller image elsewhere would take
+  // seconds; RequireInputFits is what Run calls first).
+  EXPECT_NO_THROW(remapper.RequireInputFits(2 * h, h / 2, 2, PixelType::F32));
 }
 
 // ---- the shared camera math on the GPU vs the same header in double ----

@@ -59,7 +59,25 @@ using std::abs, std::acos, std::asin, std::cos, std::floor, std::max, std::min, 
 #define VC_INOUT(T) inout T
 #define VC_CONST const
 #define VC_INLINE
-#define atan2_(y, x) atan(y, x)
+// atan2 as branch-free arithmetic (Cephes' atanf: range reduction to |t| <= tan(pi/8) and a
+// degree-9 odd polynomial; max error ~2e-7 rad). GLSL's atan(y, x) is several times slower on
+// CPU drivers (lavapipe), where it was the remap kernel's largest cost.
+float vc_atan2(float y, float x) {
+  float ax = abs(x);
+  float ay = abs(y);
+  float hi = max(ax, ay);
+  float lo = min(ax, ay);
+  float t = hi > 0.0 ? lo / hi : 0.0;  // in [0, 1]: atan(t) in [0, pi/4]
+  bool big = t > 0.41421356237;         // tan(pi/8)
+  float u = big ? (t - 1.0) / (t + 1.0) : t;
+  float z = u * u;
+  float r = (((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * u + u;
+  r += big ? 0.78539816339744831 : 0.0;
+  r = ay > ax ? 1.57079632679489662 - r : r;
+  r = x < 0.0 ? 3.14159265358979324 - r : r;
+  return y < 0.0 ? -r : r;
+}
+#define atan2_(y, x) vc_atan2(y, x)
 #define fract_(x) fract(x)
 #define real float
 #define real2 vec2

@@ -113,13 +113,41 @@ TEST_F(Cli, UnknownPresetIsReported) {
   EXPECT_TRUE(ListFiles(dir_ / "out").empty());
 }
 
+// The start of a 16384 x 8192 RGBA 16-bit PNG (1 GiB of pixels, above the 512 MiB that lavapipe
+// can bind: 4 bytes x maxTexelBufferElements): signature and header chunk, then the data cut
+// short. vircam must refuse it from the header, before decoding anything.
+void WriteLargePngHeader(const std::filesystem::path& path) {
+  auto crc32 = [](const std::vector<uint8_t>& d) {
+    uint32_t c = 0xffffffffu;
+    for (uint8_t b : d) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+  };
+  auto be32 = [](std::vector<uint8_t>& v, uint32_t x) {
+    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
+  };
+  std::vector<uint8_t> file = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  std::vector<uint8_t> ihdr = {'I', 'H', 'D', 'R'};
+  be32(ihdr, 16384), be32(ihdr, 8192);
+  ihdr.insert(ihdr.end(), {16, 6, 0, 0, 0});  // 16-bit, RGBA, deflate, no filter, no interlace
+  be32(file, 13);
+  file.insert(file.end(), ihdr.begin(), ihdr.end());
+  be32(file, crc32(ihdr));
+  std::vector<uint8_t> idat = {'I', 'D', 'A', 'T', 0x78, 0x9c};
+  be32(file, 1000);
+  file.insert(file.end(), idat.begin(), idat.end());
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(file.data()), std::streamsize(file.size()));
+}
+
 TEST_F(Cli, InputTooLargeForTheDeviceIsReported) {
-  // 16384 x 8192 x 2 channels, 8-bit: 256 MiB, above lavapipe's 128 MiB maxStorageBufferRange.
   auto big = dir_ / "in" / "big.png";
-  WriteImage(big, Image(16384, 8192, 2, PixelType::U8));
-  auto r = RunCommand(Vircam("remap " + ShellQuote(big) + " --to pinhole --out " + ShellQuote(dir_ / "out" / "x.png")));
+  WriteLargePngHeader(big);
+  auto r = RunCommand(Vircam("remap " + ShellQuote(big) + " --to pinhole --out " + ShellQuote(dir_ / "out" / "x.exr")));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("maxStorageBufferRange"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(big.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("maxTexelBufferElements"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("16384x8192"), std::string::npos) << r.err;
   EXPECT_TRUE(ListFiles(dir_ / "out").empty());
 }

@@ -71,15 +71,23 @@ Runner AddRemapCommand(CLI::App& app) {
   return [o]() -> int {
     Mat3 input_from_output = RotationFromCli(o->rotate, o->quat);
     if (o->invert) input_from_output.transposeInPlace();
-    Image input = ReadImage(o->input);
-    Camera from = o->from.empty() ? Camera::Equirect(input.width, input.height)
-                                  : ResolveCamera(o->from, std::make_pair(input.width, input.height));
-    if (from.width() != input.width || from.height() != input.height)
-      throw std::runtime_error(o->input + ": image is " + std::to_string(input.width) + "x" +
-                               std::to_string(input.height) + " but camera --from is " + from.Describe());
+    // Everything that can be checked from the header and the camera files is, before the pixels
+    // are decoded and before the GPU is touched.
+    const ImageInfo info = ProbeImage(o->input);
+    Camera from = o->from.empty() ? Camera::Equirect(info.width, info.height)
+                                  : ResolveCamera(o->from, std::make_pair(info.width, info.height));
+    if (from.width() != info.width || from.height() != info.height)
+      throw std::runtime_error(o->input + ": image is " + std::to_string(info.width) + "x" +
+                               std::to_string(info.height) + " but camera --from is " + from.Describe());
     Camera to = ResolveCamera(o->to, std::make_pair(from.width(), from.height()));
     gpu::Context ctx({.device = o->device});
     Remapper remapper(ctx);
+    try {
+      remapper.RequireInputFits(info.width, info.height, info.channels, info.type);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(o->input + ": " + e.what());
+    }
+    Image input = ReadImage(o->input);
     RemapResult r = remapper.Run(input, from, {to, input_from_output, *InterpFromName(o->interp)});
     WriteImage(o->out, r.image);
     if (!o->mask.empty()) WriteImage(o->mask, r.mask);
