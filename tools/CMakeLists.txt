@@ -5,6 +5,6 @@ add_executable(vircam ${_cli_sources})
 target_compile_definitions(vircam PRIVATE VIRCAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 target_link_libraries(vircam PRIVATE vircam_host CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp vircam_warnings)
 
-if(VIRCAM_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(VIRCAM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
