@@ -13,18 +13,7 @@ namespace {
 using testing::Analytic;
 using testing::RenderAnalytic;
 
-// Small versions of each model (so the reference runs in milliseconds).
-std::vector<Camera> SmallCameras() {
-  return {
-      Camera(96, 72, PinholeModel{60, 60, 48, 36}),
-      Camera(96, 80, DoubleSphereModel{30, 30, 48, 40, -0.18, 0.59}, 195.0),
-      Camera(96, 96, DoubleSphereModel{25, 25, 48, 48, 0.5, 0.3}),
-      Camera(96, 96, KannalaBrandtModel{28, 28, 48, 48, {0.02, -0.005, 0.001, -0.0001}}),
-      Camera(96, 96, UnifiedModel{40, 40, 48, 48, 0.6}),
-      Camera(96, 96, ExtUnifiedModel{35, 35, 48, 48, 0.62, 1.1}),
-      Camera(128, 64, EquirectModel{}),
-  };
-}
+std::vector<Camera> SmallCameras() { return testing::SmallCameras(2); }
 
 const double kRotations[][3] = {{0, 0, 0}, {180, 0, 0}, {-170, 20, 10}, {30, 89, 0}, {-150, -80, 40}};
 

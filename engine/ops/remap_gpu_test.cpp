@@ -19,16 +19,7 @@ namespace {
 using testing::Analytic;
 using testing::RenderAnalytic;
 
-std::vector<Camera> SmallCameras() {
-  return {
-      Camera(64, 32, EquirectModel{}),
-      Camera(48, 36, PinholeModel{30, 30, 24, 18}),
-      Camera(48, 40, DoubleSphereModel{15, 15, 24, 20, -0.18, 0.59}, 195.0),
-      Camera(48, 48, KannalaBrandtModel{14, 14, 24, 24, {0.02, -0.005, 0.001, -0.0001}}),
-      Camera(48, 48, UnifiedModel{20, 20, 24, 24, 0.6}),
-      Camera(48, 48, ExtUnifiedModel{18, 18, 24, 24, 0.62, 1.1}, 200.0),
-  };
-}
+std::vector<Camera> SmallCameras() { return testing::SmallCameras(1); }
 
 struct Diff {
   double max_abs = 0;       // over pixels valid in both

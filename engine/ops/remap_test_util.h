@@ -3,11 +3,28 @@
 // by any camera (each pixel's value is the function at the pixel centre's ray).
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "engine/core/camera.h"
 #include "engine/core/image.h"
 
 namespace vircam::testing {
+
+// Small versions of every model (so references run in milliseconds): sizes and focal lengths
+// scale with `scale` (1: about 48 pixels across).
+inline std::vector<Camera> SmallCameras(int scale) {
+  const double k = scale;
+  const int n = 48 * scale;
+  return {
+      Camera(n, n * 3 / 4, PinholeModel{30 * k, 30 * k, n / 2.0, n * 3 / 8.0}),
+      Camera(n, n * 5 / 6, DoubleSphereModel{15 * k, 15 * k, n / 2.0, n * 5 / 12.0, -0.18, 0.59}, 195.0),
+      Camera(n, n, DoubleSphereModel{12.5 * k, 12.5 * k, n / 2.0, n / 2.0, 0.5, 0.3}),
+      Camera(n, n, KannalaBrandtModel{14 * k, 14 * k, n / 2.0, n / 2.0, {0.02, -0.005, 0.001, -0.0001}}),
+      Camera(n, n, UnifiedModel{20 * k, 20 * k, n / 2.0, n / 2.0, 0.6}),
+      Camera(n, n, ExtUnifiedModel{17.5 * k, 17.5 * k, n / 2.0, n / 2.0, 0.62, 1.1}, 200.0),
+      Camera(n * 4 / 3, n * 2 / 3, EquirectModel{}),
+  };
+}
 
 // Three smooth functions on the sphere with values in [0.1, 0.9] (scaled by `peak`).
 inline std::array<double, 4> Analytic(const Vec3& d, double peak) {
