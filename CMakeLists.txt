@@ -31,6 +31,9 @@ target_compile_options(vircam_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BO
 
 include(cmake/VircamShaders.cmake)
 
+if(VIRCAM_BUILD_TESTS)
+  enable_testing()  # before tools/, whose benchmark registers a smoke test
+endif()
 add_subdirectory(shaders)
 add_subdirectory(engine)
 add_subdirectory(host)
@@ -38,7 +41,6 @@ if(VIRCAM_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()
 if(VIRCAM_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
