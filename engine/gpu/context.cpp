@@ -262,6 +262,7 @@ DeviceInfo QueryDeviceInfo(VkPhysicalDevice device, uint32_t index) {
     info.driver = "driver version " + std::to_string(basic.driverVersion);
   }
   info.max_storage_buffer_range = limits.maxStorageBufferRange;
+  info.max_texel_buffer_elements = limits.maxTexelBufferElements;
   info.max_memory_allocation_size = maintenance3.maxMemoryAllocationSize;
   for (int i = 0; i < 3; ++i) info.max_compute_workgroup_count[i] = limits.maxComputeWorkGroupCount[i];
   info.max_compute_workgroup_invocations = limits.maxComputeWorkGroupInvocations;

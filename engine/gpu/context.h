@@ -32,6 +32,7 @@ struct DeviceInfo {
   uint32_t api_version = 0;
   std::string driver;  // driver name and version text, e.g. "llvmpipe Mesa 22.3.6 (LLVM 15.0.6)"
   uint64_t max_storage_buffer_range = 0;
+  uint64_t max_texel_buffer_elements = 0;  // images are bound as R32_UINT texel buffers
   uint64_t max_memory_allocation_size = 0;
   uint32_t max_compute_workgroup_count[3] = {0, 0, 0};
   uint32_t max_compute_workgroup_invocations = 0;

@@ -38,6 +38,7 @@ int RunDevicesCommand(bool json) {
           {"api_version", gpu::ApiVersionString(d.api_version)},
           {"driver", d.driver},
           {"max_storage_buffer_range", d.max_storage_buffer_range},
+          {"max_texel_buffer_elements", d.max_texel_buffer_elements},
           {"max_memory_allocation_size", d.max_memory_allocation_size},
           {"max_compute_workgroup_count",
            {d.max_compute_workgroup_count[0], d.max_compute_workgroup_count[1],
@@ -57,13 +58,14 @@ int RunDevicesCommand(bool json) {
     return 0;
   }
   const std::vector<std::string> header = {"#",      "name",      "type",          "api",
-                                           "driver", "ssbo MiB",  "max alloc MiB", "wg invoc",
-                                           "local heap MiB"};
+                                           "driver", "ssbo MiB",  "image MiB",     "max alloc MiB",
+                                           "wg invoc", "local heap MiB"};
   std::vector<std::vector<std::string>> rows = {header};
   for (const auto& d : devices) {
     rows.push_back({std::to_string(d.index), d.name, d.type_name,
                     gpu::ApiVersionString(d.api_version), d.driver,
-                    MiB(d.max_storage_buffer_range), MiB(d.max_memory_allocation_size),
+                    MiB(d.max_storage_buffer_range), MiB(d.max_texel_buffer_elements * 4),
+                    MiB(d.max_memory_allocation_size),
                     std::to_string(d.max_compute_workgroup_invocations),
                     MiB(d.device_local_heap_bytes)});
   }
