@@ -64,6 +64,22 @@ GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out) {
 
 }  // namespace
 
+struct Remapper::ResidentImage::State {
+  int width, height, channels;
+  PixelType type;
+  gpu::Buffer buffer;
+  gpu::BufferView view;
+};
+
+Remapper::ResidentImage::ResidentImage() = default;
+Remapper::ResidentImage::~ResidentImage() = default;
+Remapper::ResidentImage::ResidentImage(ResidentImage&&) noexcept = default;
+Remapper::ResidentImage& Remapper::ResidentImage::operator=(ResidentImage&&) noexcept = default;
+int Remapper::ResidentImage::width() const { return state_ ? state_->width : 0; }
+int Remapper::ResidentImage::height() const { return state_ ? state_->height : 0; }
+int Remapper::ResidentImage::channels() const { return state_ ? state_->channels : 0; }
+PixelType Remapper::ResidentImage::type() const { return state_ ? state_->type : PixelType::U8; }
+
 struct Remapper::Impl {
   gpu::Context& ctx;
   // (src model, dst model, interp, channels, pixel type, mask) -> pipeline
@@ -103,6 +119,23 @@ void Remapper::RequireInputFits(int width, int height, int channels, PixelType t
                                       std::to_string(bytes >> 20) + " MiB)");
 }
 
+Remapper::ResidentImage Remapper::Upload(const Image& im) {
+  RequireInputFits(im.width, im.height, im.channels, im.type);
+  gpu::Context& ctx = impl_->ctx;
+  // Written straight into mapped device memory where the device is unified (lavapipe), else
+  // through staging.
+  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.byte_size(), im.channels, im.type),
+                                          .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                                          .memory = gpu::MemoryUsage::DeviceLocal,
+                                          .name = "remap input " + ImageDesc(im)});
+  gpu::UploadToBuffer(ctx, buffer, im.data);
+  gpu::BufferView view(ctx, buffer, VK_FORMAT_R32_UINT, 4);
+  ResidentImage r;
+  r.state_ = std::make_unique<ResidentImage::State>(
+      ResidentImage::State{im.width, im.height, im.channels, im.type, std::move(buffer), std::move(view)});
+  return r;
+}
+
 RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const RemapOutput& output) {
   Input in{&input, input_camera};
   Job job{0, output, true};
@@ -114,39 +147,46 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
 
   // Check everything before any GPU work, so a bad job fails the whole call cleanly.
+  struct Shape {
+    int width, height, channels;
+    PixelType type;
+    size_t pixel_bytes() const { return size_t(channels) * BytesPerChannel(type); }
+  };
+  std::vector<Shape> shapes;
   for (size_t i = 0; i < inputs.size(); ++i) {
-    const Image& im = *inputs[i].image;
-    if (im.width != inputs[i].camera.width() || im.height != inputs[i].camera.height())
-      throw std::invalid_argument("remap input " + std::to_string(i) + " is " + ImageDesc(im) + " but its camera is " +
-                                  std::to_string(inputs[i].camera.width()) + "x" +
-                                  std::to_string(inputs[i].camera.height()));
-    RequireInputFits(im.width, im.height, im.channels, im.type);
+    const Input& in = inputs[i];
+    if ((in.image == nullptr) == (in.resident == nullptr || !in.resident->state_))
+      throw std::invalid_argument("remap input " + std::to_string(i) + " needs exactly one of an image and a resident image");
+    const Shape sh = in.image ? Shape{in.image->width, in.image->height, in.image->channels, in.image->type}
+                              : Shape{in.resident->width(), in.resident->height(), in.resident->channels(), in.resident->type()};
+    if (sh.width != in.camera.width() || sh.height != in.camera.height())
+      throw std::invalid_argument("remap input " + std::to_string(i) + " is " +
+                                  ImageDesc(sh.width, sh.height, sh.channels, sh.type) + " but its camera is " +
+                                  std::to_string(in.camera.width()) + "x" + std::to_string(in.camera.height()));
+    RequireInputFits(sh.width, sh.height, sh.channels, sh.type);
+    shapes.push_back(sh);
   }
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].input >= inputs.size())
       throw std::invalid_argument("remap job " + std::to_string(j) + " names input " + std::to_string(jobs[j].input) +
                                   " of " + std::to_string(inputs.size()));
-    const Image& im = *inputs[jobs[j].input].image;
     const Camera& oc = jobs[j].output.camera;
     uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
-    gpu::RequireTexelBufferElements(ctx, pixels * im.pixel_bytes() / 4,
+    gpu::RequireTexelBufferElements(ctx, pixels * shapes[jobs[j].input].pixel_bytes() / 4,
                                     "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
   }
 
-  // Inputs: written straight into mapped device memory where the device is unified (lavapipe),
-  // else through staging.
-  std::vector<gpu::Buffer> in_bufs;
-  std::vector<gpu::BufferView> in_views;
-  in_bufs.reserve(inputs.size());
-  in_views.reserve(inputs.size());
-  for (size_t i = 0; i < inputs.size(); ++i) {
-    const Image& im = *inputs[i].image;
-    in_bufs.emplace_back(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.byte_size(), im.channels, im.type),
-                                              .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
-                                              .memory = gpu::MemoryUsage::DeviceLocal,
-                                              .name = "remap input " + std::to_string(i)});
-    gpu::UploadToBuffer(ctx, in_bufs.back(), im.data);
-    in_views.emplace_back(ctx, in_bufs.back(), VK_FORMAT_R32_UINT, 4);
+  // Inputs not already on the device are uploaded for this call only.
+  std::vector<ResidentImage> uploaded;
+  std::vector<const gpu::BufferView*> in_views;
+  uploaded.reserve(inputs.size());
+  for (const Input& in : inputs) {
+    if (in.image) {
+      uploaded.push_back(Upload(*in.image));
+      in_views.push_back(&uploaded.back().state_->view);
+    } else {
+      in_views.push_back(&in.resident->state_->view);
+    }
   }
 
   const uint64_t params_stride = RoundUp(sizeof(GpuRemapParams), align);
@@ -175,7 +215,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   std::vector<const gpu::ComputePipeline*> pipes;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Job& job = jobs[j];
-    const Image& im = *inputs[job.input].image;
+    const Shape& im = shapes[job.input];
     const Camera& oc = job.output.camera;
     const uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
     out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
@@ -193,7 +233,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
                                      im.channels, im.type, job.want_mask));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params_buf, j * params_stride, sizeof(GpuRemapParams));
-    set.Bind(1, in_views[job.input]);
+    set.Bind(1, *in_views[job.input]);
     set.Bind(2, out_views.back());
     set.Bind(3, job.want_mask ? mask_views.back() : dummy_mask_view);
     sets.push_back(set);
@@ -216,7 +256,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   results.reserve(jobs.size());
   size_t mask_index = 0;
   for (size_t j = 0; j < jobs.size(); ++j) {
-    const Image& im = *inputs[jobs[j].input].image;
+    const Shape& im = shapes[jobs[j].input];
     const Camera& oc = jobs[j].output.camera;
     RemapResult r{Image(oc.width(), oc.height(), im.channels, im.type), Image()};
     gpu::DownloadFromBuffer(ctx, out_bufs[j], r.image.data);

@@ -47,7 +47,8 @@ struct RemapResult {
 RemapResult RemapCpu(const Image& input, const Camera& input_camera, const RemapOutput& output);
 
 // GPU remap on a vircam::gpu::Context. Pipelines are built on first use per (input model, output
-// model, interpolation, channels, pixel type) and cached.
+// model, interpolation, channels, pixel type) and cached. Not thread-safe: one Remapper per
+// thread (they may share a Context).
 class Remapper {
  public:
   explicit Remapper(gpu::Context& context);
@@ -55,9 +56,33 @@ class Remapper {
   Remapper(Remapper&&) noexcept;
   Remapper& operator=(Remapper&&) noexcept;
 
+  // An input image uploaded once and kept on the device for many Run calls (a panorama cut into
+  // crops over several calls, an image that several jobs batches read). Move-only; it must be
+  // destroyed before the Remapper's Context.
+  class ResidentImage {
+   public:
+    ResidentImage();
+    ~ResidentImage();
+    ResidentImage(ResidentImage&&) noexcept;
+    ResidentImage& operator=(ResidentImage&&) noexcept;
+    int width() const;
+    int height() const;
+    int channels() const;
+    PixelType type() const;
+
+   private:
+    friend class Remapper;
+    struct State;
+    std::unique_ptr<State> state_;
+  };
+  // Throws as Run does for an image larger than the device can bind.
+  ResidentImage Upload(const Image& image);
+
+  // Exactly one of `image` (uploaded by Run) and `resident` (already on the device) is set.
   struct Input {
-    const Image* image;
+    const Image* image = nullptr;
     Camera camera;
+    const ResidentImage* resident = nullptr;
   };
   struct Job {
     size_t input;  // index into the inputs
