@@ -502,9 +502,12 @@ int Run(const Options& o) {
   }
 
   Remapper::Input vin{&input, in_cam};
-  auto vircam_run = [&](const RemapOutput& out, bool want_mask) {
+  // The same panorama kept on the device (Remapper::Upload): no upload in the timed calls.
+  const Remapper::ResidentImage resident = remapper.Upload(input);
+  const Remapper::Input vin_resident{nullptr, in_cam, &resident};
+  auto vircam_run = [&](const RemapOutput& out, bool want_mask, bool use_resident = false) {
     Remapper::Job job{0, out, want_mask};
-    std::vector<RemapResult> r = remapper.Run(std::span(&vin, 1), std::span(&job, 1));
+    std::vector<RemapResult> r = remapper.Run(std::span(use_resident ? &vin_resident : &vin, 1), std::span(&job, 1));
     return std::move(r.front());
   };
 
@@ -555,12 +558,15 @@ int Run(const Options& o) {
           for (int k = 0; k < kBatch; ++k) jobs.push_back({0, output_for(f * kBatch + k), false});
           remapper.Run(std::span(&vin, 1), jobs);
         },
+        [&](int f) { vircam_run(output_for(f), false, true); },
     }, &others_a);
     rows.push_back({"(a) " + oc.name + ", new rotation/frame", ta[0], ta[1], pixels, others_a});
     std::snprintf(line, sizeof line,
                   "(a) %s: OpenCV's frame = map build %.2f ms + cv::remap %.2f ms; vircam %.2f ms/frame with the "
-                  "mask, %.2f ms/frame with %d rotations in one Run",
-                  oc.name.c_str(), Median(map_t), Median(remap_t), ta[2].wall_ms, ta[3].wall_ms / kBatch, kBatch);
+                  "mask, %.2f ms/frame with %d rotations in one Run, %.2f ms/frame with the input resident "
+                  "(%.2fx OpenCV)",
+                  oc.name.c_str(), Median(map_t), Median(remap_t), ta[2].wall_ms, ta[3].wall_ms / kBatch, kBatch,
+                  ta[4].wall_ms, ta[0].wall_ms / ta[4].wall_ms);
     notes.push_back(line);
 
     // (b) a fixed rotation: OpenCV's map is built once, untimed.
@@ -571,9 +577,11 @@ int Run(const Options& o) {
         [&](int) { cv::remap(input_mat, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
         [&](int) { cv::remap(input_mat, dst, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
         [&](int) { vircam_run(fixed, false); },
+        [&](int) { vircam_run(fixed, false, true); },
     }, &others_b);
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_16SC2", tb[0], tb[2], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_32FC2", tb[1], tb[2], pixels, others_b});
+    rows.push_back({"(b) " + oc.name + ", fixed, resident input", tb[0], tb[3], pixels, others_b});
   }
 
   PrintTable(rows);
