@@ -155,7 +155,9 @@ bool src_project(vec3 p, out vec2 px) {
   if (SRC_MODEL == CAM_DOUBLE_SPHERE) return ds_project(job.src, p, px);
   if (SRC_MODEL == CAM_KANNALA_BRANDT) return kb_project(job.src, p, px);
   if (SRC_MODEL == CAM_UNIFIED) return ucm_project(job.src, p, px);
-  return eucm_project(job.src, p, px);
+  if (SRC_MODEL == CAM_EXT_UNIFIED) return eucm_project(job.src, p, px);
+  if (SRC_MODEL == CAM_RADTAN) return rt_project(job.src, p, px);
+  return fov_project(job.src, p, px);
 }
 
 bool dst_unproject(vec2 px, out vec3 ray) {
@@ -164,7 +166,9 @@ bool dst_unproject(vec2 px, out vec3 ray) {
   if (DST_MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(job.dst, px, ray);
   if (DST_MODEL == CAM_KANNALA_BRANDT) return kb_unproject(job.dst, px, ray);
   if (DST_MODEL == CAM_UNIFIED) return ucm_unproject(job.dst, px, ray);
-  return eucm_unproject(job.dst, px, ray);
+  if (DST_MODEL == CAM_EXT_UNIFIED) return eucm_unproject(job.dst, px, ray);
+  if (DST_MODEL == CAM_RADTAN) return rt_unproject(job.dst, px, ray);
+  return fov_unproject(job.dst, px, ray);
 }
 
 // Output pixel (flat index) -> value and validity.

@@ -16,8 +16,12 @@ target_compile_definitions(vircam_test_support PUBLIC
   VIRCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   VIRCAM_BINARY="$<TARGET_FILE:vircam>")
 
+# OpenCV is an independent reference for the radial-tangential camera model
+# (engine/core/camera_opencv_test.cpp); only the unit tests link it.
+find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 add_executable(vircam_unit_tests ${_unit_tests})
-target_link_libraries(vircam_unit_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings)
+target_link_libraries(vircam_unit_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings
+  opencv_core opencv_calib3d)
 gtest_discover_tests(vircam_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(vircam_gpu_tests ${_gpu_tests} support/gpu_test_main.cpp)

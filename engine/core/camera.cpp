@@ -51,6 +51,55 @@ double KbThetaMax(const shared::f64::CameraParams& p) {
   return M_PI;
 }
 
+// Radtan's domain (camera_math.h): the smallest eigenvalue of the distortion's (symmetric)
+// Jacobian at q, and d(r radial(r))/dr.
+double RtMinEigen(const shared::f64::CameraParams& p, double qx, double qy) {
+  shared::f64::real3 j = shared::f64::rt_jacobian(p, {qx, qy});
+  return 0.5 * (j.x + j.z) - std::hypot(0.5 * (j.x - j.z), j.y);
+}
+
+// The smaller of d(r radial)/dr and the smallest eigenvalue over the circle |q| = r (64
+// directions, then golden-section search around the smallest; without p1, p2 the eigenvalue does
+// not depend on the direction).
+double RtMinStretch(const shared::f64::CameraParams& p, double r) {
+  const int n = 64;
+  auto at = [&](double phi) { return RtMinEigen(p, r * std::cos(phi), r * std::sin(phi)); };
+  int best = 0;
+  double best_v = at(0);
+  for (int i = 1; i < n; ++i)
+    if (double v = at(2 * M_PI * i / n); v < best_v) best_v = v, best = i;
+  double a = 2 * M_PI * (best - 1) / n, b = 2 * M_PI * (best + 1) / n;
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  for (int i = 0; i < 40; ++i) {
+    double c = b - g * (b - a), d = a + g * (b - a);
+    if (at(c) < at(d)) b = d; else a = c;
+  }
+  const double r2 = r * r;
+  const double radial_slope = shared::f64::rt_radial(p, r2) + 2 * r2 * shared::f64::rt_dradial(p, r2);
+  return std::min({best_v, at(0.5 * (a + b)), radial_slope});
+}
+
+// r_max: the first radius where RtMinStretch falls to kRtMinStretch, capped at kRtRadiusCap.
+constexpr double kRtMinStretch = 0.05;
+constexpr double kRtRadiusCap = 10.0;
+double RtRadiusMax(const shared::f64::CameraParams& p) {
+  const int steps = 1000;  // 0.01 apart
+  double prev = 0;
+  for (int i = 1; i <= steps; ++i) {
+    double r = kRtRadiusCap * i / steps;
+    if (RtMinStretch(p, r) <= kRtMinStretch) {
+      double lo = prev, hi = r;  // bisect the crossing
+      for (int k = 0; k < 60; ++k) {
+        double mid = 0.5 * (lo + hi);
+        (RtMinStretch(p, mid) > kRtMinStretch ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    prev = r;
+  }
+  return kRtRadiusCap;
+}
+
 shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& model,
                                      std::optional<double> fov_deg) {
   shared::f64::CameraParams p{};
@@ -91,6 +140,18 @@ shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& m
                    p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.alpha, p.k1 = m.beta;
                    UnifiedBounds(m.alpha, m.beta, p);
                  },
+                 [&](const RadTanModel& m) {
+                   p.model = CAM_RADTAN;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
+                   p.k0 = m.k1, p.k1 = m.k2, p.k2 = m.p1, p.k3 = m.p2, p.theta_max = m.k3;
+                   p.r_max = RtRadiusMax(p);
+                 },
+                 [&](const FovModel& m) {
+                   p.model = CAM_FOV;
+                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.w;
+                   p.w1 = 2 * std::tan(m.w / 2);
+                   p.r_max = M_PI / m.w;
+                 },
              },
              model);
   return p;
@@ -100,7 +161,8 @@ shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& m
 
 std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames() {
   return {EquirectModel::kName,      PinholeModel::kName, DoubleSphereModel::kName,
-          KannalaBrandtModel::kName, UnifiedModel::kName, ExtUnifiedModel::kName};
+          KannalaBrandtModel::kName, UnifiedModel::kName, ExtUnifiedModel::kName,
+          RadTanModel::kName,        FovModel::kName};
 }
 
 std::string CheckCamera(int width, int height, const CameraModel& model, std::optional<double> fov_deg) {
@@ -137,6 +199,18 @@ std::string CheckCamera(int width, int height, const CameraModel& model, std::op
             if (e.empty()) e = CheckAlpha(m.alpha);
             if (e.empty() && (!Finite(m.beta) || m.beta <= 0))
               e = "beta must be positive (beta=" + std::to_string(m.beta) + ")";
+            return e;
+          },
+          [&](const RadTanModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            for (double k : {m.k1, m.k2, m.p1, m.p2, m.k3})
+              if (e.empty() && !Finite(k)) e = "distortion coefficients k1, k2, p1, p2, k3 must be finite";
+            return e;
+          },
+          [&](const FovModel& m) {
+            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
+            if (e.empty() && (!Finite(m.w) || m.w <= 0 || m.w >= M_PI))
+              e = "w must be in (0, pi) radians (w=" + std::to_string(m.w) + ")";
             return e;
           },
       },
@@ -212,6 +286,13 @@ std::string Camera::Describe() const {
                  [&](const ExtUnifiedModel& m) {
                    s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " alpha=" << m.alpha
                      << " beta=" << m.beta;
+                 },
+                 [&](const RadTanModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " k1=" << m.k1
+                     << " k2=" << m.k2 << " p1=" << m.p1 << " p2=" << m.p2 << " k3=" << m.k3;
+                 },
+                 [&](const FovModel& m) {
+                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " w=" << m.w;
                  },
              },
              model_);

@@ -74,9 +74,29 @@ struct ExtUnifiedModel {
   bool operator==(const ExtUnifiedModel&) const = default;
 };
 
+// OpenCV's pinhole with radial-tangential distortion; the coefficients in cv::calibrateCamera's
+// distCoeffs order (k1, k2, p1, p2, k3). Valid inside the disc where the distortion stays
+// invertible (camera_math.h), so unlike cv::undistortPoints it says where it fails. OpenCV puts
+// (0,0) at the centre of the top-left pixel: its calibration's cx, cy are ours minus 0.5.
+struct RadTanModel {
+  static constexpr int kId = CAM_RADTAN;
+  static constexpr std::string_view kName = "pinhole_radtan";
+  double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;
+  bool operator==(const RadTanModel&) const = default;
+};
+
+// FOV model (Devernay & Faugeras 2001): w in (0, pi) radians; continued past 90 degrees with
+// atan2, so every ray but -z is valid.
+struct FovModel {
+  static constexpr int kId = CAM_FOV;
+  static constexpr std::string_view kName = "fov";
+  double fx = 0, fy = 0, cx = 0, cy = 0, w = 0;
+  bool operator==(const FovModel&) const = default;
+};
+
 // The list of models, written once; std::visit expands it wherever code switches on a model.
 using CameraModel = std::variant<EquirectModel, PinholeModel, DoubleSphereModel, KannalaBrandtModel,
-                                 UnifiedModel, ExtUnifiedModel>;
+                                 UnifiedModel, ExtUnifiedModel, RadTanModel, FovModel>;
 
 // The model names, in variant order ("equirect", "pinhole", ...).
 std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames();

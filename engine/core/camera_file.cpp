@@ -84,6 +84,8 @@ struct Keys {
     if (model == DoubleSphereModel::kName) return "imgw, imgh, fx, fy, cx, cy, xi, alpha";
     if (model == KannalaBrandtModel::kName) return "imgw, imgh, fx, fy, cx, cy, k1, k2, k3, k4";
     if (model == UnifiedModel::kName) return "imgw, imgh, fx, fy, cx, cy, alpha";
+    if (model == RadTanModel::kName) return "imgw, imgh, fx, fy, cx, cy, k1, k2, p1, p2, k3";
+    if (model == FovModel::kName) return "imgw, imgh, fx, fy, cx, cy, w";
     return "imgw, imgh, fx, fy, cx, cy, alpha, beta";
   }
 };
@@ -120,6 +122,9 @@ Camera CameraFromKeys(std::string_view origin, std::string model, const std::fun
     else if (model == KannalaBrandtModel::kName)
       m = KannalaBrandtModel{fx, fy, cx, cy, {k.Need("k1"), k.Need("k2"), k.Need("k3"), k.Need("k4")}};
     else if (model == UnifiedModel::kName) m = UnifiedModel{fx, fy, cx, cy, k.Need("alpha")};
+    else if (model == RadTanModel::kName)
+      m = RadTanModel{fx, fy, cx, cy, k.Need("k1"), k.Need("k2"), k.Need("p1"), k.Need("p2"), k.Need("k3")};
+    else if (model == FovModel::kName) m = FovModel{fx, fy, cx, cy, k.Need("w")};
     else m = ExtUnifiedModel{fx, fy, cx, cy, k.Need("alpha"), k.Need("beta")};
   }
   try {
@@ -160,6 +165,14 @@ std::vector<KeyValue> KeysOf(const Camera& c) {
                  [&](const ExtUnifiedModel& m) {
                    focal(m);
                    kv.insert(kv.end(), {{"alpha", m.alpha}, {"beta", m.beta}});
+                 },
+                 [&](const RadTanModel& m) {
+                   focal(m);
+                   kv.insert(kv.end(), {{"k1", m.k1}, {"k2", m.k2}, {"p1", m.p1}, {"p2", m.p2}, {"k3", m.k3}});
+                 },
+                 [&](const FovModel& m) {
+                   focal(m);
+                   kv.push_back({"w", m.w});
                  },
              },
              c.model());

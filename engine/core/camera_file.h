@@ -13,7 +13,8 @@
 //   alpha: 0.59               # double_sphere, unified, extended_unified
 //   fov: 195                  # ours; optional fov limit in degrees (Camera::fov_limit_deg)
 // Model keys: equirect imgw imgh; pinhole + fx fy cx cy; double_sphere + xi alpha;
-// kannala_brandt + k1 k2 k3 k4; unified + alpha; extended_unified + alpha beta.
+// kannala_brandt + k1 k2 k3 k4; unified + alpha; extended_unified + alpha beta;
+// pinhole_radtan + k1 k2 p1 p2 k3 (OpenCV's distCoeffs); fov + w (radians).
 // Unknown keys are ignored. An OpenCV-style `%YAML:1.0` first line is accepted.
 //
 // Errors are std::runtime_error whose message starts with the file (or origin) and says the reason:

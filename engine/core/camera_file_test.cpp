@@ -122,6 +122,11 @@ TEST(CameraFile, YamlIsWrittenIn360LocKeyOrder) {
             "beta: 1.1\n");
   // Exponents get a '.', as YAML 1.1 floats need (PyYAML, which 360Loc's tool reads with, would
   // otherwise read "1e-05" as a string).
+  EXPECT_EQ(CameraToYaml(Camera(640, 480, RadTanModel{500, 500, 320, 240, -0.28, 0.07, 0.001, -0.002, 0.5})),
+            "model: pinhole_radtan\nimgw: 640\nimgh: 480\nfx: 500\nfy: 500\ncx: 320\ncy: 240\nk1: -0.28\n"
+            "k2: 0.07\np1: 0.001\np2: -0.002\nk3: 0.5\n");
+  EXPECT_EQ(CameraToYaml(Camera(800, 800, FovModel{300, 300, 400, 400, 0.9})),
+            "model: fov\nimgw: 800\nimgh: 800\nfx: 300\nfy: 300\ncx: 400\ncy: 400\nw: 0.9\n");
   Camera kb(100, 100, KannalaBrandtModel{50, 50, 50, 50, {1e-5, 0, 0, 0}});
   EXPECT_NE(CameraToYaml(kb).find("k1: 1.0e-05\n"), std::string::npos) << CameraToYaml(kb);
   EXPECT_EQ(CameraToJson(Camera(8, 4, EquirectModel{})), "{\n  \"model\": \"equirect\",\n  \"imgw\": 8,\n  \"imgh\": 4\n}\n");
@@ -173,7 +178,7 @@ TEST(CameraFile, ErrorsNameTheFileAndTheReason) {
        "'fx' must be a number, got \"abc\""},
       {"model.yaml", "model: fisheye\nimgw: 10\nimgh: 10\n",
        "unknown camera model 'fisheye' (known: equirect, pinhole, double_sphere, kannala_brandt, unified, "
-       "extended_unified)"},
+       "extended_unified, pinhole_radtan, fov)"},
       {"model.json", R"({"model": "ds", "imgw": 10, "imgh": 10})", "unknown camera model 'ds' (known: equirect,"},
       {"size.yaml", "model: equirect\nimgw: 100.5\nimgh: 50\n", "'imgw' must be a positive whole number"},
       {"equi.yaml", "model: equirect\nimgw: 100\nimgh: 100\n",
@@ -187,6 +192,10 @@ TEST(CameraFile, ErrorsNameTheFileAndTheReason) {
       {"scalar.yaml", "just text\n", "expected a mapping of camera keys"},
       {"empty.yaml", "", "empty camera file"},
       {"cam.txt", "imgw: 1\n", "unknown camera file extension '.txt' (use .yaml, .yml or .json)"},
+      {"radtan.yaml", "model: pinhole_radtan\nimgw: 10\nimgh: 10\nfx: 5\nfy: 5\ncx: 5\ncy: 5\nk1: 0\nk2: 0\np1: 0\np2: 0\n",
+       "missing key 'k3' (a pinhole_radtan camera needs imgw, imgh, fx, fy, cx, cy, k1, k2, p1, p2, k3)"},
+      {"fovw.yaml", "model: fov\nimgw: 10\nimgh: 10\nfx: 5\nfy: 5\ncx: 5\ncy: 5\nw: 4\n",
+       "fov camera: w must be in (0, pi) radians (w=4.000000)"},
   };
   for (const Case& c : cases) {
     const std::string e = ReadError(dir, c.name, c.text);

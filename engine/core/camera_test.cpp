@@ -188,6 +188,11 @@ TEST(CameraCheck, RejectsImpossibleParameters) {
   fails([] { Camera(0, 100, PinholeModel{5, 5, 50, 50}); }, "image size");
   fails([] { Camera(300, 100, EquirectModel{}); }, "twice as wide");
   fails([] { Camera(100, 100, PinholeModel{5, 5, 50, 50}, 400.0); }, "fov must be in");
+  fails([] { Camera(100, 100, RadTanModel{50, 0, 50, 50, -0.2, 0, 0, 0, 0}); }, "focal length must be positive");
+  fails([] { Camera(100, 100, RadTanModel{50, 50, 50, 50, -0.2, 0, NAN, 0, 0}); }, "k1, k2, p1, p2, k3 must be finite");
+  fails([] { Camera(100, 100, FovModel{50, 50, 50, 50, 0.0}); }, "w must be in (0, pi)");
+  fails([] { Camera(100, 100, FovModel{50, 50, 50, 50, 3.2}); }, "w must be in (0, pi)");
+  fails([] { Camera(100, 100, FovModel{50, 50, 50, 50, INFINITY}); }, "w must be in (0, pi)");
 }
 
 TEST(CameraFov, PinholeAndFisheye) {
@@ -214,6 +219,37 @@ TEST(CameraKannalaBrandt, ValidPast90Degrees) {
   auto back = kb.unproject(*px);
   ASSERT_TRUE(back.has_value());
   EXPECT_LT(AngleBetween(*back, ray), 1e-9);
+}
+
+TEST(CameraFovModel, RayAtAngleLandsAtTheFormulasRadius) {
+  // Devernay & Faugeras: r_d = atan(2 tan(w/2) tan(theta)) / w for theta < 90 degrees, and its
+  // continuation past 90 degrees (pi minus the angle, mirrored), evaluated here.
+  for (double w : {0.9, 2.0}) {
+    Camera cam(1000, 1000, FovModel{250, 260, 500, 480, w});
+    for (double deg : {0.5, 10.0, 45.0, 80.0, 90.0, 100.0, 150.0, 179.0}) {
+      const double theta = deg * M_PI / 180, phi = 0.7;
+      Vec3 ray(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+      double rd = deg < 90    ? std::atan(2 * std::tan(w / 2) * std::tan(theta)) / w
+                  : deg == 90 ? M_PI / (2 * w)
+                              : (M_PI - std::atan(2 * std::tan(w / 2) * std::tan(M_PI - theta))) / w;
+      auto px = cam.project(ray);
+      ASSERT_TRUE(px.has_value()) << w << " " << deg;
+      EXPECT_NEAR(px->x(), 500 + 250 * rd * std::cos(phi), 1e-9) << w << " " << deg;
+      EXPECT_NEAR(px->y(), 480 + 260 * rd * std::sin(phi), 1e-9) << w << " " << deg;
+      auto back = cam.unproject(*px);
+      ASSERT_TRUE(back.has_value());
+      EXPECT_LT(AngleBetween(*back, ray), 1e-9) << w << " " << deg;
+    }
+    // w = 2 atan(1/2) is the equidistant fisheye r_d = theta.
+    Camera equi(1000, 1000, FovModel{250, 250, 500, 500, 2 * std::atan(0.5)});
+    auto px = equi.project(Vec3(std::sin(1.2), 0, std::cos(1.2)));
+    ASSERT_TRUE(px.has_value());
+    EXPECT_NEAR(px->x(), 500 + 250 * 1.2 / (2 * std::atan(0.5)), 1e-9);
+    // Only -z is outside the domain; pixels beyond r_d = pi/w see nothing.
+    EXPECT_FALSE(cam.project(Vec3(0, 0, -1)).has_value());
+    EXPECT_TRUE(cam.unproject({500 + 250 * (M_PI / w) * 0.999, 480}).has_value());
+    EXPECT_FALSE(cam.unproject({500 + 250 * (M_PI / w) * 1.001, 480}).has_value());
+  }
 }
 
 }  // namespace

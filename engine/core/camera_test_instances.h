@@ -1,6 +1,7 @@
 #pragma once
 // The cameras property tests run over: every model, parameters on both sides of the unified
-// models' alpha = 1/2 switch, positive and negative xi, with and without a fov limit.
+// models' alpha = 1/2 switch, positive and negative xi, radtan domains that end at the cap and
+// inside the image, with and without a fov limit.
 #include <string>
 #include <vector>
 
@@ -26,6 +27,15 @@ inline std::vector<Camera> CameraTestInstances() {
       Camera(800, 800, UnifiedModel{300, 300, 400, 400, 0.4}),
       Camera(800, 800, ExtUnifiedModel{300, 300, 400, 400, 0.62, 1.1}),
       Camera(800, 800, ExtUnifiedModel{260, 260, 400, 400, 0.3, 0.8}),
+      // A typical OpenCV calibration (the domain is the cap), and strong barrel distortion whose
+      // domain ends inside the image (its corners are invalid).
+      Camera(640, 480, RadTanModel{500.5, 498.25, 322.1, 241.7, -0.28, 0.07, 1e-4, -2e-4, 0}),
+      Camera(1280, 960, RadTanModel{600, 602, 641, 479, -0.35, 0.12, 0.002, -0.001, -0.015}),
+      Camera(1000, 800, RadTanModel{420, 420, 500, 400, -0.3, 0.02, 0.01, -0.006, 0}, 120.0),
+      // FOV near equidistant (w = 0.9), and w = 2 covering almost the whole sphere.
+      Camera(800, 800, FovModel{300, 300, 400, 400, 0.9}),
+      Camera(1000, 800, FovModel{250, 252, 501, 398, 2.0}),
+      Camera(800, 800, FovModel{230, 230, 400, 400, 2.0}, 200.0),
   };
 }
 

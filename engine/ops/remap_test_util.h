@@ -22,6 +22,8 @@ inline std::vector<Camera> SmallCameras(int scale) {
       Camera(n, n, KannalaBrandtModel{14 * k, 14 * k, n / 2.0, n / 2.0, {0.02, -0.005, 0.001, -0.0001}}),
       Camera(n, n, UnifiedModel{20 * k, 20 * k, n / 2.0, n / 2.0, 0.6}),
       Camera(n, n, ExtUnifiedModel{17.5 * k, 17.5 * k, n / 2.0, n / 2.0, 0.62, 1.1}, 200.0),
+      Camera(n, n * 3 / 4, RadTanModel{18 * k, 18 * k, n / 2.0, n * 3 / 8.0, -0.35, 0.12, 0.002, -0.001, -0.015}),
+      Camera(n, n, FovModel{28 * k, 28 * k, n / 2.0, n / 2.0, 2.0}, 200.0),
       Camera(n * 4 / 3, n * 2 / 3, EquirectModel{}),
   };
 }

@@ -38,6 +38,34 @@
 //                  unproject: valid iff alpha <= 1/2 or beta r2 (2 alpha - 1) <= 1,
 //                  mz = (1 - beta alpha^2 r2)/(alpha sqrt(1 - (2 alpha - 1) beta r2) + 1 - alpha),
 //                  ray = normalize(mx, my, mz)
+//   RADTAN         OpenCV's pinhole with radial-tangential distortion ("plumb bob"), distCoeffs order
+//                  k1 k2 p1 p2 k3 stored as k0 k1 k2 k3 = k1 k2 p1 p2 and theta_max = k3 (a derived
+//                  slot the model does not use). q = (x/z, y/z), r2 = |q|^2,
+//                  radial = 1 + k1 r2 + k2 r2^2 + k3 r2^3,
+//                  x'' = qx radial + 2 p1 qx qy + p2 (r2 + 2 qx^2),
+//                  y'' = qy radial + p1 (r2 + 2 qy^2) + 2 p2 qx qy,  u = fx x'' + cx, v = fy y'' + cy.
+//                  Domain: z > 0 and |q| <= r_max. The distortion q -> (x'', y'') is the gradient of
+//                  a potential, so its Jacobian J is symmetric; r_max (engine/core/camera.cpp) is the
+//                  first radius where the smallest eigenvalue of J somewhere on the circle |q| = r,
+//                  or d(r radial)/dr, falls to 1/20 (without p1, p2 both give one radius), capped
+//                  at 10 (84.3 degrees off axis: beyond, the polynomial is extrapolation and float
+//                  loses the pixel). J positive definite on the disc makes the map injective there
+//                  (the gradient of a strictly convex function), so validity is exact; the margin
+//                  of 1/20 before the fold (where J becomes singular) is what lets a fixed number of
+//                  Newton steps converge everywhere on the disc.
+//                  Unproject: the radial part alone by safeguarded Newton (r radial(r) is
+//                  increasing on [0, r_max]), then at most 12 Newton steps on the 2x2 Jacobian for
+//                  the tangential terms, each halved until it stays in the disc and does not raise
+//                  the residual. Valid iff the residual is below 64 eps (1 + |m|) (eps: the type's
+//                  machine epsilon) and the undistorted point is inside the disc.
+//   FOV            k0 = w in (0, pi) (Devernay & Faugeras 2001); w1 = 2 tan(w/2), r_max = pi/w
+//                  (derived). r = |(x, y)|, rd = atan2(2 tan(w/2) r, z) / w (the paper's
+//                  atan(2 tan(w/2) r/z) / w for z > 0, continued past 90 degrees),
+//                  u = fx rd x/r + cx, v = fy rd y/r + cy. The angle theta from +z maps to
+//                  phi = rd w = atan2(2 tan(w/2) sin theta, cos theta), increasing from 0 to pi
+//                  over [0, pi): valid everywhere but the -z axis, for every w.
+//                  Unproject: phi = |m| w, valid iff phi < pi (|m| < r_max);
+//                  theta = atan2(sin phi, 2 tan(w/2) cos phi), ray = (sin theta m/|m|, cos theta).
 #ifndef VIRCAM_CAMERA_MATH_GLSL_GUARD
 #ifndef __cplusplus
 #define VIRCAM_CAMERA_MATH_GLSL_GUARD
@@ -50,7 +78,9 @@
 #define CAM_KANNALA_BRANDT 3
 #define CAM_UNIFIED 4
 #define CAM_EXT_UNIFIED 5
-#define CAM_MODEL_COUNT 6
+#define CAM_RADTAN 6
+#define CAM_FOV 7
+#define CAM_MODEL_COUNT 8
 
 // GPU layout: 16 four-byte scalars (64 bytes), no vectors, so std430 / scalar / C++ agree.
 struct CameraParams {
@@ -67,9 +97,11 @@ struct CameraParams {
   real k2;
   real k3;
   real cos_half_fov;  // -2: no fov limit
-  real w1;            // derived: unified-projection bound (DOUBLE_SPHERE, UNIFIED, EXT_UNIFIED)
-  real theta_max;     // derived: KANNALA_BRANDT monotonic limit
-  real r_max;         // derived: KANNALA_BRANDT d(theta_max); unified models: sqrt of the r2 bound
+  real w1;            // derived: unified-projection bound (DOUBLE_SPHERE, UNIFIED, EXT_UNIFIED);
+                      //   FOV: 2 tan(w/2)
+  real theta_max;     // derived: KANNALA_BRANDT monotonic limit; RADTAN: k3 (a parameter, not derived)
+  real r_max;         // derived: KANNALA_BRANDT d(theta_max); unified models: sqrt of the r2 bound;
+                      //   RADTAN: the domain's radius (normalized); FOV: pi/w
 };
 
 VC_CONST real CAM_PI = real(3.14159265358979323846);
@@ -208,6 +240,125 @@ VC_INLINE bool eucm_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) { ret
 VC_INLINE bool ucm_project(CameraParams c, real3 p, VC_OUT(real2) px) { return eucm_project_ab(c, c.k0, real(1), p, px); }
 VC_INLINE bool ucm_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) { return eucm_unproject_ab(c, c.k0, real(1), px, ray); }
 
+// ---- OpenCV radial-tangential (k0 k1 k2 k3 theta_max = k1 k2 p1 p2 k3) ----
+VC_INLINE real rt_radial(CameraParams c, real r2) { return real(1) + r2 * (c.k0 + r2 * (c.k1 + r2 * c.theta_max)); }
+// d radial / d r2
+VC_INLINE real rt_dradial(CameraParams c, real r2) {
+  return c.k0 + r2 * (real(2) * c.k1 + r2 * real(3) * c.theta_max);
+}
+
+VC_INLINE real2 rt_distort(CameraParams c, real2 q) {
+  real r2 = q.x * q.x + q.y * q.y;
+  real rad = rt_radial(c, r2);
+  real xy2 = real(2) * q.x * q.y;
+  return real2(q.x * rad + c.k2 * xy2 + c.k3 * (r2 + real(2) * q.x * q.x),
+               q.y * rad + c.k2 * (r2 + real(2) * q.y * q.y) + c.k3 * xy2);
+}
+
+// The distortion's Jacobian, symmetric: (d x''/d qx, d x''/d qy = d y''/d qx, d y''/d qy).
+VC_INLINE real3 rt_jacobian(CameraParams c, real2 q) {
+  real r2 = q.x * q.x + q.y * q.y;
+  real rad = rt_radial(c, r2);
+  real dr = real(2) * rt_dradial(c, r2);
+  return real3(rad + dr * q.x * q.x + real(2) * c.k2 * q.y + real(6) * c.k3 * q.x,
+               dr * q.x * q.y + real(2) * c.k2 * q.x + real(2) * c.k3 * q.y,
+               rad + dr * q.y * q.y + real(6) * c.k2 * q.y + real(2) * c.k3 * q.x);
+}
+
+VC_INLINE bool rt_project(CameraParams c, real3 p, VC_OUT(real2) px) {
+  real iz = real(1) / p.z;
+  real2 q = real2(p.x * iz, p.y * iz);
+  real2 d = rt_distort(c, q);
+  px = real2(c.fx * d.x + c.cx, c.fy * d.y + c.cy);
+  return p.z > real(0) && q.x * q.x + q.y * q.y <= c.r_max * c.r_max && cam_fov_ok(c, p);
+}
+
+VC_INLINE bool rt_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) {
+  real mx = (px.x - c.cx) / c.fx;
+  real my = (px.y - c.cy) / c.fy;
+  real rd = sqrt(mx * mx + my * my);
+  // The radial part alone: r radial(r^2) = rd, increasing on [0, r_max]. Newton kept inside a
+  // shrinking bracket, bisecting where a Newton step would leave it or would not be under half
+  // the step before last (Numerical Recipes' rtsafe): unlike plain Newton it cannot cycle on an
+  // S-shaped r radial(r).
+  real lo = real(0);
+  real hi = c.r_max;
+  real t = min(rd, hi);
+  real step_old = hi;
+  real step = hi;
+  for (int i = 0; i < 24; ++i) {
+    real t2 = t * t;
+    real rad = rt_radial(c, t2);
+    real f = t * rad - rd;
+    real df = rad + real(2) * t2 * rt_dradial(c, t2);
+    if (f > real(0)) hi = t; else lo = t;
+    real tn = t - f / df;
+    bool newton = tn > lo && tn < hi && abs(real(2) * f) <= abs(step_old * df);
+    step_old = step;
+    tn = newton ? tn : real(0.5) * (lo + hi);
+    step = tn - t;
+    t = tn;
+    if (abs(step) <= real(1e-12) + real(1e-7) * t) break;
+  }
+  // The tangential terms: Newton on the 2x2 Jacobian from the radial solution, each step halved
+  // until it stays inside the disc and does not increase the residual (a Newton step is a
+  // descent direction of |residual|^2 wherever J is invertible, and J is on the disc).
+  real s = rd > real(0) ? t / rd : real(1);
+  real qx = mx * s;
+  real qy = my * s;
+  real2 d = rt_distort(c, real2(qx, qy));
+  real ex = d.x - mx;
+  real ey = d.y - my;
+  real rr = c.r_max * c.r_max;
+  real tol = real(64) * epsilon_(real(0)) * (real(1) + rd);
+  for (int i = 0; i < 12; ++i) {
+    if (abs(ex) + abs(ey) <= tol) break;
+    real3 j = rt_jacobian(c, real2(qx, qy));
+    real det = j.x * j.z - j.y * j.y;
+    real dx = (j.z * ex - j.y * ey) / det;
+    real dy = (j.x * ey - j.y * ex) / det;
+    real e2 = ex * ex + ey * ey;
+    real a = real(1);
+    real nx = qx;
+    real ny = qy;
+    for (int k = 0; k < 8; ++k) {
+      nx = qx - a * dx;
+      ny = qy - a * dy;
+      d = rt_distort(c, real2(nx, ny));
+      if (nx * nx + ny * ny <= rr && (d.x - mx) * (d.x - mx) + (d.y - my) * (d.y - my) <= e2) break;
+      a *= real(0.5);
+    }
+    qx = nx;
+    qy = ny;
+    ex = d.x - mx;
+    ey = d.y - my;
+  }
+  bool ok = abs(ex) + abs(ey) <= tol && qx * qx + qy * qy <= rr;
+  ray = normalize(real3(qx, qy, real(1)));
+  return ok && cam_fov_ok(c, ray);
+}
+
+// ---- FOV (k0 = w, w1 = 2 tan(w/2), r_max = pi/w) ----
+VC_INLINE bool fov_project(CameraParams c, real3 p, VC_OUT(real2) px) {
+  real r = sqrt(p.x * p.x + p.y * p.y);
+  real rd = atan2_(c.w1 * r, p.z) / c.k0;
+  // Near +z, rd/r -> w1/(w z); the guard avoids 0/0 on the axis itself.
+  real scale = r > real(1e-7) * p.z ? rd / r : c.w1 / (c.k0 * p.z);
+  px = real2(c.fx * p.x * scale + c.cx, c.fy * p.y * scale + c.cy);
+  return (r > real(0) || p.z > real(0)) && cam_fov_ok(c, p);
+}
+
+VC_INLINE bool fov_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) {
+  real mx = (px.x - c.cx) / c.fx;
+  real my = (px.y - c.cy) / c.fy;
+  real rd = sqrt(mx * mx + my * my);
+  real phi = rd * c.k0;
+  real theta = atan2_(sin(phi), c.w1 * cos(phi));
+  real st = rd > real(0) ? sin(theta) / rd : c.k0 / c.w1;
+  ray = real3(mx * st, my * st, cos(theta));
+  return rd < c.r_max && cam_fov_ok(c, ray);
+}
+
 // ---- dispatch on a model id. Kernels pass a specialization constant, so the switch folds away;
 // C++ hot loops dispatch once per image (engine/core/camera.h), not per pixel. ----
 VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px) {
@@ -218,6 +369,8 @@ VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px)
     case CAM_KANNALA_BRANDT: return kb_project(c, p, px);
     case CAM_UNIFIED: return ucm_project(c, p, px);
     case CAM_EXT_UNIFIED: return eucm_project(c, p, px);
+    case CAM_RADTAN: return rt_project(c, p, px);
+    case CAM_FOV: return fov_project(c, p, px);
   }
   px = real2(real(0), real(0));
   return false;
@@ -231,6 +384,8 @@ VC_INLINE bool cam_unproject(int model, CameraParams c, real2 px, VC_OUT(real3) 
     case CAM_KANNALA_BRANDT: return kb_unproject(c, px, ray);
     case CAM_UNIFIED: return ucm_unproject(c, px, ray);
     case CAM_EXT_UNIFIED: return eucm_unproject(c, px, ray);
+    case CAM_RADTAN: return rt_unproject(c, px, ray);
+    case CAM_FOV: return fov_unproject(c, px, ray);
   }
   ray = real3(real(0), real(0), real(1));
   return false;
