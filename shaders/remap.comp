@@ -34,20 +34,16 @@ layout(set = 0, binding = 3, r32ui) uniform writeonly uimageBuffer mask_img;
 void out_word(uint i, uint v) { imageStore(out_img, int(i), uvec4(v)); }
 
 // One input pixel (channels in x, y, z, w) with as few 32-bit loads as its layout allows: the
-// loads are gathers, the main cost of sampling. 3-channel integer inputs have a spare word past
-// the image (engine/ops/remap.cpp), so the second word of the last pixel can be read.
+// loads are gathers, the main cost of sampling. 8-bit RGB is uploaded as RGBx (one word per
+// pixel, engine/ops/remap.cpp); 16-bit RGB has a spare word past the image, so the second word
+// of the last pixel can be read.
 #if defined(PIXEL_U8)
 const float kMaxValue = 255.0;
 vec4 load_pixel(uint i) {
   if (CHANNELS == 1) return vec4(float((in_words(i >> 2) >> ((i & 3u) * 8u)) & 0xffu), 0.0, 0.0, 0.0);
   if (CHANNELS == 4) return unpackUnorm4x8(in_words(i)) * 255.0;
   if (CHANNELS == 2) return vec4(unpackUnorm4x8(in_words(i >> 1) >> ((i & 1u) * 16u)).xy * 255.0, 0.0, 0.0);
-  uint b = 3u * i;  // RGB: 3 bytes at byte b, within the words b/4 and b/4 + 1
-  uint s = (b & 3u) * 8u;
-  uint w0 = in_words(b >> 2);
-  uint w1 = in_words((b >> 2) + 1u);
-  uint word = s == 0u ? w0 : (w0 >> s) | (w1 << (32u - s));
-  return vec4(unpackUnorm4x8(word).xyz * 255.0, 0.0);
+  return vec4(unpackUnorm4x8(in_words(i)).xyz * 255.0, 0.0);  // RGB is stored as RGBx: one word
 }
 #elif defined(PIXEL_U16)
 const float kMaxValue = 65535.0;
@@ -168,19 +164,22 @@ bool dst_unproject(vec2 px, out vec3 ray) {
 }
 
 // Output pixel (flat index) -> value and validity.
+// Output pixel -> value and validity. Branch-free on purpose: on CPU drivers an early return
+// under a per-pixel condition costs more than the work it skips (22% of this kernel on lavapipe).
 bool remap_pixel(uint x, uint y, out vec4 value) {
-  value = vec4(0.0);
   vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
   vec3 ray_out;
-  if (!dst_unproject(px_out, ray_out)) return false;
+  bool ok_out = dst_unproject(px_out, ray_out);
   vec3 ray_in = vec3(job.r00 * ray_out.x + job.r01 * ray_out.y + job.r02 * ray_out.z,
                      job.r10 * ray_out.x + job.r11 * ray_out.y + job.r12 * ray_out.z,
                      job.r20 * ray_out.x + job.r21 * ray_out.y + job.r22 * ray_out.z);
   vec2 px_in;
-  if (!src_project(ray_in, px_in)) return false;
-  if (SRC_MODEL != CAM_EQUIRECT && !cam_in_image(job.src, px_in)) return false;
-  value = sample_input(px_in);
-  return true;
+  bool ok_in = src_project(ray_in, px_in);
+  bool inside = SRC_MODEL == CAM_EQUIRECT || cam_in_image(job.src, px_in);
+  bool ok = all(bvec3(ok_out, ok_in, inside));
+  value = sample_input(ok ? px_in : vec2(0.5));  // an invalid position may be NaN or far away
+  value = ok ? value : vec4(0.0);
+  return ok;
 }
 
 #if defined(PIXEL_U8)
@@ -267,9 +266,13 @@ void main() {
   vec4 v[4];
   uint mask_word = 0u;
   for (int k = 0; k < REMAP_PIXELS_PER_INVOCATION; ++k) {
-    v[k] = vec4(0.0);
-    if (first + uint(k) < count && remap_pixel(x, y, v[k])) mask_word |= 0xffu << (uint(k) * 8u);
-    if (++x == w) { x = 0u; ++y; }
+    // Past the last pixel (the last invocation's tail), values land in the buffer's padding.
+    bool ok = remap_pixel(x, y, v[k]);
+    mask_word |= all(bvec2(ok, first + uint(k) < count)) ? 0xffu << (uint(k) * 8u) : 0u;
+    ++x;
+    bool wrap = x == w;
+    x = wrap ? 0u : x;
+    y = wrap ? y + 1u : y;
   }
   store4(first, v[0], v[1], v[2], v[3]);
   if (WRITE_MASK != 0) imageStore(mask_img, int(first / 4u), uvec4(mask_word));

@@ -4,6 +4,7 @@
 
 #include <cstring>
 #include <map>
+#include <thread>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -45,10 +46,51 @@ const char* ShaderFor(PixelType t) {
   return "";
 }
 
-// Words of an input image's texel buffer: one spare word for 3-channel integer images, whose
-// kernel reads two whole words per pixel, one past the last byte for the last pixel.
-uint64_t InputWords(uint64_t bytes, int channels, PixelType type) {
-  return RoundUp(bytes, 4) / 4 + (channels == 3 && type != PixelType::F32 ? 1 : 0);
+// 8-bit RGB inputs are stored on the device as RGBx, one word per pixel: the kernel's input loads
+// are gathers, its largest cost on CPU drivers, and this halves them (one load per tap instead
+// of two) for the most common input, at the price of a wider copy on upload.
+bool ExpandsToRgbx(int channels, PixelType type) { return channels == 3 && type == PixelType::U8; }
+
+// Words of an input image's texel buffer: RGBx for 8-bit RGB; one spare word for 16-bit RGB,
+// whose kernel reads two whole words per pixel, one past the last byte for the last pixel.
+uint64_t InputWords(uint64_t width, uint64_t height, int channels, PixelType type) {
+  if (ExpandsToRgbx(channels, type)) return width * height;
+  const uint64_t bytes = width * height * uint64_t(channels) * BytesPerChannel(type);
+  return RoundUp(bytes, 4) / 4 + (channels == 3 && type == PixelType::U16 ? 1 : 0);
+}
+
+// Rows [y0, y1) of an 8-bit RGB image into RGBx words.
+void ExpandRows(const Image& im, int y0, int y1, uint32_t* dst) {
+  const uint8_t* src = im.ptr<uint8_t>() + size_t(y0) * im.row_bytes();
+  uint32_t* out = dst + size_t(y0) * im.width;
+  const size_t n = size_t(y1 - y0) * im.width;
+  for (size_t i = 0; i < n; ++i, src += 3) out[i] = uint32_t(src[0]) | uint32_t(src[1]) << 8 | uint32_t(src[2]) << 16;
+}
+
+// The device copy of an input: the image's bytes, or RGBx words, written into mapped memory
+// (lavapipe, integrated GPUs) or through staging.
+void UploadInput(gpu::Context& ctx, const gpu::Buffer& buffer, const Image& im) {
+  if (!ExpandsToRgbx(im.channels, im.type)) {
+    gpu::UploadToBuffer(ctx, buffer, im.data);
+    return;
+  }
+  std::vector<uint32_t> staging;
+  uint32_t* dst = nullptr;
+  if (buffer.mapped()) {
+    dst = static_cast<uint32_t*>(buffer.mapped());
+  } else {
+    staging.resize(size_t(im.width) * im.height);
+    dst = staging.data();
+  }
+  // Two threads: the expansion is a pass over the whole image, as long as the copy it replaces.
+  std::thread half([&] { ExpandRows(im, 0, im.height / 2, dst); });
+  ExpandRows(im, im.height / 2, im.height, dst);
+  half.join();
+  if (buffer.mapped()) {
+    buffer.flush();
+  } else {
+    gpu::UploadToBuffer(ctx, buffer, std::as_bytes(std::span(staging)));
+  }
 }
 
 GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out) {
@@ -114,7 +156,7 @@ Remapper& Remapper::operator=(Remapper&&) noexcept = default;
 
 void Remapper::RequireInputFits(int width, int height, int channels, PixelType type) const {
   const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
-  gpu::RequireTexelBufferElements(impl_->ctx, InputWords(bytes, channels, type),
+  gpu::RequireTexelBufferElements(impl_->ctx, InputWords(width, height, channels, type),
                                   "input image " + ImageDesc(width, height, channels, type) + " (" +
                                       std::to_string(bytes >> 20) + " MiB)");
 }
@@ -122,13 +164,11 @@ void Remapper::RequireInputFits(int width, int height, int channels, PixelType t
 Remapper::ResidentImage Remapper::Upload(const Image& im) {
   RequireInputFits(im.width, im.height, im.channels, im.type);
   gpu::Context& ctx = impl_->ctx;
-  // Written straight into mapped device memory where the device is unified (lavapipe), else
-  // through staging.
-  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.byte_size(), im.channels, im.type),
+  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.width, im.height, im.channels, im.type),
                                           .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                                           .memory = gpu::MemoryUsage::DeviceLocal,
                                           .name = "remap input " + ImageDesc(im)});
-  gpu::UploadToBuffer(ctx, buffer, im.data);
+  UploadInput(ctx, buffer, im);
   gpu::BufferView view(ctx, buffer, VK_FORMAT_R32_UINT, 4);
   ResidentImage r;
   r.state_ = std::make_unique<ResidentImage::State>(
