@@ -17,6 +17,9 @@ layout(constant_id = 1) const int DST_MODEL = 1;
 layout(constant_id = 2) const int INTERP = REMAP_BILINEAR;
 layout(constant_id = 3) const int CHANNELS = 3;
 layout(constant_id = 4) const int WRITE_MASK = 1;
+// 0 when the camera has no fov limit (6% of the kernel on lavapipe: the check's length()).
+layout(constant_id = 5) const int SRC_FOV = 1;
+layout(constant_id = 6) const int DST_FOV = 1;
 
 // A uniform buffer, not a storage buffer: CPU drivers (lavapipe) load storage-buffer fields per
 // invocation lane, which was this kernel's largest cost; uniform fields are loaded once.
@@ -146,25 +149,29 @@ vec4 sample_input(vec2 px) {
 // constant as an argument did not fold on Mesa 22.3's lavapipe: every model's code ran, with
 // masks, which made the kernel 3x slower.)
 bool src_project(vec3 p, out vec2 px) {
-  if (SRC_MODEL == CAM_EQUIRECT) return equirect_project(job.src, p, px);
-  if (SRC_MODEL == CAM_PINHOLE) return pinhole_project(job.src, p, px);
-  if (SRC_MODEL == CAM_DOUBLE_SPHERE) return ds_project(job.src, p, px);
-  if (SRC_MODEL == CAM_KANNALA_BRANDT) return kb_project(job.src, p, px);
-  if (SRC_MODEL == CAM_UNIFIED) return ucm_project(job.src, p, px);
-  if (SRC_MODEL == CAM_EXT_UNIFIED) return eucm_project(job.src, p, px);
-  if (SRC_MODEL == CAM_RADTAN) return rt_project(job.src, p, px);
-  return fov_project(job.src, p, px);
+  CameraParams c = job.src;
+  if (SRC_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
+  if (SRC_MODEL == CAM_EQUIRECT) return equirect_project(c, p, px);
+  if (SRC_MODEL == CAM_PINHOLE) return pinhole_project(c, p, px);
+  if (SRC_MODEL == CAM_DOUBLE_SPHERE) return ds_project(c, p, px);
+  if (SRC_MODEL == CAM_KANNALA_BRANDT) return kb_project(c, p, px);
+  if (SRC_MODEL == CAM_UNIFIED) return ucm_project(c, p, px);
+  if (SRC_MODEL == CAM_EXT_UNIFIED) return eucm_project(c, p, px);
+  if (SRC_MODEL == CAM_RADTAN) return rt_project(c, p, px);
+  return fov_project(c, p, px);
 }
 
 bool dst_unproject(vec2 px, out vec3 ray) {
-  if (DST_MODEL == CAM_EQUIRECT) return equirect_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_PINHOLE) return pinhole_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_KANNALA_BRANDT) return kb_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_UNIFIED) return ucm_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_EXT_UNIFIED) return eucm_unproject(job.dst, px, ray);
-  if (DST_MODEL == CAM_RADTAN) return rt_unproject(job.dst, px, ray);
-  return fov_unproject(job.dst, px, ray);
+  CameraParams c = job.dst;
+  if (DST_FOV == 0) c.cos_half_fov = -2.0;
+  if (DST_MODEL == CAM_EQUIRECT) return equirect_unproject(c, px, ray);
+  if (DST_MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
+  if (DST_MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
+  if (DST_MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
+  if (DST_MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
+  if (DST_MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
+  if (DST_MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
+  return fov_unproject(c, px, ray);
 }
 
 // Output pixel (flat index) -> value and validity.

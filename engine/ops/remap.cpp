@@ -7,7 +7,7 @@
 #include <thread>
 #include <stdexcept>
 #include <string>
-#include <tuple>
+#include <compare>
 
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/context.h"
@@ -124,12 +124,17 @@ PixelType Remapper::ResidentImage::type() const { return state_ ? state_->type :
 
 struct Remapper::Impl {
   gpu::Context& ctx;
-  // (src model, dst model, interp, channels, pixel type, mask) -> pipeline
-  std::map<std::tuple<int, int, int, int, int, int>, gpu::ComputePipeline> pipelines;
+  // The kernel's specialization constants -> pipeline.
+  struct Key {
+    int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov;
+    auto operator<=>(const Key&) const = default;
+  };
+  std::map<Key, gpu::ComputePipeline> pipelines;
 
-  const gpu::ComputePipeline& Pipeline(int src_model, int dst_model, Interp interp, int channels, PixelType type,
-                                       bool mask) {
-    auto key = std::make_tuple(src_model, dst_model, int(interp), channels, int(type), int(mask));
+  const gpu::ComputePipeline& Pipeline(const Camera& src, const Camera& dst, Interp interp, int channels,
+                                       PixelType type, bool mask) {
+    const Key key{src.model_id(), dst.model_id(), int(interp), channels, int(type), int(mask),
+                  int(src.fov_limit_deg().has_value()), int(dst.fov_limit_deg().has_value())};
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return it->second;
     gpu::ComputePipelineDesc desc{
@@ -138,11 +143,13 @@ struct Remapper::Impl {
         .texel_buffers = 1,            // binding 1: the input image's words
         .storage_texel_buffers = 2,    // bindings 2, 3: the output image's and the mask's words
         .push_constant_bytes = 0,
-        .specialization = {{0, uint32_t(src_model)},
-                           {1, uint32_t(dst_model)},
-                           {2, uint32_t(interp)},
-                           {3, uint32_t(channels)},
-                           {4, uint32_t(mask)}},
+        .specialization = {{0, uint32_t(key.src_model)},
+                           {1, uint32_t(key.dst_model)},
+                           {2, uint32_t(key.interp)},
+                           {3, uint32_t(key.channels)},
+                           {4, uint32_t(key.mask)},
+                           {5, uint32_t(key.src_fov)},
+                           {6, uint32_t(key.dst_fov)}},
         .name = std::string(ShaderFor(type)),
     };
     return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
@@ -269,8 +276,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
                                                   .name = "remap mask " + std::to_string(j)});
       mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
     }
-    pipes.push_back(&impl_->Pipeline(inputs[job.input].camera.model_id(), oc.model_id(), job.output.interp,
-                                     im.channels, im.type, job.want_mask));
+    pipes.push_back(&impl_->Pipeline(inputs[job.input].camera, oc, job.output.interp, im.channels, im.type,
+                                     job.want_mask));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params_buf, j * params_stride, sizeof(GpuRemapParams));
     set.Bind(1, *in_views[job.input]);
