@@ -252,5 +252,23 @@ TEST(CameraFovModel, RayAtAngleLandsAtTheFormulasRadius) {
   }
 }
 
+// A lens whose d(theta) is nearly flat around 75 degrees (d' ~ 0.04): Newton alone stalls there
+// and stopped 1e-7 rad short; every pixel must come back to itself within 1e-6 px.
+TEST(CameraKannalaBrandt, NearlyFlatDistortionConverges) {
+  Camera kb(800, 800, KannalaBrandtModel{150, 150, 400, 400, {-0.35, 0.06, -0.001, 0}});
+  int checked = 0;
+  for (int j = 0; j <= 200; ++j)
+    for (int i = 0; i <= 200; ++i) {
+      Vec2 px(4.0 * i, 4.0 * j);
+      auto ray = kb.unproject(px);
+      ASSERT_TRUE(ray.has_value());
+      auto back = kb.project(*ray);
+      ASSERT_TRUE(back.has_value());
+      EXPECT_LT((*back - px).norm(), 1e-6) << px.transpose();
+      ++checked;
+    }
+  EXPECT_EQ(checked, 201 * 201);
+}
+
 }  // namespace
 }  // namespace vircam

@@ -23,6 +23,8 @@ inline std::vector<Camera> CameraTestInstances() {
       Camera(800, 800, DoubleSphereModel{150, 150, 400, 400, 0.0, 1.0}),
       Camera(1000, 1000, KannalaBrandtModel{250, 250, 500, 500, {0.02, -0.005, 0.001, -0.0001}}),
       Camera(1000, 800, KannalaBrandtModel{320, 318, 498, 402, {-0.01, 0.03, -0.01, 0.001}}, 190.0),
+      // Nearly flat d(theta) around 75 degrees (d' ~ 0.04): plain Newton stalls there.
+      Camera(800, 800, KannalaBrandtModel{150, 150, 400, 400, {-0.35, 0.06, -0.001, 0}}),
       Camera(800, 800, UnifiedModel{300, 300, 400, 400, 0.6}),
       Camera(800, 800, UnifiedModel{300, 300, 400, 400, 0.4}),
       Camera(800, 800, ExtUnifiedModel{300, 300, 400, 400, 0.62, 1.1}),

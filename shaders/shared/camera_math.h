@@ -29,7 +29,8 @@
 //                  d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8),
 //                  u = fx d x/r + cx, v = fy d y/r + cy. Valid iff theta <= theta_max, the first
 //                  angle where d stops increasing (or pi): works past 90 degrees, unlike
-//                  cv::fisheye which uses atan(r/z). Unproject: safeguarded Newton on d.
+//                  cv::fisheye which uses atan(r/z). Unproject: Newton on d with bisection
+//                  whenever a step leaves the bracket or fails to halve (rtsafe).
 //   UNIFIED        k0 = alpha in [0,1] (basalt's form; Mei's xi = alpha/(1-alpha),
 //                  gamma = fx/(1-alpha)); the EXT_UNIFIED model with beta = 1.
 //   EXT_UNIFIED    k0 = alpha in [0,1], k1 = beta > 0 (Khomenko et al. 2016)
@@ -197,17 +198,23 @@ VC_INLINE bool kb_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) {
   real my = (px.y - c.cy) / c.fy;
   real rd = sqrt(mx * mx + my * my);
   bool ok = rd <= c.r_max;
-  // d is increasing on [0, theta_max]: Newton kept inside a shrinking bracket converges always.
+  // d is increasing on [0, theta_max]: Newton inside a shrinking bracket, falling back to
+  // bisection when a step leaves the bracket or does not at least halve the step before it
+  // (Numerical Recipes' rtsafe), so lenses whose d(theta) is nearly flat somewhere converge too.
   real lo = real(0);
   real hi = c.theta_max;
   real t = min(rd, hi);
-  for (int i = 0; i < 24; ++i) {
+  real step_before = hi - lo;
+  real tol = real(4) * epsilon_(real(0)) * (real(1) + t);
+  for (int i = 0; i < 64; ++i) {
     real f = kb_d(c, t) - rd;
     if (f > real(0)) hi = t; else lo = t;
     real tn = t - f / kb_dd(c, t);
-    if (!(tn > lo && tn < hi)) tn = real(0.5) * (lo + hi);
-    if (abs(tn - t) <= real(1e-12) + real(1e-7) * t) { t = tn; break; }
+    bool newton = tn > lo && tn < hi && abs(tn - t) < real(0.5) * step_before;
+    tn = newton ? tn : real(0.5) * (lo + hi);
+    step_before = abs(tn - t);
     t = tn;
+    if (step_before <= tol) break;
   }
   real st = rd > real(0) ? sin(t) / rd : real(1);
   ray = real3(mx * st, my * st, cos(t));
