@@ -18,5 +18,6 @@ Runner AddRemapCommand(CLI::App& app);
 Runner AddCamerasCommand(CLI::App& app);
 Runner AddDevicesCommand(CLI::App& app);
 Runner AddDemoCommand(CLI::App& app);
+Runner AddCropCommand(CLI::App& app);
 
 }  // namespace vircam::cli

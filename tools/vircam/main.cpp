@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   add(AddCamerasCommand);
   add(AddDevicesCommand);
   add(AddDemoCommand);
+  add(AddCropCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -1,0 +1,100 @@
+// `vircam crop SCENE` end to end on a tiny 360Loc-layout scene made here (JPEG frames and crops,
+// as in the release): exit 0 and 360Loc's file names; a truncated frame: exit 1, the file named,
+// the other frame's crops written, no partial file.
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/camera.h"
+#include "engine/core/rotation.h"
+#include "engine/ops/remap_test_util.h"
+#include "host/image_io.h"
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ListFiles;
+using testing::RunCommand;
+using testing::ShellQuote;
+
+std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+
+void WriteText(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+nlohmann::ordered_json Matrix(const Mat3& r) {
+  nlohmann::ordered_json m = nlohmann::ordered_json::array();
+  for (int i = 0; i < 3; ++i) m.push_back({r(i, 0), r(i, 1), r(i, 2), double(i)});
+  m.push_back({0, 0, 0, 1});
+  return m;
+}
+
+class CropCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const fs::path root = dir_.path();
+    WriteText(root / "camera_config/pinhole.yaml", "imgw: 48\nimgh: 36\nfx: 30\nfy: 30\ncx: 24\ncy: 18\n");
+    const Image pano = testing::RenderAnalytic(Camera::Equirect(128, 64), 3, PixelType::U8);
+    nlohmann::ordered_json frames, crops;
+    const double yaw[] = {30, -100};
+    for (int f = 0; f < 2; ++f) {
+      const std::string name = "day_00" + std::to_string(f + 1);
+      WriteImage(root / "query_360/daytime_360_1/image" / (name + ".jpg"), pano);
+      const Mat3 wf = RotationFromYawPitchRoll(yaw[f], 0, 0);
+      frames[name + ".jpg"] = Matrix(wf);
+      crops[name + "_0.jpg"] = Matrix(wf * RotationFromYawPitchRoll(60, 10, 0));
+      crops[name + "_1.jpg"] = Matrix(wf * RotationFromYawPitchRoll(-90, -5, 0));
+    }
+    WriteText(root / "query_360/daytime_360_1/camera_pose.json", frames.dump());
+    WriteText(root / "query_pinhole/daytime_pinhole_1/camera_pose.json", crops.dump());
+  }
+  std::vector<fs::path> Crops() const {
+    std::vector<fs::path> v;
+    for (const fs::path& p : ListFiles(dir_ / "query_pinhole")) v.push_back(p);
+    return v;
+  }
+  testing::TempDir dir_;
+};
+
+TEST_F(CropCli, RendersTheCropsUnder360LocNames) {
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras pinhole --quality 90"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("query_pinhole/daytime_pinhole_1: 4 crops written, 0 skipped, 0 failed"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(Crops(), (std::vector<fs::path>{"daytime_pinhole_1/camera_pose.json", "daytime_pinhole_1/image/day_001_0.jpg",
+                                            "daytime_pinhole_1/image/day_001_1.jpg", "daytime_pinhole_1/image/day_002_0.jpg",
+                                            "daytime_pinhole_1/image/day_002_1.jpg"}));
+  const Image crop = ReadImage(dir_ / "query_pinhole/daytime_pinhole_1/image/day_002_1.jpg");
+  EXPECT_EQ(crop.width, 48);
+  EXPECT_EQ(crop.height, 36);
+  // A rerun resumes: nothing to do.
+  r = RunCommand(Vircam("crop " + ShellQuote(dir_.path())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("0 crops written, 4 skipped, 0 failed"), std::string::npos) << r.out;
+}
+
+TEST_F(CropCli, TruncatedFrameIsReportedAndTheOthersFinish) {
+  const fs::path bad = dir_ / "query_360/daytime_360_1/image/day_001.jpg";
+  fs::resize_file(bad, fs::file_size(bad) / 2);
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path())));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("2 crops written, 0 skipped, 2 failed"), std::string::npos) << r.out;
+  EXPECT_EQ(Crops(), (std::vector<fs::path>{"daytime_pinhole_1/camera_pose.json", "daytime_pinhole_1/image/day_002_0.jpg",
+                                            "daytime_pinhole_1/image/day_002_1.jpg"}));
+}
+
+TEST_F(CropCli, UnknownCameraIsAUsageError) {
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras fisheye9"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("fisheye9"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("pinhole"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace vircam
