@@ -18,23 +18,13 @@ using testing::ListFiles;
 using testing::TempDir;
 using Files = std::vector<std::filesystem::path>;
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-void Spit(const std::filesystem::path& p, const std::string& s) {
-  std::ofstream f(p, std::ios::binary);
-  f << s;
-}
-
 std::span<const std::byte> Bytes(const std::string& s) { return std::as_bytes(std::span(s.data(), s.size())); }
 
 TEST(AtomicFile, WriteFileAtomicCreatesParentsAndLeavesOnlyTheFile) {
   TempDir dir;
   const std::string content("hello\0world", 11);  // binary-safe: the NUL is kept
   WriteFileAtomic(dir / "a/b/c.bin", Bytes(content));
-  EXPECT_EQ(Slurp(dir / "a/b/c.bin"), content);
+  EXPECT_EQ(testing::ReadTextFile(dir / "a/b/c.bin"), content);
   EXPECT_EQ(ListFiles(dir.path()), Files{"a/b/c.bin"});
 }
 
@@ -42,7 +32,7 @@ TEST(AtomicFile, OverwriteReplacesTheWholeFile) {
   TempDir dir;
   WriteFileAtomic(dir / "f.txt", Bytes(std::string(1000, 'x')));
   WriteFileAtomic(dir / "f.txt", Bytes("short"));
-  EXPECT_EQ(Slurp(dir / "f.txt"), "short");  // no tail of the old content
+  EXPECT_EQ(testing::ReadTextFile(dir / "f.txt"), "short");  // no tail of the old content
   EXPECT_EQ(ListFiles(dir.path()), Files{"f.txt"});
 }
 
@@ -73,7 +63,7 @@ TEST(AtomicOutput, DestructorRemovesTheTempWhenNotCommitted) {
   {
     AtomicOutput out(dir / "x.exr");
     temp = out.temp_path();
-    Spit(temp, "partial data");
+    testing::WriteTextFile(temp, "partial data");
     EXPECT_TRUE(std::filesystem::exists(temp));
   }
   EXPECT_FALSE(std::filesystem::exists(temp));
@@ -82,26 +72,26 @@ TEST(AtomicOutput, DestructorRemovesTheTempWhenNotCommitted) {
 
 TEST(AtomicOutput, ExceptionBeforeCommitLeavesTheOldFileAndNoTemp) {
   TempDir dir;
-  Spit(dir / "keep.txt", "old");
+  testing::WriteTextFile(dir / "keep.txt", "old");
   try {
     AtomicOutput out(dir / "keep.txt");
-    Spit(out.temp_path(), "new but incomplete");
+    testing::WriteTextFile(out.temp_path(), "new but incomplete");
     throw std::runtime_error("encoder failed");
   } catch (const std::runtime_error&) {
   }
-  EXPECT_EQ(Slurp(dir / "keep.txt"), "old");
+  EXPECT_EQ(testing::ReadTextFile(dir / "keep.txt"), "old");
   EXPECT_EQ(ListFiles(dir.path()), Files{"keep.txt"});
 }
 
 TEST(AtomicOutput, CommitRenamesOverTheDestination) {
   TempDir dir;
-  Spit(dir / "f.txt", "old content that is longer");
+  testing::WriteTextFile(dir / "f.txt", "old content that is longer");
   AtomicOutput out(dir / "f.txt");
-  Spit(out.temp_path(), "new");
-  EXPECT_EQ(Slurp(dir / "f.txt"), "old content that is longer");  // unchanged until commit
+  testing::WriteTextFile(out.temp_path(), "new");
+  EXPECT_EQ(testing::ReadTextFile(dir / "f.txt"), "old content that is longer");  // unchanged until commit
   out.commit();
   EXPECT_TRUE(out.committed());
-  EXPECT_EQ(Slurp(dir / "f.txt"), "new");
+  EXPECT_EQ(testing::ReadTextFile(dir / "f.txt"), "new");
   EXPECT_EQ(ListFiles(dir.path()), Files{"f.txt"});
   EXPECT_THROW(out.commit(), std::logic_error);
 }
@@ -129,7 +119,7 @@ TEST(AtomicOutput, MoveTransfersOwnershipOfTheTemp) {
 
 TEST(AtomicOutput, ParentThatIsAFileIsAClearError) {
   TempDir dir;
-  Spit(dir / "file", "x");
+  testing::WriteTextFile(dir / "file", "x");
   const std::filesystem::path target = dir / "file/out.bin";
   try {
     AtomicOutput out(target);
@@ -147,7 +137,7 @@ TEST(AtomicOutput, FailedRenameKeepsTheDestinationAndRemovesTheTemp) {
   std::filesystem::create_directories(dir / "busy/inner");  // a non-empty directory cannot be replaced
   {
     AtomicOutput out(dir / "busy");
-    Spit(out.temp_path(), "data");
+    testing::WriteTextFile(out.temp_path(), "data");
     try {
       out.commit();
       FAIL() << "expected an error";

@@ -45,16 +45,11 @@ nlohmann::ordered_json Matrix(const Mat3& r, const Vec3& c) {
   return m;
 }
 
-void WriteText(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << text;
-}
-
 // The scene: query_360/daytime_360_0 with frames frame_001 and frame_002 (PNG), two pinhole crops
 // and one fisheye1 crop per frame. Returns the crops.
 std::vector<ExpectedCrop> MakeScene(const fs::path& root) {
-  WriteText(root / "camera_config" / "pinhole.yaml", "model: pinhole\nimgw: 48\nimgh: 36\nfx: 30\nfy: 30\ncx: 24\ncy: 18\n");
-  WriteText(root / "camera_config" / "fisheye1.yaml",
+  testing::WriteTextFile(root / "camera_config" / "pinhole.yaml", "model: pinhole\nimgw: 48\nimgh: 36\nfx: 30\nfy: 30\ncx: 24\ncy: 18\n");
+  testing::WriteTextFile(root / "camera_config" / "fisheye1.yaml",
             "model: double_sphere\nimgw: 40\nimgh: 40\nfx: 12\nfy: 12\ncx: 20\ncy: 20\nxi: -0.2\nalpha: 0.6\n");
   const fs::path seq360 = root / "query_360" / "daytime_360_0";
   fs::create_directories(seq360 / "image");
@@ -71,7 +66,7 @@ std::vector<ExpectedCrop> MakeScene(const fs::path& root) {
     WriteImage(seq360 / "image" / (f.name + ".png"), pano);
     frame_json[f.name + ".jpg"] = Matrix(f.world_from_frame, f.centre);
   }
-  WriteText(seq360 / "camera_pose.json", frame_json.dump(2));
+  testing::WriteTextFile(seq360 / "camera_pose.json", frame_json.dump(2));
 
   struct C {
     std::string camera;
@@ -92,7 +87,7 @@ std::vector<ExpectedCrop> MakeScene(const fs::path& root) {
       crops[name + ".jpg"] = Matrix(f.world_from_frame * r, f.centre);
       out.push_back({group, seq, name, f.name, c.cam, r});
     }
-    WriteText(root / group / seq / "camera_pose.json", crops.dump(2));
+    testing::WriteTextFile(root / group / seq / "camera_pose.json", crops.dump(2));
   }
   return out;
 }
@@ -241,11 +236,11 @@ TEST_F(CropGpu, MissingFrameAndMalformedPoseAreReportedPerCrop) {
   crops["frame_009_0.jpg"] = Matrix(Mat3::Identity(), Vec3::Zero());
   crops["frame_001_7.jpg"] = Matrix(2 * Mat3::Identity(), Vec3::Zero());
   crops["frame_001_0_a_0.jpg"] = Matrix(Mat3::Identity(), Vec3::Zero());
-  WriteText(json, crops.dump());
+  testing::WriteTextFile(json, crops.dump());
   const fs::path json360 = dir_ / "query_360/daytime_360_0/camera_pose.json";
   nlohmann::ordered_json frames = nlohmann::ordered_json::parse(Bytes(json360));
   frames["frame_001_0_a.jpg"] = Matrix(RotationFromYawPitchRoll(45, 0, 0), Vec3::Zero());
-  WriteText(json360, frames.dump());
+  testing::WriteTextFile(json360, frames.dump());
   WriteImage(dir_ / "query_360/daytime_360_0/image/frame_001_0_a.png", testing::RenderAnalytic(kPano, 3, PixelType::U8));
 
   CropOptions opt;

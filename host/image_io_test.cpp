@@ -51,12 +51,6 @@ Image Smooth(int w, int h, int c) {
   return img;
 }
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-void Spit(const std::filesystem::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
-
 bool StartsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
 
 // Runs f, expects a std::runtime_error, returns its message.
@@ -218,12 +212,12 @@ class JpegDamage : public ::testing::Test {
  protected:
   void SetUp() override {
     WriteImage(dir / "ok.jpg", Smooth(64, 48, 3));
-    bytes = Slurp(dir / "ok.jpg");
+    bytes = testing::ReadTextFile(dir / "ok.jpg");
     ASSERT_EQ(bytes.substr(bytes.size() - 2), "\xFF\xD9");
   }
   void ExpectReadFails(const std::string& name, const std::string& content) {
     const auto path = dir / name;
-    Spit(path, content);
+    testing::WriteTextFile(path, content);
     const std::string msg = ErrorOf([&] { ReadImage(path); });
     EXPECT_TRUE(StartsWith(msg, path.string() + ": cannot read image: ")) << msg;
   }
@@ -246,7 +240,7 @@ TEST_F(JpegDamage, EndMarkerInsideAnAppSegmentDoesNotCount) {
 
 TEST_F(JpegDamage, DataAfterTheEndMarkerIsAccepted) {
   // Phones append a video after EOI ("motion photos"); the image itself is whole.
-  Spit(dir / "trailer.jpg", bytes + "ftypmp42 some trailing video bytes \xFF\xD8 junk");
+  testing::WriteTextFile(dir / "trailer.jpg", bytes + "ftypmp42 some trailing video bytes \xFF\xD8 junk");
   ExpectSameImage(ReadImage(dir / "trailer.jpg"), ReadImage(dir / "ok.jpg"));
 }
 
@@ -254,9 +248,9 @@ TEST(ImageIo, TruncatedLosslessFilesAreErrors) {
   TempDir dir;
   for (const auto& [ext, type] : {std::pair{".png", PixelType::U8}, {".exr", PixelType::F32}, {".tif", PixelType::U16}}) {
     WriteImage(dir / (std::string("ok") + ext), Noise(32, 32, 3, type));
-    const std::string bytes = Slurp(dir / (std::string("ok") + ext));
+    const std::string bytes = testing::ReadTextFile(dir / (std::string("ok") + ext));
     const auto cut = dir / (std::string("cut") + ext);
-    Spit(cut, bytes.substr(0, bytes.size() / 2));
+    testing::WriteTextFile(cut, bytes.substr(0, bytes.size() / 2));
     const std::string msg = ErrorOf([&] { ReadImage(cut); });
     EXPECT_TRUE(StartsWith(msg, cut.string() + ": cannot read image: ")) << msg;
   }
@@ -264,8 +258,8 @@ TEST(ImageIo, TruncatedLosslessFilesAreErrors) {
 
 TEST(ImageIo, MissingEmptyAndNonImageFilesAreClearErrors) {
   TempDir dir;
-  Spit(dir / "empty.png", "");
-  Spit(dir / "text.png", "this is not an image, just some text\n");
+  testing::WriteTextFile(dir / "empty.png", "");
+  testing::WriteTextFile(dir / "text.png", "this is not an image, just some text\n");
   const struct {
     std::filesystem::path path;
     const char* reason;
@@ -309,7 +303,7 @@ TEST(ImageIo, WriteErrorsLeaveNoFile) {
 
 TEST(ImageIo, UnwritableDirectoryIsAnErrorAndLeavesNoFile) {
   TempDir dir;
-  Spit(dir / "file", "x");  // a directory that cannot exist: its parent is a regular file
+  testing::WriteTextFile(dir / "file", "x");  // a directory that cannot exist: its parent is a regular file
   const auto path = dir / "file/sub/img.png";
   const std::string msg = ErrorOf([&] { WriteImage(path, Noise(4, 4, 3, PixelType::U8)); });
   EXPECT_TRUE(StartsWith(msg, path.string())) << msg;
@@ -338,9 +332,9 @@ TEST(ImageIo, FailedOverwriteKeepsTheOldFile) {
   TempDir dir;
   const auto path = dir / "img.jpg";
   WriteImage(path, Smooth(16, 16, 3));
-  const std::string before = Slurp(path);
+  const std::string before = testing::ReadTextFile(path);
   EXPECT_THROW(WriteImage(path, Noise(16, 16, 3, PixelType::F32)), std::runtime_error);
-  EXPECT_EQ(Slurp(path), before);
+  EXPECT_EQ(testing::ReadTextFile(path), before);
   EXPECT_EQ(ListFiles(dir.path()), Files{"img.jpg"});
 }
 

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/test_support.h"
+
 #include "engine/core/camera_test_instances.h"
 
 namespace vircam {
@@ -47,20 +49,9 @@ class ScratchDir {
   fs::path path_;
 };
 
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // The message ReadCameraFile throws for `text` written to `name` (empty if it did not throw).
 std::string ReadError(const ScratchDir& dir, const std::string& name, const std::string& text) {
-  WriteText(dir / name, text);
+  testing::WriteTextFile(dir / name, text);
   try {
     ReadCameraFile(dir / name);
   } catch (const std::runtime_error& e) {
@@ -100,7 +91,7 @@ TEST(CameraFile, YamlAndJsonRoundTripsAreExactForEveryModel) {
       WriteCameraFile(path, cam);
       Camera back = ReadCameraFile(path);
       EXPECT_TRUE(back == cam) << path << "\nwrote " << cam.Describe() << "\nread  " << back.Describe() << "\n"
-                               << ReadText(path);
+                               << testing::ReadTextFile(path);
     }
     EXPECT_TRUE(CameraFromYaml(CameraToYaml(cam), "text") == cam) << cam.Describe();
     EXPECT_TRUE(CameraFromJson(CameraToJson(cam), "text") == cam) << cam.Describe();
@@ -135,13 +126,13 @@ TEST(CameraFile, YamlIsWrittenIn360LocKeyOrder) {
 TEST(CameraFile, Reads360LocYamlWithOpenCvHeaderAndNoModel) {
   ScratchDir dir;
   // As in 360Loc's camera_config/: no model key, optionally OpenCV's header, extra keys ignored.
-  WriteText(dir / "fisheye1.yaml",
+  testing::WriteTextFile(dir / "fisheye1.yaml",
             "%YAML:1.0\n---\nimgw: 1280\nimgh: 1024\nfx: 320.25\nfy: 321.5\ncx: 639.5\ncy: 511.5\n"
             "xi: -0.2\nalpha: 0.6\ncamera_name: fisheye1\n");
   Camera ds = ReadCameraFile(dir / "fisheye1.yaml");
   EXPECT_TRUE(ds == Camera(1280, 1024, DoubleSphereModel{320.25, 321.5, 639.5, 511.5, -0.2, 0.6})) << ds.Describe();
 
-  WriteText(dir / "pinhole.yml", "%YAML:1.0\nimgw: 1920\nimgh: 1200\nfx: 1047.7\nfy: 1047.7\ncx: 960\ncy: 600\n");
+  testing::WriteTextFile(dir / "pinhole.yml", "%YAML:1.0\nimgw: 1920\nimgh: 1200\nfx: 1047.7\nfy: 1047.7\ncx: 960\ncy: 600\n");
   Camera ph = ReadCameraFile(dir / "pinhole.yml");
   EXPECT_TRUE(ph == Camera(1920, 1200, PinholeModel{1047.7, 1047.7, 960, 600})) << ph.Describe();
 
@@ -149,7 +140,7 @@ TEST(CameraFile, Reads360LocYamlWithOpenCvHeaderAndNoModel) {
   std::string e = ReadError(dir, "late.yaml", "%YAML:1.0\nimgw: 1280\nimgh: 1024\nfx: abc\n");
   EXPECT_NE(e.find("late.yaml:4:"), std::string::npos) << e;
 
-  WriteText(dir / "cam.json", R"({"imgw": 1280, "imgh": 1024, "fx": 300, "fy": 300, "cx": 640, "cy": 512,
+  testing::WriteTextFile(dir / "cam.json", R"({"imgw": 1280, "imgh": 1024, "fx": 300, "fy": 300, "cx": 640, "cy": 512,
                                   "xi": -0.18, "alpha": 0.59, "fov": 195, "note": "ignored"})");
   Camera js = ReadCameraFile(dir / "cam.json");
   EXPECT_TRUE(js == Camera(1280, 1024, DoubleSphereModel{300, 300, 640, 512, -0.18, 0.59}, 195.0)) << js.Describe();
@@ -224,9 +215,9 @@ TEST(CameraFile, WritesAtomicallyAndLeavesNothingOnError) {
   const Camera cam = *CameraPreset("fisheye3");
 
   // Replacing an existing file: the new content, and only the file itself in the directory.
-  WriteText(dir / "cam.yaml", "old content\n");
+  testing::WriteTextFile(dir / "cam.yaml", "old content\n");
   WriteCameraFile(dir / "cam.yaml", cam);
-  EXPECT_EQ(ReadText(dir / "cam.yaml"), CameraToYaml(cam));
+  EXPECT_EQ(testing::ReadTextFile(dir / "cam.yaml"), CameraToYaml(cam));
   EXPECT_EQ(dir.Names(), std::vector<std::string>{"cam.yaml"});
 
   // Into a missing directory: an error naming the file, nothing created.
@@ -241,7 +232,7 @@ TEST(CameraFile, WritesAtomicallyAndLeavesNothingOnError) {
 
   // The rename fails (the destination is a non-empty directory): the temp file is removed.
   fs::create_directory(dir / "taken.yaml");
-  WriteText(dir / "taken.yaml" / "keep", "x");
+  testing::WriteTextFile(dir / "taken.yaml" / "keep", "x");
   try {
     WriteCameraFile(dir / "taken.yaml", cam);
     ADD_FAILURE() << "no error writing over a directory";
@@ -264,12 +255,12 @@ TEST(CameraPresets, AreTheEmbeddedAssetFiles) {
     const fs::path file = fs::path(VIRCAM_SOURCE_DIR) / "assets" / "cameras" / (name + ".yaml");
     ASSERT_TRUE(CameraPresetText(name)) << name;
     // The library's copy is the file (a stale build would differ).
-    EXPECT_EQ(std::string(*CameraPresetText(name)), ReadText(file)) << name;
+    EXPECT_EQ(std::string(*CameraPresetText(name)), testing::ReadTextFile(file)) << name;
     std::optional<Camera> preset = CameraPreset(name);
     ASSERT_TRUE(preset) << name;
     EXPECT_TRUE(*preset == ReadCameraFile(file)) << name;
     // Each file writes down its rule.
-    EXPECT_NE(ReadText(file).find("# "), std::string::npos) << name;
+    EXPECT_NE(testing::ReadTextFile(file).find("# "), std::string::npos) << name;
   }
   EXPECT_FALSE(CameraPreset("fisheye4"));
   EXPECT_FALSE(CameraPresetText(""));
@@ -372,7 +363,7 @@ TEST(CameraResolve, EverySpecForm) {
             "and no such file");
   EXPECT_TRUE(StartsWith(ResolveError((dir / "missing.yaml").string()), "unknown camera '"));
   // A file that exists but is bad reports the file's error.
-  WriteText(dir / "bad.yaml", "model: pinhole\nimgw: 10\nimgh: 10\nfx: 5\ncx: 5\ncy: 5\n");
+  testing::WriteTextFile(dir / "bad.yaml", "model: pinhole\nimgw: 10\nimgh: 10\nfx: 5\ncx: 5\ncy: 5\n");
   EXPECT_EQ(ResolveError((dir / "bad.yaml").string()),
             (dir / "bad.yaml").string() + ": missing key 'fy' (a pinhole camera needs imgw, imgh, fx, fy, cx, cy)");
 }

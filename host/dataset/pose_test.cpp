@@ -18,16 +18,6 @@ using testing::ListFiles;
 using testing::TempDir;
 using Files = std::vector<std::filesystem::path>;
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-void Spit(const std::filesystem::path& p, const std::string& s) {
-  std::ofstream f(p, std::ios::binary);
-  f << s;
-}
-
 // The error `fn` throws must start with `prefix` (file, or file:line) and contain `reason`.
 template <class E = std::runtime_error>
 void ExpectError(const std::function<void()>& fn, const std::string& prefix, const std::string& reason) {
@@ -71,9 +61,9 @@ void ExpectReferencePose(const PoseList& poses) {
 
 TEST(Pose, HandWrittenReferenceReadsTheSameInEveryFormat) {
   TempDir dir;
-  Spit(dir / "camera_pose.json", kRefJson);
-  Spit(dir / "ref.txt", kRefTxt);
-  Spit(dir / "ref_hloc.txt", kRefHloc);
+  testing::WriteTextFile(dir / "camera_pose.json", kRefJson);
+  testing::WriteTextFile(dir / "ref.txt", kRefTxt);
+  testing::WriteTextFile(dir / "ref_hloc.txt", kRefHloc);
   ExpectReferencePose(ReadPoses(dir / "camera_pose.json", PoseFormat::Loc360Json));
   ExpectReferencePose(ReadPoses(dir / "ref.txt", PoseFormat::Loc360Txt));
   ExpectReferencePose(ReadPoses(dir / "ref_hloc.txt", PoseFormat::Hloc));
@@ -142,7 +132,7 @@ TEST(Pose, WriteReadRoundTrips) {
     }
     // hloc: read -> write reproduces the file byte for byte.
     if (f == PoseFormat::Hloc) {
-      EXPECT_EQ(PosesToText(back, f), Slurp(path));
+      EXPECT_EQ(PosesToText(back, f), testing::ReadTextFile(path));
     }
   }
   EXPECT_EQ(ListFiles(dir.path()), (Files{"poses_360loc-json", "poses_360loc-txt", "poses_hloc"}));
@@ -232,7 +222,7 @@ TEST(Pose, ReadErrorsNameTheFile) {
   TempDir dir;
   ExpectError([&] { ReadPoses(dir / "missing.json", PoseFormat::Loc360Json); }, (dir / "missing.json").string() + ": ",
               "cannot open");
-  Spit(dir / "bad.txt", "a 1 2\n");
+  testing::WriteTextFile(dir / "bad.txt", "a 1 2\n");
   ExpectError([&] { ReadPoses(dir / "bad.txt", PoseFormat::Hloc); }, (dir / "bad.txt").string() + ":1: ",
               "expected 8 fields");
 }
@@ -256,9 +246,9 @@ TEST(Pose, UnwritableNamesAreRejectedBeforeAnythingIsWritten) {
 
 TEST(Pose, WriteReplacesAtomicallyAndLeavesOnlyTheFile) {
   TempDir dir;
-  Spit(dir / "p.txt", "old content\n");
+  testing::WriteTextFile(dir / "p.txt", "old content\n");
   WritePoses(dir / "p.txt", PosesFromText(kRefHloc, PoseFormat::Hloc, "ref"), PoseFormat::Hloc);
-  EXPECT_EQ(Slurp(dir / "p.txt"), kRefHloc);
+  EXPECT_EQ(testing::ReadTextFile(dir / "p.txt"), kRefHloc);
   EXPECT_EQ(ListFiles(dir.path()), Files{"p.txt"});
 }
 

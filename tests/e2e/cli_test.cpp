@@ -21,8 +21,6 @@ using testing::ShellQuote;
 
 std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
 
-void WriteText(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
-
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -36,7 +34,7 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, RemapWritesTheCropAndItsMask) {
-  WriteText(dir_ / "in" / "small.yaml", "model: pinhole\nimgw: 64\nimgh: 48\nfx: 40\nfy: 40\ncx: 32\ncy: 24\n");
+  testing::WriteTextFile(dir_ / "in" / "small.yaml", "model: pinhole\nimgw: 64\nimgh: 48\nfx: 40\nfy: 40\ncx: 32\ncy: 24\n");
   auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to " + ShellQuote(dir_ / "in" / "small.yaml") +
                              " --rotate 90,10,0 --interp bicubic --out " + ShellQuote(dir_ / "out" / "crop.png") +
                              " --mask " + ShellQuote(dir_ / "out" / "mask.png")));
@@ -95,7 +93,7 @@ TEST_F(Cli, ImpossibleCameraFilesAreReportedAndNothingIsWritten) {
   };
   for (const auto& [text, reason] : cases) {
     auto yaml = dir_ / "in" / "bad.yaml";
-    WriteText(yaml, text);
+    testing::WriteTextFile(yaml, text);
     auto r = RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to " + ShellQuote(yaml) + " --out " +
                                ShellQuote(dir_ / "out" / "x.png")));
     EXPECT_EQ(r.exit_code, 1);

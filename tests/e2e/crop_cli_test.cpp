@@ -22,11 +22,6 @@ using testing::ShellQuote;
 
 std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
 
-void WriteText(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  std::ofstream(p) << text;
-}
-
 nlohmann::ordered_json Matrix(const Mat3& r) {
   nlohmann::ordered_json m = nlohmann::ordered_json::array();
   for (int i = 0; i < 3; ++i) m.push_back({r(i, 0), r(i, 1), r(i, 2), double(i)});
@@ -38,7 +33,7 @@ class CropCli : public ::testing::Test {
  protected:
   void SetUp() override {
     const fs::path root = dir_.path();
-    WriteText(root / "camera_config/pinhole.yaml", "imgw: 48\nimgh: 36\nfx: 30\nfy: 30\ncx: 24\ncy: 18\n");
+    testing::WriteTextFile(root / "camera_config/pinhole.yaml", "imgw: 48\nimgh: 36\nfx: 30\nfy: 30\ncx: 24\ncy: 18\n");
     const Image pano = testing::RenderAnalytic(Camera::Equirect(128, 64), 3, PixelType::U8);
     nlohmann::ordered_json frames, crops;
     const double yaw[] = {30, -100};
@@ -50,8 +45,8 @@ class CropCli : public ::testing::Test {
       crops[name + "_0.jpg"] = Matrix(wf * RotationFromYawPitchRoll(60, 10, 0));
       crops[name + "_1.jpg"] = Matrix(wf * RotationFromYawPitchRoll(-90, -5, 0));
     }
-    WriteText(root / "query_360/daytime_360_1/camera_pose.json", frames.dump());
-    WriteText(root / "query_pinhole/daytime_pinhole_1/camera_pose.json", crops.dump());
+    testing::WriteTextFile(root / "query_360/daytime_360_1/camera_pose.json", frames.dump());
+    testing::WriteTextFile(root / "query_pinhole/daytime_pinhole_1/camera_pose.json", crops.dump());
   }
   std::vector<fs::path> Crops() const {
     std::vector<fs::path> v;

@@ -53,12 +53,15 @@ std::string ShellQuote(const std::string& s) {
   return q + "'";
 }
 
-namespace {
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
+std::string ReadTextFile(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
-}  // namespace
+
+void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
 
 RunResult RunCommand(const std::string& cmd) {
   TempDir dir;
@@ -69,8 +72,8 @@ RunResult RunCommand(const std::string& cmd) {
   RunResult r;
   if (status == -1) throw std::runtime_error("RunCommand: cannot start a shell: " + std::string(std::strerror(errno)));
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
+  r.out = ReadTextFile(out);
+  r.err = ReadTextFile(err);
   return r;
 }
 

@@ -32,6 +32,11 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// A whole file as bytes in a string ("" if it cannot be read), and the reverse (parent folders
+// created, binary, not atomic: for writing test inputs).
+std::string ReadTextFile(const std::filesystem::path& path);
+void WriteTextFile(const std::filesystem::path& path, const std::string& text);
+
 // Runs `cmd` through /bin/sh (std::system) with stdout and stderr captured separately.
 // exit_code is the command's exit status, or 128 + signal if a signal ended it (as the shell says).
 struct RunResult {
