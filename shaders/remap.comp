@@ -17,7 +17,7 @@ layout(constant_id = 1) const int DST_MODEL = 1;
 layout(constant_id = 2) const int INTERP = REMAP_BILINEAR;
 layout(constant_id = 3) const int CHANNELS = 3;
 layout(constant_id = 4) const int WRITE_MASK = 1;
-// 0 when the camera has no fov limit (6% of the kernel on lavapipe: the check's length()).
+// 0 when the camera has no fov limit, so the check (a length() per call) folds away.
 layout(constant_id = 5) const int SRC_FOV = 1;
 layout(constant_id = 6) const int DST_FOV = 1;
 
@@ -26,7 +26,7 @@ layout(constant_id = 6) const int DST_FOV = 1;
 // (All scalars in 16-byte groups: std140 and std430 agree.)
 layout(std140, set = 0, binding = 0) uniform ParamsBuffer { RemapParams job; };
 // The input image's words, as an R32_UINT texel buffer: texel fetches are gathered with vector
-// instructions on CPU drivers, where storage-buffer loads go lane by lane (4x slower here), and
+// instructions on CPU drivers, where storage-buffer loads go lane by lane, and
 // texel buffers may be far larger than maxStorageBufferRange.
 layout(set = 0, binding = 1) uniform usamplerBuffer in_texels;
 uint in_words(uint i) { return texelFetch(in_texels, int(i)).r; }
@@ -147,7 +147,7 @@ vec4 sample_input(vec2 px) {
 // The input and output cameras. The model tests are on specialization constants, so they fold
 // when the pipeline is created. (Calling camera_math.h's cam_project(model, ...) with the
 // constant as an argument did not fold on Mesa 22.3's lavapipe: every model's code ran, with
-// masks, which made the kernel 3x slower.)
+// masks, several times slower.)
 bool src_project(vec3 p, out vec2 px) {
   CameraParams c = job.src;
   if (SRC_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
@@ -176,7 +176,7 @@ bool dst_unproject(vec2 px, out vec3 ray) {
 
 // Output pixel (flat index) -> value and validity.
 // Output pixel -> value and validity. Branch-free on purpose: on CPU drivers an early return
-// under a per-pixel condition costs more than the work it skips (22% of this kernel on lavapipe).
+// under a per-pixel condition costs more than the work it skips (docs/performance.md).
 bool remap_pixel(uint x, uint y, out vec4 value) {
   vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
   vec3 ray_out;
