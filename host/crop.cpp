@@ -29,13 +29,6 @@ std::string Lower(std::string s) {
   return s;
 }
 
-bool HasImageExtension(const fs::path& p) {
-  const std::string ext = Lower(p.extension().string());
-  for (const char* e : {".jpg", ".jpeg", ".png", ".exr", ".tif", ".tiff", ".bmp"})
-    if (ext == e) return true;
-  return false;
-}
-
 // "a/b/frame_001_0.jpg" -> "frame_001_0"; a name without an image extension is kept whole.
 std::string StemOf(const std::string& name) {
   fs::path p = fs::path(name).filename();

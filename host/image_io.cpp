@@ -175,6 +175,13 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
 
 ImageInfo ProbeImage(const std::filesystem::path& path) { return OpenImage(path).info; }
 
+bool HasImageExtension(const std::filesystem::path& path) {
+  const std::string ext = Lower(path.extension().string());
+  for (const char* e : {".jpg", ".jpeg", ".png", ".exr", ".tif", ".tiff", ".bmp"})
+    if (ext == e) return true;
+  return false;
+}
+
 Image ReadImage(const std::filesystem::path& path) {
   OpenedImage opened = OpenImage(path);
   OIIO::ImageInput* in = opened.in.get();

@@ -50,6 +50,10 @@ struct ImageInfo {
   PixelType type = PixelType::U8;
 };
 ImageInfo ProbeImage(const std::filesystem::path& path);
+
+// Whether a file name has one of the image extensions vircam treats as images in dataset folders
+// (.jpg .jpeg .png .exr .tif .tiff .bmp, any case).
+bool HasImageExtension(const std::filesystem::path& path);
 void WriteImage(const std::filesystem::path& path, const Image& image, const WriteOptions& options = {});
 
 // Pixel type conversion. The rule: integer types are fixed-point fractions of their maximum, and

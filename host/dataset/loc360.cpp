@@ -1,4 +1,5 @@
 #include "host/dataset/loc360.h"
+#include "host/image_io.h"
 
 #include <algorithm>
 #include <cctype>
@@ -21,13 +22,6 @@ bool Hidden(const fs::path& p) { return p.filename().string().starts_with('.'); 
 std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
-}
-
-bool IsImageName(const fs::path& p) {
-  const std::string ext = Lower(p.extension().string());
-  for (const char* e : {".jpg", ".jpeg", ".png", ".exr", ".tif", ".tiff", ".bmp"})
-    if (ext == e) return true;
-  return false;
 }
 
 bool IsDir(const fs::path& p) {
@@ -78,7 +72,7 @@ Loc360Sequence OpenSequence(const fs::path& dir, Loc360Kind kind, const std::str
   s.image_dir = dir / "image";
   if (IsDir(s.image_dir))
     for (const fs::path& f : Entries(s.image_dir, /*want_dirs=*/false))
-      if (IsImageName(f)) s.images.push_back(f.filename().string());
+      if (HasImageExtension(f)) s.images.push_back(f.filename().string());
 
   const fs::path json = dir / "camera_pose.json";
   std::error_code ec;
