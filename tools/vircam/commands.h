@@ -19,5 +19,6 @@ Runner AddCamerasCommand(CLI::App& app);
 Runner AddDevicesCommand(CLI::App& app);
 Runner AddDemoCommand(CLI::App& app);
 Runner AddCropCommand(CLI::App& app);
+Runner AddEvalCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   add(AddDevicesCommand);
   add(AddDemoCommand);
   add(AddCropCommand);
+  add(AddEvalCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -1,0 +1,101 @@
+// vircam eval: the 360Loc benchmark's metrics of a results folder (docs/cli.md).
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "host/dataset/loc360.h"
+#include "host/metrics/metrics.h"
+#include "host/metrics/report.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+namespace {
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string part; std::getline(ss, part, ',');)
+    if (!part.empty()) out.push_back(part);
+  return out;
+}
+
+double ParseNumber(const std::string& s, const std::string& option) {
+  size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != s.size() || s.empty()) throw std::invalid_argument(option + ": \"" + s + "\" is not a number");
+  return v;
+}
+
+}  // namespace
+
+Runner AddEvalCommand(CLI::App& app) {
+  struct Options {
+    std::string scene, results, out, thresholds, ks = "1,5,10";
+    std::vector<std::string> pairs;
+    double distance = 0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Score localization results (hloc files per query sequence) against a 360Loc scene's ground truth");
+  cmd->add_option("SCENE", o->scene, "the scene folder (mapping/, query_360/, query_<camera>/ with camera_pose.json)")->required();
+  cmd->add_option("--results", o->results, "results folder: <query_folder>/<sequence>.txt in hloc form")->required();
+  cmd->add_option("--out", o->out, "report folder: metrics.json, table.md, metrics.csv, queries.csv, *.png")->required();
+  cmd->add_option("--pairs", o->pairs, "hloc retrieval pairs file(s), for Recall@k / Precision@k (repeatable)");
+  cmd->add_option("--retrieval-distance", o->distance,
+                  "metres within which a retrieved reference counts (default 5 for concourse, 10 otherwise)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--k", o->ks, "comma-separated k of Recall@k / Precision@k (default 1,5,10)");
+  cmd->add_option("--thresholds", o->thresholds,
+                  "accuracy levels as metres:degrees, comma-separated (default 0.25:2,0.5:5,5:10)");
+  return [o]() -> int {
+    EvalOptions opt;
+    try {
+      if (!o->thresholds.empty()) {
+        opt.thresholds.clear();
+        for (const std::string& t : SplitComma(o->thresholds)) {
+          const size_t colon = t.find(':');
+          if (colon == std::string::npos) throw std::invalid_argument("--thresholds: \"" + t + "\" is not metres:degrees");
+          opt.thresholds.push_back({ParseNumber(t.substr(0, colon), "--thresholds"), ParseNumber(t.substr(colon + 1), "--thresholds")});
+        }
+      }
+      opt.ks.clear();
+      for (const std::string& k : SplitComma(o->ks)) {
+        const double v = ParseNumber(k, "--k");
+        if (v != double(int(v))) throw std::invalid_argument("--k: \"" + k + "\" is not an integer");
+        opt.ks.push_back(int(v));
+      }
+      if (o->distance > 0) opt.retrieval_distance_m = o->distance;
+      for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
+      opt.Check();
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "vircam eval: error: %s\n", e.what());
+      return kExitUsage;
+    }
+    if (!std::filesystem::is_directory(o->results))
+      throw std::runtime_error(o->results + ": results folder is not a directory");
+    const Loc360Scene scene = OpenLoc360Scene(o->scene);
+    const EvalReport report = EvaluateScene(scene, o->results, opt);
+    for (const auto& f : report.missing_results_files)
+      std::fprintf(stderr, "vircam eval: warning: no results file %s; its queries count as failed\n",
+                   (std::filesystem::path(o->results) / f).c_str());
+    if (report.unknown_results)
+      std::fprintf(stderr, "vircam eval: warning: %zu result line(s) name no ground-truth query of their sequence\n",
+                   report.unknown_results);
+    if (report.unknown_references)
+      std::fprintf(stderr, "vircam eval: warning: %zu retrieved reference(s) name no mapping image with a pose\n",
+                   report.unknown_references);
+    if (report.outcomes.empty()) throw std::runtime_error(o->scene + ": no query sequence with camera_pose.json");
+    WriteEvalReport(report, o->out);
+    std::fputs(MetricsTableMarkdown(report).c_str(), stdout);
+    std::printf("\nreport written to %s\n", o->out.c_str());
+    return kExitOk;
+  };
+}
+
+}  // namespace vircam::cli
