@@ -7,7 +7,7 @@ list(FILTER _gpu_sources EXCLUDE REGEX "_test\\.cpp$")
 
 add_library(vircam_core STATIC ${_core_sources})
 add_library(vircam::core ALIAS vircam_core)
-target_include_directories(vircam_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_include_directories(vircam_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vircam>)
 target_compile_features(vircam_core PUBLIC cxx_std_20)
 target_link_libraries(vircam_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json vircam_warnings)
 set_target_properties(vircam_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

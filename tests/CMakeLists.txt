@@ -33,3 +33,11 @@ add_executable(vircam_e2e_tests ${_e2e_tests})
 add_dependencies(vircam_e2e_tests vircam)
 target_link_libraries(vircam_e2e_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings)
 gtest_discover_tests(vircam_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60)
+
+# The installed package (cmake/VircamInstall.cmake) used from a separate project: tests/package.
+if(VIRCAM_INSTALL)
+  add_test(NAME package.install_and_use
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test -P ${PROJECT_SOURCE_DIR}/tests/package/run.cmake)
+  set_tests_properties(package.install_and_use PROPERTIES LABELS package)
+endif()

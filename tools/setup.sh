@@ -11,6 +11,7 @@ VIRCAM_PACKAGES=(
   libeigen3-dev libopenimageio-dev openimageio-tools libopenexr-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
 
 vircam_install_packages() {

@@ -51,4 +51,29 @@ struct Image {
   }
 };
 
+// A read-only, non-owning view of pixels in Image's layout (tightly packed, row-major,
+// interleaved): for pixels that live elsewhere (a NumPy array, a mapped file), so they need not be
+// copied into an Image first. The pixels must outlive every use of the view.
+struct ImageView {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  PixelType type = PixelType::U8;
+  const std::byte* data = nullptr;  // width * height * pixel_bytes() bytes
+
+  ImageView() = default;
+  ImageView(const Image& im)  // NOLINT(google-explicit-constructor): an Image is a view of itself
+      : width(im.width), height(im.height), channels(im.channels), type(im.type), data(im.data.data()) {}
+  ImageView(int w, int h, int c, PixelType t, const std::byte* d) : width(w), height(h), channels(c), type(t), data(d) {
+    if (w <= 0 || h <= 0 || c < 1 || c > 4)
+      throw std::invalid_argument("image size " + std::to_string(w) + "x" + std::to_string(h) + "x" +
+                                  std::to_string(c) + " is invalid (need positive size, 1-4 channels)");
+  }
+
+  size_t pixel_bytes() const { return size_t(channels) * BytesPerChannel(type); }
+  size_t row_bytes() const { return size_t(width) * pixel_bytes(); }
+  size_t byte_size() const { return size_t(height) * row_bytes(); }
+  template <class T> const T* ptr() const { return reinterpret_cast<const T*>(data); }
+};
+
 }  // namespace vircam

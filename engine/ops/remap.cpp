@@ -35,7 +35,7 @@ uint64_t RoundUp(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 std::string ImageDesc(int w, int h, int c, PixelType t) {
   return std::to_string(w) + "x" + std::to_string(h) + "x" + std::to_string(c) + " " + PixelTypeName(t);
 }
-std::string ImageDesc(const Image& im) { return ImageDesc(im.width, im.height, im.channels, im.type); }
+std::string ImageDesc(const ImageView& im) { return ImageDesc(im.width, im.height, im.channels, im.type); }
 
 const char* ShaderFor(PixelType t) {
   switch (t) {
@@ -60,7 +60,7 @@ uint64_t InputWords(uint64_t width, uint64_t height, int channels, PixelType typ
 }
 
 // Rows [y0, y1) of an 8-bit RGB image into RGBx words.
-void ExpandRows(const Image& im, int y0, int y1, uint32_t* dst) {
+void ExpandRows(const ImageView& im, int y0, int y1, uint32_t* dst) {
   const uint8_t* src = im.ptr<uint8_t>() + size_t(y0) * im.row_bytes();
   uint32_t* out = dst + size_t(y0) * im.width;
   const size_t n = size_t(y1 - y0) * im.width;
@@ -69,9 +69,9 @@ void ExpandRows(const Image& im, int y0, int y1, uint32_t* dst) {
 
 // The device copy of an input: the image's bytes, or RGBx words, written into mapped memory
 // (lavapipe, integrated GPUs) or through staging.
-void UploadInput(gpu::Context& ctx, const gpu::Buffer& buffer, const Image& im) {
+void UploadInput(gpu::Context& ctx, const gpu::Buffer& buffer, const ImageView& im) {
   if (!ExpandsToRgbx(im.channels, im.type)) {
-    gpu::UploadToBuffer(ctx, buffer, im.data);
+    gpu::UploadToBuffer(ctx, buffer, {im.data, im.byte_size()});
     return;
   }
   std::vector<uint32_t> staging;
@@ -168,7 +168,8 @@ void Remapper::RequireInputFits(int width, int height, int channels, PixelType t
                                       std::to_string(bytes >> 20) + " MiB)");
 }
 
-Remapper::ResidentImage Remapper::Upload(const Image& im) {
+Remapper::ResidentImage Remapper::Upload(const ImageView& im) {
+  if (im.data == nullptr) throw std::invalid_argument("remap input " + ImageDesc(im) + " has no pixels");
   RequireInputFits(im.width, im.height, im.channels, im.type);
   gpu::Context& ctx = impl_->ctx;
   gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.width, im.height, im.channels, im.type),
@@ -218,7 +219,16 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       throw std::invalid_argument("remap job " + std::to_string(j) + " names input " + std::to_string(jobs[j].input) +
                                   " of " + std::to_string(inputs.size()));
     const Camera& oc = jobs[j].output.camera;
-    uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
+    const uint64_t out_pixels = uint64_t(oc.width()) * oc.height();
+    if (!jobs[j].image_into.empty() && jobs[j].image_into.size() != out_pixels * shapes[jobs[j].input].pixel_bytes())
+      throw std::invalid_argument("remap job " + std::to_string(j) + ": image_into has " +
+                                  std::to_string(jobs[j].image_into.size()) + " bytes, the output " +
+                                  std::to_string(out_pixels * shapes[jobs[j].input].pixel_bytes()));
+    if (!jobs[j].mask_into.empty() && (!jobs[j].want_mask || jobs[j].mask_into.size() != out_pixels))
+      throw std::invalid_argument("remap job " + std::to_string(j) + ": mask_into has " +
+                                  std::to_string(jobs[j].mask_into.size()) + " bytes, the mask " +
+                                  std::to_string(jobs[j].want_mask ? out_pixels : 0));
+    uint64_t pixels = RoundUp(out_pixels, kPixelsPerInvocation);
     gpu::RequireTexelBufferElements(ctx, pixels * shapes[jobs[j].input].pixel_bytes() / 4,
                                     "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
   }
@@ -305,11 +315,20 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Shape& im = shapes[jobs[j].input];
     const Camera& oc = jobs[j].output.camera;
-    RemapResult r{Image(oc.width(), oc.height(), im.channels, im.type), Image()};
-    gpu::DownloadFromBuffer(ctx, out_bufs[j], r.image.data);
+    RemapResult r;
+    if (!jobs[j].image_into.empty()) {
+      gpu::DownloadFromBuffer(ctx, out_bufs[j], jobs[j].image_into);
+    } else {
+      r.image = Image(oc.width(), oc.height(), im.channels, im.type);
+      gpu::DownloadFromBuffer(ctx, out_bufs[j], r.image.data);
+    }
     if (jobs[j].want_mask) {
-      r.mask = Image(oc.width(), oc.height(), 1, PixelType::U8);
-      gpu::DownloadFromBuffer(ctx, mask_bufs[mask_index++], r.mask.data);
+      if (!jobs[j].mask_into.empty()) {
+        gpu::DownloadFromBuffer(ctx, mask_bufs[mask_index++], jobs[j].mask_into);
+      } else {
+        r.mask = Image(oc.width(), oc.height(), 1, PixelType::U8);
+        gpu::DownloadFromBuffer(ctx, mask_bufs[mask_index++], r.mask.data);
+      }
     }
     results.push_back(std::move(r));
   }

@@ -75,8 +75,9 @@ class Remapper {
     struct State;
     std::unique_ptr<State> state_;
   };
-  // Throws as Run does for an image larger than the device can bind.
-  ResidentImage Upload(const Image& image);
+  // Throws as Run does for an image larger than the device can bind. The view's pixels are read
+  // once, during the call (an Image converts to a view).
+  ResidentImage Upload(const ImageView& image);
 
   // Exactly one of `image` (uploaded by Run) and `resident` (already on the device) is set.
   struct Input {
@@ -88,6 +89,12 @@ class Remapper {
     size_t input;  // index into the inputs
     RemapOutput output;
     bool want_mask = true;
+    // Optional: memory to download the output image (and mask) into, instead of a new Image in
+    // the result, which is then empty; e.g. one slice of a caller's batch array. Its size must be
+    // exactly the output's bytes (width * height * input channels * bytes per channel; the mask's
+    // width * height).
+    std::span<std::byte> image_into = {};
+    std::span<std::byte> mask_into = {};
   };
 
   // All jobs in one submission. Results are in job order. Throws std::invalid_argument for a bad

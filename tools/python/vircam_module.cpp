@@ -1,0 +1,716 @@
+// The Python module `vircam` (docs/api.md): camera models, remap on NumPy arrays, image files, pose
+// files and the 360Loc layout, over the same C++ API the command line uses.
+//
+// NumPy in, NumPy out, without copies on the hot path: an input array in C order is read in place
+// (uploaded straight from its memory; other layouts are made contiguous first), and outputs are
+// allocated as NumPy arrays that the GPU results are downloaded into. The GIL is released while
+// pixels are uploaded, remapped and downloaded. C++ exceptions become Python exceptions with the
+// same message the command line prints: std::invalid_argument -> ValueError, other errors ->
+// RuntimeError; a wrong argument type or dtype is a TypeError.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/operators.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "engine/core/camera.h"
+#include "engine/core/camera_file.h"
+#include "engine/core/image.h"
+#include "engine/core/rotation.h"
+#include "engine/gpu/context.h"
+#include "engine/gpu/gpu.h"
+#include "engine/ops/remap.h"
+#include "host/dataset/loc360.h"
+#include "host/dataset/pose.h"
+#include "host/image_io.h"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+
+namespace vircam::python {
+namespace {
+
+std::string ShapeText(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+std::string Number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// ---- cameras ---------------------------------------------------------------------------------
+
+py::dict CameraParams(const Camera& camera) {
+  py::dict d;
+  std::visit(
+      [&](const auto& m) {
+        using M = std::decay_t<decltype(m)>;
+        if constexpr (!std::is_same_v<M, EquirectModel>) {
+          d["fx"] = m.fx, d["fy"] = m.fy, d["cx"] = m.cx, d["cy"] = m.cy;
+        }
+        if constexpr (std::is_same_v<M, DoubleSphereModel>) d["xi"] = m.xi, d["alpha"] = m.alpha;
+        if constexpr (std::is_same_v<M, KannalaBrandtModel>)
+          d["k1"] = m.k[0], d["k2"] = m.k[1], d["k3"] = m.k[2], d["k4"] = m.k[3];
+        if constexpr (std::is_same_v<M, UnifiedModel>) d["alpha"] = m.alpha;
+        if constexpr (std::is_same_v<M, ExtUnifiedModel>) d["alpha"] = m.alpha, d["beta"] = m.beta;
+        if constexpr (std::is_same_v<M, RadTanModel>)
+          d["k1"] = m.k1, d["k2"] = m.k2, d["p1"] = m.p1, d["p2"] = m.p2, d["k3"] = m.k3;
+        if constexpr (std::is_same_v<M, FovModel>) d["w"] = m.w;
+      },
+      camera.model());
+  return d;
+}
+
+// Through the camera-file reader, so the checks and their messages are those of a camera file.
+Camera CameraFromParams(const std::string& model, int width, int height, const py::dict& params,
+                        std::optional<double> fov) {
+  std::string yaml = "model: " + model + "\nimgw: " + std::to_string(width) + "\nimgh: " + std::to_string(height) + "\n";
+  for (auto [key, value] : params) yaml += py::str(key).cast<std::string>() + ": " + Number(value.cast<double>()) + "\n";
+  if (fov) yaml += "fov: " + Number(*fov) + "\n";
+  try {
+    return CameraFromYaml(yaml, "Camera.from_params");
+  } catch (const std::runtime_error& e) {
+    throw py::value_error(e.what());  // an impossible parameter is a bad argument here, not a bad file
+  }
+}
+
+// (..., D) float64 points; the leading shape is kept for the results.
+py::array_t<double, py::array::c_style> Points(const py::handle& obj, py::ssize_t dim, const char* what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) throw py::type_error(std::string(what) + " must be an array of numbers");
+  if (a.ndim() < 1 || a.shape(a.ndim() - 1) != dim)
+    throw py::value_error(std::string(what) + " must have shape (..., " + std::to_string(dim) + "), got " + ShapeText(a));
+  return a;
+}
+
+std::vector<py::ssize_t> LeadingShape(const py::array& a, py::ssize_t last) {
+  std::vector<py::ssize_t> s(a.shape(), a.shape() + a.ndim() - 1);
+  if (last > 0) s.push_back(last);
+  return s;
+}
+
+py::tuple Project(const Camera& camera, const py::handle& points_obj) {
+  auto points = Points(points_obj, 3, "points");
+  const size_t n = size_t(points.size() / 3);
+  py::array_t<double> pixels(LeadingShape(points, 2));
+  py::array_t<bool> valid(LeadingShape(points, 0));
+  const double* p = points.data();
+  double* px = pixels.mutable_data();
+  bool* ok = valid.mutable_data();
+  {
+    py::gil_scoped_release release;
+    for (size_t i = 0; i < n; ++i) {
+      const auto r = camera.project(Vec3(p[3 * i], p[3 * i + 1], p[3 * i + 2]));
+      ok[i] = r.has_value();
+      px[2 * i] = r ? r->x() : NAN;
+      px[2 * i + 1] = r ? r->y() : NAN;
+    }
+  }
+  return py::make_tuple(pixels, valid);
+}
+
+py::tuple Unproject(const Camera& camera, const py::handle& pixels_obj) {
+  auto pixels = Points(pixels_obj, 2, "pixels");
+  const size_t n = size_t(pixels.size() / 2);
+  py::array_t<double> rays(LeadingShape(pixels, 3));
+  py::array_t<bool> valid(LeadingShape(pixels, 0));
+  const double* px = pixels.data();
+  double* r = rays.mutable_data();
+  bool* ok = valid.mutable_data();
+  {
+    py::gil_scoped_release release;
+    for (size_t i = 0; i < n; ++i) {
+      const auto ray = camera.unproject(Vec2(px[2 * i], px[2 * i + 1]));
+      ok[i] = ray.has_value();
+      for (int k = 0; k < 3; ++k) r[3 * i + k] = ray ? (*ray)[k] : NAN;
+    }
+  }
+  return py::make_tuple(rays, valid);
+}
+
+// A camera argument: a Camera, or what the command line's --to / --from take (a preset name, a
+// camera file, `equirect`, `equirect:WxH`), with `equirect` sized `default_size`.
+Camera CameraArg(const py::handle& obj, const char* what, std::pair<int, int> default_size) {
+  if (py::isinstance<Camera>(obj)) return obj.cast<Camera>();
+  if (py::isinstance<py::str>(obj) || py::hasattr(obj, "__fspath__"))
+    return ResolveCamera(py::str(py::module_::import("os").attr("fsdecode")(obj)).cast<std::string>(), default_size);
+  throw py::type_error(std::string(what) + " must be a vircam.Camera or a camera spec string, got " +
+                       py::str(obj.get_type().attr("__name__")).cast<std::string>());
+}
+
+// ---- images ----------------------------------------------------------------------------------
+
+std::optional<PixelType> PixelTypeOf(const py::array& a) {
+  if (py::isinstance<py::array_t<uint8_t>>(a)) return PixelType::U8;
+  if (py::isinstance<py::array_t<uint16_t>>(a)) return PixelType::U16;
+  if (py::isinstance<py::array_t<float>>(a)) return PixelType::F32;
+  return std::nullopt;
+}
+
+py::dtype DtypeOf(PixelType t) {
+  switch (t) {
+    case PixelType::U8: return py::dtype::of<uint8_t>();
+    case PixelType::U16: return py::dtype::of<uint16_t>();
+    case PixelType::F32: return py::dtype::of<float>();
+  }
+  return py::dtype::of<uint8_t>();
+}
+
+// Images as the remap reads them: HxW (one channel), HxWxC or a batch NxHxWxC, C in 1..4,
+// uint8 / uint16 / float32, viewed in place when in C order.
+struct ImageArg {
+  py::array array;  // C-contiguous: the caller's own, or a contiguous copy of it
+  bool batch = false, has_channels = false;
+  int n = 1, height = 0, width = 0, channels = 1;
+  PixelType type = PixelType::U8;
+  ImageView view(int i) const {
+    const size_t bytes = size_t(width) * height * channels * BytesPerChannel(type);
+    return ImageView(width, height, channels, type, static_cast<const std::byte*>(array.data()) + i * bytes);
+  }
+};
+
+ImageArg ParseImages(const py::handle& obj, const char* what) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::type_error(std::string(what) + " must be a NumPy array (HxW, HxWxC or NxHxWxC), got " +
+                         py::str(obj.get_type().attr("__name__")).cast<std::string>());
+  ImageArg a;
+  a.array = py::reinterpret_borrow<py::array>(obj);
+  const auto type = PixelTypeOf(a.array);
+  if (!type)
+    throw py::type_error(std::string(what) + " has dtype " + py::str(a.array.dtype()).cast<std::string>() +
+                         ": use uint8, uint16 or float32");
+  a.type = *type;
+  const py::ssize_t nd = a.array.ndim();
+  if (nd < 2 || nd > 4)
+    throw py::value_error(std::string(what) + " has shape " + ShapeText(a.array) +
+                          ": expected HxW, HxWxC or a batch NxHxWxC");
+  a.batch = nd == 4;
+  a.has_channels = nd >= 3;
+  const py::ssize_t o = a.batch ? 1 : 0;
+  a.n = a.batch ? int(a.array.shape(0)) : 1;
+  a.height = int(a.array.shape(o));
+  a.width = int(a.array.shape(o + 1));
+  a.channels = a.has_channels ? int(a.array.shape(o + 2)) : 1;
+  if (a.channels < 1 || a.channels > 4 || a.height < 1 || a.width < 1 || a.n < 1)
+    throw py::value_error(std::string(what) + " has shape " + ShapeText(a.array) +
+                          ": need a positive size and 1 to 4 channels (the last axis)");
+  if (!(a.array.flags() & py::array::c_style)) a.array = py::array::ensure(a.array, py::array::c_style);
+  return a;
+}
+
+// Keeps an Image's pixels alive as a NumPy array's memory (no copy).
+py::array ArrayFromImage(Image&& image, bool keep_channel_axis) {
+  auto* owned = new Image(std::move(image));
+  py::capsule base(owned, [](void* p) { delete static_cast<Image*>(p); });
+  std::vector<py::ssize_t> shape{owned->height, owned->width};
+  if (keep_channel_axis) shape.push_back(owned->channels);
+  return py::array(DtypeOf(owned->type), shape, owned->data.data(), base);
+}
+
+Image ImageFromArray(const py::handle& obj) {
+  ImageArg a = ParseImages(obj, "image");
+  if (a.batch) throw py::value_error("image has shape " + ShapeText(a.array) + ": expected one image, HxW or HxWxC");
+  Image im(a.width, a.height, a.channels, a.type);
+  std::memcpy(im.data.data(), a.array.data(), im.byte_size());
+  return im;
+}
+
+// ---- rotations -------------------------------------------------------------------------------
+
+// Rotations from exactly one of `rotation` (3x3 or Kx3x3), `rotate` (yaw, pitch, roll degrees, or
+// Kx3) and `quat` (w, x, y, z or Kx4). `stacked` says whether a K axis was given.
+std::vector<Mat3> ParseRotations(const py::object& rotation, const py::object& rotate, const py::object& quat,
+                                 bool* stacked) {
+  const int given = int(!rotation.is_none()) + int(!rotate.is_none()) + int(!quat.is_none());
+  if (given > 1) throw py::value_error("give at most one of rotation, rotate and quat");
+  *stacked = false;
+  if (given == 0) return {Mat3::Identity()};
+  std::vector<Mat3> out;
+  if (!rotation.is_none()) {
+    auto a = Points(rotation, 3, "rotation");
+    if (!((a.ndim() == 2 && a.shape(0) == 3) || (a.ndim() == 3 && a.shape(1) == 3)))
+      throw py::value_error("rotation must be a 3x3 matrix or a stack Kx3x3, got shape " + ShapeText(a));
+    *stacked = a.ndim() == 3;
+    const double* p = a.data();
+    for (py::ssize_t k = 0; k < a.size() / 9; ++k) {
+      Mat3 r;
+      for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p[9 * k + i];
+      const double err = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
+      if (!(err <= 1e-4) || r.determinant() <= 0)
+        throw py::value_error("rotation " + std::to_string(k) + " is not a rotation matrix (max |R^T R - I| = " +
+                              Number(err) + ", det = " + Number(r.determinant()) + ")");
+      out.push_back(r);
+    }
+    return out;
+  }
+  const bool ypr = !rotate.is_none();
+  const py::ssize_t dim = ypr ? 3 : 4;
+  auto a = Points(ypr ? rotate : quat, dim, ypr ? "rotate" : "quat");
+  if (a.ndim() > 2)
+    throw py::value_error(std::string(ypr ? "rotate" : "quat") + " must have shape (" + std::to_string(dim) + ",) or (K, " +
+                          std::to_string(dim) + "), got " + ShapeText(a));
+  *stacked = a.ndim() == 2;
+  const double* p = a.data();
+  for (py::ssize_t k = 0; k < a.size() / dim; ++k) {
+    const double* v = p + dim * k;
+    out.push_back(ypr ? RotationFromYawPitchRoll(v[0], v[1], v[2]) : RotationFromQuaternion(v[0], v[1], v[2], v[3]));
+  }
+  return out;
+}
+
+// ---- remap -----------------------------------------------------------------------------------
+
+// A Remapper on a Gpu, for Python: one call at a time (Remapper is not thread-safe, and calls run
+// without the GIL).
+struct PyRemapper {
+  py::object gpu_owner;  // the vircam.Gpu, kept alive
+  Gpu* gpu;
+  Remapper remapper;
+  std::mutex mutex;
+  explicit PyRemapper(py::object owner)
+      : gpu_owner(std::move(owner)), gpu(gpu_owner.cast<Gpu*>()), remapper(gpu->context()) {}
+};
+
+struct PyResident {
+  py::object remapper_owner;  // the vircam.Remapper (and so its Gpu) outlives the device copy
+  Remapper::ResidentImage image;
+  bool has_channels = true;
+};
+
+Interp InterpArg(const std::string& name) {
+  auto i = InterpFromName(name);
+  if (!i) throw py::value_error("interp '" + name + "': use nearest, bilinear or bicubic");
+  return *i;
+}
+
+py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handle& image, const py::handle& to,
+                   const py::object& from, const py::object& rotation, const py::object& rotate,
+                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask) {
+  // Everything is checked before the GPU is touched, as the command line does.
+  const Interp interp = InterpArg(interp_name);
+  std::optional<ImageArg> arg;
+  const PyResident* resident = nullptr;
+  int width, height, channels, n;
+  PixelType type;
+  bool has_channels, batch;
+  if (py::isinstance<PyResident>(image)) {
+    resident = &image.cast<const PyResident&>();
+    if (!resident->remapper_owner.is(self_obj))
+      throw py::value_error("image was uploaded by another vircam.Remapper");
+    width = resident->image.width(), height = resident->image.height(), channels = resident->image.channels();
+    type = resident->image.type(), has_channels = resident->has_channels, batch = false, n = 1;
+  } else {
+    arg = ParseImages(image, "image");
+    width = arg->width, height = arg->height, channels = arg->channels, type = arg->type;
+    has_channels = arg->has_channels, batch = arg->batch, n = arg->n;
+  }
+  const Camera src = from.is_none() ? Camera::Equirect(width, height) : CameraArg(from, "from_", {width, height});
+  if (src.width() != width || src.height() != height)
+    throw py::value_error("image is " + std::to_string(width) + "x" + std::to_string(height) + " but camera from_ is " +
+                          src.Describe());
+  const Camera dst = CameraArg(to, "to", {src.width(), src.height()});
+  bool stacked = false;
+  std::vector<Mat3> rotations = ParseRotations(rotation, rotate, quat, &stacked);
+  if (invert_rotation)
+    for (Mat3& r : rotations) r.transposeInPlace();
+  const int k = int(rotations.size());
+
+  std::vector<py::ssize_t> shape;
+  if (batch) shape.push_back(n);
+  if (stacked) shape.push_back(k);
+  shape.push_back(dst.height());
+  shape.push_back(dst.width());
+  std::vector<py::ssize_t> mask_shape = shape;
+  if (has_channels) shape.push_back(channels);
+  py::array out(DtypeOf(type), shape);
+  py::object mask = py::none();
+  const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
+  const size_t mask_bytes = size_t(dst.width()) * dst.height();
+  std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
+  std::byte* mask_data = nullptr;
+  if (want_mask) {
+    py::array m(py::dtype::of<uint8_t>(), mask_shape);
+    mask_data = static_cast<std::byte*>(m.mutable_data());
+    mask = m;
+  }
+
+  {
+    py::gil_scoped_release release;
+    std::lock_guard lock(self.mutex);
+    std::vector<Remapper::ResidentImage> uploaded;
+    std::vector<Remapper::Input> inputs;
+    uploaded.reserve(size_t(n));
+    for (int i = 0; i < n; ++i) {
+      if (resident == nullptr) uploaded.push_back(self.remapper.Upload(arg->view(i)));
+      inputs.push_back({nullptr, src, resident ? &resident->image : &uploaded.back()});
+    }
+    std::vector<Remapper::Job> jobs;
+    for (int i = 0; i < n; ++i) {
+      for (int r = 0; r < k; ++r) {
+        const size_t j = size_t(i) * k + r;
+        jobs.push_back({size_t(i), {dst, rotations[r], interp}, want_mask, {out_data + j * out_bytes, out_bytes},
+                        want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>()});
+      }
+    }
+    self.remapper.Run(inputs, jobs);
+  }
+  return py::make_tuple(out, mask);
+}
+
+// ---- poses -----------------------------------------------------------------------------------
+
+py::array_t<double> QuatArray(const Eigen::Quaterniond& q) {
+  py::array_t<double> a(4);
+  double* p = a.mutable_data();
+  p[0] = q.w(), p[1] = q.x(), p[2] = q.y(), p[3] = q.z();
+  return a;
+}
+
+Eigen::Isometry3d IsometryArg(const Eigen::Matrix4d& m, const char* what) {
+  const double err = (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff();
+  if (!(err <= 1e-6)) throw py::value_error(std::string(what) + ": the last row must be 0 0 0 1");
+  Eigen::Isometry3d iso = Eigen::Isometry3d::Identity();
+  iso.matrix() = m;
+  return iso;
+}
+
+PoseList PoseListArg(const py::handle& poses) {
+  PoseList list;
+  if (py::isinstance<py::dict>(poses)) {
+    for (auto [name, pose] : poses.cast<py::dict>()) list.push_back({py::str(name).cast<std::string>(), pose.cast<Pose>()});
+  } else {
+    for (auto item : poses) {
+      auto t = item.cast<py::tuple>();
+      if (t.size() != 2) throw py::value_error("poses: expected a dict name -> Pose or (name, Pose) pairs");
+      list.push_back({t[0].cast<std::string>(), t[1].cast<Pose>()});
+    }
+  }
+  return list;
+}
+
+py::dict PoseDict(const PoseList& list) {
+  py::dict d;
+  for (const NamedPose& p : list) d[py::str(p.name)] = p.pose;
+  return d;
+}
+
+std::string_view KindName(Loc360Kind k) {
+  switch (k) {
+    case Loc360Kind::Mapping: return "mapping";
+    case Loc360Kind::Query360: return "query_360";
+    case Loc360Kind::QueryCamera: return "query_camera";
+  }
+  return "";
+}
+
+Loc360Kind KindArg(const std::string& name) {
+  if (name == "mapping") return Loc360Kind::Mapping;
+  if (name == "query_360") return Loc360Kind::Query360;
+  if (name == "query_camera") return Loc360Kind::QueryCamera;
+  throw py::value_error("kind '" + name + "': use mapping, query_360 or query_camera");
+}
+
+constexpr const char* kRemapDoc = R"doc(Render camera `to` from `image`, an image of camera `from_` (a virtual camera, or painting one back).
+
+The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
+
+  image      HxW, HxWxC (C = 1..4) or a batch NxHxWxC; dtype uint8, uint16 or float32 (any other
+             dtype is a TypeError: nothing is converted silently). Read in place when C-contiguous.
+             Or a vircam.ResidentImage (Remapper.upload), already on the device.
+  to         output camera: a vircam.Camera, a preset name (vircam.camera_presets()), a camera
+             file (yaml / json, docs/cameras.md), "equirect" (the from_ camera's size) or
+             "equirect:WxH".
+  from_      input camera, the same forms (default: an equirect of the image's size); its size
+             must be the image's.
+  rotation   the output camera's orientation in the input camera's frame (input_from_output,
+             docs/conventions.md), as a 3x3 rotation matrix; or
+  rotate     the same as yaw, pitch, roll in degrees (the CLI's --rotate YAW,PITCH,ROLL); or
+  quat       the same as a unit quaternion w, x, y, z (--quat W,X,Y,Z).
+             Default identity. Each may be a stack (Kx3x3, Kx3, Kx4): K views per image.
+  invert_rotation  use the inverse rotation: paints back (from_=CAM, to="equirect:WxH") a crop
+             made with the same rotation (--invert-rotation).
+  interp     "nearest", "bilinear" (default) or "bicubic".
+  mask       also return the validity mask: uint8, 255 where the input camera sees the output
+             pixel's ray, else 0 (--mask).
+
+Returns (image, mask): the output keeps the input's channels and dtype; its shape is
+[N,] [K,] H', W' [, C] (N for a batch input, K for a rotation stack, C if the input had a channel
+axis); the mask has the same shape without C, or is None when mask=False. All N x K views are one
+GPU submission; the GIL is released meanwhile.
+
+Errors (nothing is returned), with the command line's messages: RuntimeError for an unknown
+preset, a camera file that cannot be read or has an impossible parameter (negative focal length,
+Double Sphere alpha outside [0, 1] or xi outside [-1, 1], ...) or a missing key, and an image
+larger than the device can bind (the message gives the size and the device's
+maxTexelBufferElements: 512 MiB of pixels on lavapipe); ValueError for an image whose size
+differs from from_'s, a wrong shape, a matrix that is not a rotation, a zero quaternion, an
+unknown interp; TypeError for a wrong dtype or argument type.)doc";
+
+}  // namespace
+}  // namespace vircam::python
+
+PYBIND11_MODULE(vircam, m) {
+  using namespace vircam;
+  using namespace vircam::python;
+  m.doc() =
+      "vircam: virtual cameras for omnidirectional visual localization (Vulkan compute).\n\n"
+      "Camera models (Camera), remap of NumPy images (remap, Remapper), image files (read_image,\n"
+      "write_image), rotations, pose files (read_poses, write_poses) and the 360Loc layout\n"
+      "(open_loc360_scene). Conventions: docs/conventions.md; the API: docs/api.md.";
+  m.attr("__version__") = "0.1.0";
+
+  py::class_<Camera>(m, "Camera", R"doc(A camera model: an image size, one model's parameters and an optional fov limit.
+
+Camera frame x right, y down, z forward; pixel (0, 0) is the top-left corner of the image, pixel
+(i, j) is centred at (i + 0.5, j + 0.5). Models: equirect, pinhole, double_sphere,
+kannala_brandt, unified, extended_unified, pinhole_radtan, fov (docs/cameras.md).
+
+Camera(spec) takes what the command line's --to / --from take: a preset name ("360", "pinhole",
+"fisheye1", "fisheye2", "fisheye3"), a camera file (yaml / json), or "equirect:WxH".
+A spec or file that cannot be read or has an impossible parameter raises RuntimeError naming the
+file and the reason; Camera.from_params raises ValueError.)doc")
+      .def(py::init([](const std::string& spec) { return ResolveCamera(spec); }), "spec"_a)
+      .def_static("preset", [](const std::string& name) {
+            auto c = CameraPreset(name);
+            if (!c) {
+              std::string names;
+              for (const auto& n : CameraPresetNames()) names += (names.empty() ? "" : ", ") + n;
+              throw py::value_error("unknown camera preset '" + name + "' (presets: " + names + ")");
+            }
+            return *c;
+          }, "name"_a, "A preset of the paper's Table 2: 360, pinhole, fisheye1, fisheye2, fisheye3.")
+      .def_static("equirect", &Camera::Equirect, "width"_a, "height"_a, "A 360-degree equirectangular camera.")
+      .def_static("from_params", &CameraFromParams, "model"_a, "width"_a, "height"_a, "params"_a = py::dict(),
+                  "fov"_a = py::none(),
+                  "A camera from a model name and its parameters, with a camera file's keys\n"
+                  "(fx fy cx cy, xi alpha, k1..k4, beta, p1 p2, w; docs/cameras.md) and an optional fov limit in degrees.")
+      .def_static("from_file", &ReadCameraFile, "path"_a, "Read a .yaml / .yml / .json camera file (360Loc's keys).")
+      .def_static("from_yaml", [](const std::string& text) { return CameraFromYaml(text, "yaml"); }, "text"_a)
+      .def("to_yaml", &CameraToYaml, "The camera file's text (what `vircam cameras NAME` prints).")
+      .def("save", [](const Camera& c, const std::filesystem::path& p) { WriteCameraFile(p, c); }, "path"_a,
+           "Write a .yaml / .yml / .json camera file, atomically.")
+      .def_property_readonly("width", &Camera::width)
+      .def_property_readonly("height", &Camera::height)
+      .def_property_readonly("model", [](const Camera& c) { return std::string(c.model_name()); })
+      .def_property_readonly("params", &CameraParams, "The model's parameters as a dict (a copy).")
+      .def_property_readonly("fov_limit_deg", &Camera::fov_limit_deg,
+                             "The fov limit in degrees (rays farther than fov/2 from +z are invalid), or None.")
+      .def("field_of_view_deg", &Camera::field_of_view_deg,
+           "Twice the largest angle from +z over the image's valid pixels, in degrees; 360 for an equirect.")
+      .def("project", &Project, "points"_a,
+           "Rays (..., 3) in the camera frame (any length) -> (pixels (..., 2), valid (...) bool).\n"
+           "valid is False outside the model's (and fov limit's) domain, and those pixels are NaN;\n"
+           "a valid pixel may still lie outside the image (in_image).")
+      .def("unproject", &Unproject, "pixels"_a,
+           "Pixels (..., 2) -> (unit rays (..., 3), valid (...) bool); rays are NaN where the pixel sees nothing.")
+      .def("in_image", [](const Camera& c, const py::handle& px_obj) {
+            auto px = Points(px_obj, 2, "pixels");
+            py::array_t<bool> ok(LeadingShape(px, 0));
+            for (py::ssize_t i = 0; i < px.size() / 2; ++i) ok.mutable_data()[i] = c.in_image(Vec2(px.data()[2 * i], px.data()[2 * i + 1]));
+            return ok;
+          }, "pixels"_a, "Whether pixels (..., 2) lie inside the image.")
+      .def("describe", &Camera::Describe)
+      .def("__repr__", [](const Camera& c) { return "<vircam.Camera " + c.Describe() + ">"; })
+      .def(py::self == py::self)
+      .def(py::pickle([](const Camera& c) { return CameraToYaml(c); },
+                      [](const std::string& text) { return CameraFromYaml(text, "pickle"); }));
+
+  m.def("camera_presets", &CameraPresetNames, "The preset names: 360, pinhole, fisheye1, fisheye2, fisheye3.");
+  m.def("camera_models", [] {
+    std::vector<std::string> v;
+    for (auto n : CameraModelNames()) v.emplace_back(n);
+    return v;
+  }, "The camera model names.");
+
+  m.def("rotation_from_yaw_pitch_roll", &RotationFromYawPitchRoll, "yaw"_a, "pitch"_a, "roll"_a,
+        "c_from_v = Ry(yaw) Rx(pitch) Rz(roll) (degrees): the orientation of a camera v in frame c.\n"
+        "Positive yaw turns right, pitch up, roll clockwise on the image (docs/conventions.md).");
+  m.def("rotation_from_quaternion", &RotationFromQuaternion, "w"_a, "x"_a, "y"_a, "z"_a,
+        "The rotation matrix of a quaternion (w, x, y, z), normalized first; ValueError for zero.");
+
+  py::class_<Gpu>(m, "Gpu", R"doc(A Vulkan device for vircam's GPU operations.
+
+Gpu(device="", validation=False): device "" takes the VIRCAM_DEVICE environment variable, else the
+first discrete GPU, integrated, virtual, then CPU device (lavapipe); "1" an index of
+vircam.devices(); other text the first device whose name contains it. validation turns on the
+Khronos validation layer (validation_messages()).)doc")
+      .def(py::init([](const std::string& device, bool validation) {
+             py::gil_scoped_release release;
+             return Gpu(GpuOptions{.device = device, .validation = validation});
+           }),
+           "device"_a = "", "validation"_a = false)
+      .def_static("adopt", [](uintptr_t instance, uintptr_t physical_device, uintptr_t device, uint32_t queue_family,
+                              uintptr_t queue) {
+            return Gpu::Adopt({reinterpret_cast<void*>(instance), reinterpret_cast<void*>(physical_device),
+                               reinterpret_cast<void*>(device), queue_family, reinterpret_cast<void*>(queue)});
+          }, "instance"_a, "physical_device"_a, "device"_a, "queue_family"_a, "queue"_a,
+          "Use a Vulkan device the caller owns (handles as integers); it must outlive this Gpu and every\n"
+          "Remapper on it, and is never destroyed by vircam. The queue family must support compute.")
+      .def_property_readonly("name", &Gpu::device_name)
+      .def_property_readonly("driver", &Gpu::driver)
+      .def_property_readonly("adopted", &Gpu::adopted)
+      .def("validation_messages", &Gpu::validation_messages)
+      .def("__repr__", [](const Gpu& g) { return "<vircam.Gpu " + g.device_name() + ">"; });
+
+  m.def("devices", [] {
+    py::list out;
+    for (const gpu::DeviceInfo& d : gpu::ListDevices())
+      out.append(py::dict("index"_a = d.index, "name"_a = d.name, "type"_a = d.type_name,
+                          "api_version"_a = gpu::ApiVersionString(d.api_version), "driver"_a = d.driver,
+                          "max_image_bytes"_a = 4 * d.max_texel_buffer_elements));
+    return out;
+  }, "The Vulkan devices (what `vircam devices` lists): index, name, type, api_version, driver,\n"
+     "max_image_bytes (the largest image a kernel can bind).");
+
+  py::class_<PyResident>(m, "ResidentImage", "An image kept on the device by Remapper.upload, for many remaps.")
+      .def_property_readonly("width", [](const PyResident& r) { return r.image.width(); })
+      .def_property_readonly("height", [](const PyResident& r) { return r.image.height(); })
+      .def_property_readonly("channels", [](const PyResident& r) { return r.image.channels(); });
+
+  py::class_<PyRemapper>(m, "Remapper", R"doc(The GPU remap on one Gpu, with its pipelines cached across calls.
+
+Remapper(gpu=None): gpu None makes a vircam.Gpu() of its own. vircam.remap uses one shared
+Remapper on the default Gpu; make your own to choose the device or to upload inputs once.)doc")
+      .def(py::init([](py::object gpu) {
+             if (gpu.is_none()) gpu = py::module_::import("vircam").attr("Gpu")();
+             if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
+             return std::make_unique<PyRemapper>(gpu);
+           }),
+           "gpu"_a = py::none())
+      .def_property_readonly("gpu", [](const PyRemapper& r) { return r.gpu_owner; })
+      .def("upload", [](py::object self_obj, const py::handle& image) {
+            PyRemapper& self = self_obj.cast<PyRemapper&>();
+            ImageArg a = ParseImages(image, "image");
+            if (a.batch) throw py::value_error("upload takes one image (HxW or HxWxC), got shape " + ShapeText(a.array));
+            PyResident r{self_obj, {}, a.has_channels};
+            {
+              py::gil_scoped_release release;
+              std::lock_guard lock(self.mutex);
+              r.image = self.remapper.Upload(a.view(0));
+            }
+            return r;
+          }, "image"_a,
+          "Upload one image (HxW or HxWxC, uint8 / uint16 / float32) to the device once, for many run() calls.")
+      .def("run", [](py::object self_obj, const py::handle& image, const py::handle& to, const py::object& from_,
+                     const py::object& rotation, const py::object& rotate, const py::object& quat,
+                     bool invert_rotation, const std::string& interp, bool mask) {
+            return RunRemap(self_obj.cast<PyRemapper&>(), self_obj, image, to, from_, rotation, rotate, quat,
+                            invert_rotation, interp, mask);
+          }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(),
+          "rotate"_a = py::none(), "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear",
+          "mask"_a = true, kRemapDoc);
+
+  m.def("remap", [](const py::handle& image, const py::handle& to, const py::object& from_, const py::object& rotation,
+                    const py::object& rotate, const py::object& quat, bool invert_rotation, const std::string& interp,
+                    bool mask) {
+        py::module_ self = py::module_::import("vircam");
+        py::object remapper = self.attr("_default_remapper");
+        if (remapper.is_none()) {
+          remapper = self.attr("Remapper")();
+          self.attr("_default_remapper") = remapper;
+        }
+        return RunRemap(remapper.cast<PyRemapper&>(), remapper, image, to, from_, rotation, rotate, quat,
+                        invert_rotation, interp, mask);
+      }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(), "rotate"_a = py::none(),
+      "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear", "mask"_a = true, kRemapDoc);
+  m.attr("_default_remapper") = py::none();
+
+  m.def("read_image", [](const std::filesystem::path& path) {
+        Image im;
+        {
+          py::gil_scoped_release release;
+          im = ReadImage(path);
+        }
+        return ArrayFromImage(std::move(im), true);
+      }, "path"_a,
+      "Read an image file as HxWxC (uint8, uint16 or float32, as stored; no colour management).\n"
+      "RuntimeError naming the file for a missing, corrupt or truncated one.");
+  m.def("write_image", [](const std::filesystem::path& path, const py::handle& image, int jpeg_quality) {
+        WriteOptions o{.jpeg_quality = jpeg_quality};
+        o.Check();
+        Image im = ImageFromArray(image);
+        py::gil_scoped_release release;
+        WriteImage(path, im, o);
+      }, "path"_a, "image"_a, "jpeg_quality"_a = 95,
+      "Write HxW or HxWxC (uint8 / uint16 / float32) to a file, format from the extension (png, jpg,\n"
+      "exr, tif, ...), atomically; a type the format cannot hold is an error, never converted.");
+
+  py::class_<Pose>(m, "Pose", R"doc(A camera pose, cam_from_world: p_in_cam = R p_in_world + t (COLMAP's / hloc's form).
+
+Pose(rotation=(w, x, y, z), translation=(tx, ty, tz)); Pose.from_world_from_cam(4x4) for 360Loc's
+camera-to-world matrices.)doc")
+      .def(py::init([](const Eigen::Vector4d& q, const Eigen::Vector3d& t) {
+             if (!(q.norm() > 0) || !std::isfinite(q.norm())) throw py::value_error("rotation: not a quaternion");
+             Pose p;
+             p.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+             p.translation = t;
+             return p;
+           }),
+           "rotation"_a = Eigen::Vector4d(1, 0, 0, 0), "translation"_a = Eigen::Vector3d::Zero())
+      .def_static("from_cam_from_world", [](const Eigen::Matrix4d& m) { return Pose::FromCamFromWorld(IsometryArg(m, "cam_from_world")); })
+      .def_static("from_world_from_cam", [](const Eigen::Matrix4d& m) { return Pose::FromWorldFromCam(IsometryArg(m, "world_from_cam")); })
+      .def_property_readonly("rotation", [](const Pose& p) { return QuatArray(p.rotation); }, "cam_from_world rotation, (w, x, y, z).")
+      .def_property_readonly("rotation_matrix", [](const Pose& p) { return Mat3(p.rotation.toRotationMatrix()); })
+      .def_property_readonly("translation", [](const Pose& p) { return Eigen::Vector3d(p.translation); })
+      .def("cam_from_world", [](const Pose& p) { return Eigen::Matrix4d(p.cam_from_world().matrix()); }, "4x4")
+      .def("world_from_cam", [](const Pose& p) { return Eigen::Matrix4d(p.world_from_cam().matrix()); }, "4x4")
+      .def_property_readonly("center_in_world", &Pose::center_in_world)
+      .def("__repr__", [](const Pose& p) {
+        std::ostringstream s;
+        s << "<vircam.Pose q=(" << p.rotation.w() << ", " << p.rotation.x() << ", " << p.rotation.y() << ", "
+          << p.rotation.z() << ") t=(" << p.translation.x() << ", " << p.translation.y() << ", " << p.translation.z() << ")>";
+        return s.str();
+      });
+
+  constexpr const char* kFormats = "format: \"360loc-json\" (camera_pose.json), \"360loc-txt\" (pose/*.txt) or \"hloc\" (docs/formats.md).";
+  m.def("read_poses", [](const std::filesystem::path& path, const std::string& format) {
+        return PoseDict(ReadPoses(path, PoseFormatFromName(format)));
+      }, "path"_a, "format"_a,
+      (std::string("Read a pose file as a dict name -> Pose, in file order; RuntimeError with the file, line and reason.\n") + kFormats).c_str());
+  m.def("poses_from_text", [](const std::string& text, const std::string& format, const std::string& origin) {
+        return PoseDict(PosesFromText(text, PoseFormatFromName(format), origin));
+      }, "text"_a, "format"_a, "origin"_a = "<text>");
+  m.def("write_poses", [](const std::filesystem::path& path, const py::handle& poses, const std::string& format) {
+        WritePoses(path, PoseListArg(poses), PoseFormatFromName(format));
+      }, "path"_a, "poses"_a, "format"_a,
+      (std::string("Write a dict name -> Pose (or (name, Pose) pairs) atomically. ") + kFormats).c_str());
+
+  py::class_<Loc360Sequence>(m, "Loc360Sequence", "One sequence folder of a 360Loc scene.")
+      .def_property_readonly("kind", [](const Loc360Sequence& s) { return std::string(KindName(s.kind)); })
+      .def_readonly("group", &Loc360Sequence::group)
+      .def_readonly("name", &Loc360Sequence::name)
+      .def_readonly("camera", &Loc360Sequence::camera)
+      .def_property_readonly("time", [](const Loc360Sequence& s) { return std::string(TimeOfDayName(s.time)); })
+      .def_readonly("index", &Loc360Sequence::index)
+      .def_readonly("dir", &Loc360Sequence::dir)
+      .def_readonly("camera_pose_json", &Loc360Sequence::camera_pose_json)
+      .def_readonly("image_dir", &Loc360Sequence::image_dir)
+      .def_readonly("images", &Loc360Sequence::images)
+      .def("__repr__", [](const Loc360Sequence& s) { return "<vircam.Loc360Sequence " + s.group + "/" + s.name + ">"; });
+  py::class_<Loc360Scene>(m, "Loc360Scene", "A 360Loc scene folder (docs/formats.md).")
+      .def_readonly("root", &Loc360Scene::root)
+      .def_readonly("cameras", &Loc360Scene::cameras)
+      .def_readonly("pose_files", &Loc360Scene::pose_files)
+      .def_readonly("sequences", &Loc360Scene::sequences)
+      .def("find", [](const Loc360Scene& s, const std::string& kind, const std::string& camera) {
+            std::vector<Loc360Sequence> out;
+            for (const Loc360Sequence* q : s.Find(KindArg(kind), camera)) out.push_back(*q);
+            return out;
+          }, "kind"_a, "camera"_a = "", "The sequences of a kind (mapping, query_360, query_camera), optionally of one camera.");
+  m.def("open_loc360_scene", &OpenLoc360Scene, "root"_a,
+        "List a 360Loc scene: camera_config/*.yaml, pose/*.txt, mapping/, query_360/, query_<camera>/ sequences.");
+}
