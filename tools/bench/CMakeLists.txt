@@ -13,3 +13,14 @@ if(VIRCAM_BUILD_TESTS)
   add_test(NAME bench_remap_smoke COMMAND vircam_bench_remap --frames 1 --warmup 0)
   set_tests_properties(bench_remap_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
 endif()
+
+# The C++ side of python_remap_bench.py (Python vs the C++ API on one batch, docs/performance.md).
+add_executable(vircam_bench_batch batch_bench.cpp)
+target_link_libraries(vircam_bench_batch PRIVATE vircam_engine vircam_warnings)
+if(VIRCAM_BUILD_TESTS AND TARGET vircam_python)
+  add_test(NAME bench_python_smoke
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_remap_bench.py --quick
+                   --cpp $<TARGET_FILE:vircam_bench_batch>)
+  set_tests_properties(bench_python_smoke PROPERTIES LABELS "bench;python"
+                       ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:vircam_python>;PYTHONDONTWRITEBYTECODE=1")
+endif()

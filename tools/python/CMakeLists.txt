@@ -22,7 +22,7 @@ if(VIRCAM_BUILD_TESTS)
     PYTHONDONTWRITEBYTECODE=1
     VIRCAM_CAMERA_GRID=$<TARGET_FILE:vircam_camera_grid>
     VIRCAM_SOURCE_DIR=${PROJECT_SOURCE_DIR})
-  if(TARGET vircam)
+  if(VIRCAM_BUILD_TOOLS)  # tools/ is read after this folder: test the option, not the target
     list(APPEND _env VIRCAM_BINARY=$<TARGET_FILE:vircam>)
   endif()
   file(GLOB _py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py

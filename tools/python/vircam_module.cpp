@@ -14,6 +14,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -297,9 +298,30 @@ Interp InterpArg(const std::string& name) {
   return *i;
 }
 
+// A new array, or the caller's `given` one (to reuse memory across calls: a large new array is
+// fresh pages from the kernel every call) if it has exactly this dtype and shape, C order, writable.
+py::array OutputArray(const py::object& given, const char* what, const py::dtype& dtype,
+                      const std::vector<py::ssize_t>& shape) {
+  if (given.is_none()) return py::array(dtype, shape);
+  if (!py::isinstance<py::array>(given)) throw py::type_error(std::string(what) + " must be a NumPy array");
+  py::array a = py::reinterpret_borrow<py::array>(given);
+  std::string want = "(";
+  for (size_t i = 0; i < shape.size(); ++i) want += (i ? ", " : "") + std::to_string(shape[i]);
+  want += ")";
+  const bool same_shape = a.ndim() == py::ssize_t(shape.size()) && std::equal(shape.begin(), shape.end(), a.shape());
+  if (!a.dtype().equal(dtype))
+    throw py::type_error(std::string(what) + " has dtype " + py::str(a.dtype()).cast<std::string>() + ", the output is " +
+                         py::str(py::object(dtype)).cast<std::string>());
+  if (!same_shape) throw py::value_error(std::string(what) + " has shape " + ShapeText(a) + ", the output is " + want);
+  if (!(a.flags() & py::array::c_style) || !a.writeable())
+    throw py::value_error(std::string(what) + " must be C-contiguous and writable");
+  return a;
+}
+
 py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handle& image, const py::handle& to,
                    const py::object& from, const py::object& rotation, const py::object& rotate,
-                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask) {
+                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask,
+                   const py::object& out_arg, const py::object& mask_out_arg) {
   // Everything is checked before the GPU is touched, as the command line does.
   const Interp interp = InterpArg(interp_name);
   std::optional<ImageArg> arg;
@@ -336,14 +358,15 @@ py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handl
   shape.push_back(dst.width());
   std::vector<py::ssize_t> mask_shape = shape;
   if (has_channels) shape.push_back(channels);
-  py::array out(DtypeOf(type), shape);
+  py::array out = OutputArray(out_arg, "out", DtypeOf(type), shape);
   py::object mask = py::none();
   const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
   const size_t mask_bytes = size_t(dst.width()) * dst.height();
   std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
   std::byte* mask_data = nullptr;
+  if (!want_mask && !mask_out_arg.is_none()) throw py::value_error("mask_out given with mask=False");
   if (want_mask) {
-    py::array m(py::dtype::of<uint8_t>(), mask_shape);
+    py::array m = OutputArray(mask_out_arg, "mask_out", py::dtype::of<uint8_t>(), mask_shape);
     mask_data = static_cast<std::byte*>(m.mutable_data());
     mask = m;
   }
@@ -446,6 +469,9 @@ The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
   interp     "nearest", "bilinear" (default) or "bicubic".
   mask       also return the validity mask: uint8, 255 where the input camera sees the output
              pixel's ray, else 0 (--mask).
+
+  out, mask_out  arrays to write the image and the mask into (exactly the output's dtype and
+             shape, C order), reused across calls instead of new ones each time.
 
 Returns (image, mask): the output keeps the input's channels and dtype; its shape is
 [N,] [K,] H', W' [, C] (N for a batch input, K for a rotation stack, C if the input had a channel
@@ -607,16 +633,17 @@ Remapper on the default Gpu; make your own to choose the device or to upload inp
           "Upload one image (HxW or HxWxC, uint8 / uint16 / float32) to the device once, for many run() calls.")
       .def("run", [](py::object self_obj, const py::handle& image, const py::handle& to, const py::object& from_,
                      const py::object& rotation, const py::object& rotate, const py::object& quat,
-                     bool invert_rotation, const std::string& interp, bool mask) {
+                     bool invert_rotation, const std::string& interp, bool mask, const py::object& out,
+                     const py::object& mask_out) {
             return RunRemap(self_obj.cast<PyRemapper&>(), self_obj, image, to, from_, rotation, rotate, quat,
-                            invert_rotation, interp, mask);
+                            invert_rotation, interp, mask, out, mask_out);
           }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(),
           "rotate"_a = py::none(), "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear",
-          "mask"_a = true, kRemapDoc);
+          "mask"_a = true, "out"_a = py::none(), "mask_out"_a = py::none(), kRemapDoc);
 
   m.def("remap", [](const py::handle& image, const py::handle& to, const py::object& from_, const py::object& rotation,
                     const py::object& rotate, const py::object& quat, bool invert_rotation, const std::string& interp,
-                    bool mask) {
+                    bool mask, const py::object& out, const py::object& mask_out) {
         py::module_ self = py::module_::import("vircam");
         py::object remapper = self.attr("_default_remapper");
         if (remapper.is_none()) {
@@ -624,9 +651,10 @@ Remapper on the default Gpu; make your own to choose the device or to upload inp
           self.attr("_default_remapper") = remapper;
         }
         return RunRemap(remapper.cast<PyRemapper&>(), remapper, image, to, from_, rotation, rotate, quat,
-                        invert_rotation, interp, mask);
+                        invert_rotation, interp, mask, out, mask_out);
       }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(), "rotate"_a = py::none(),
-      "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear", "mask"_a = true, kRemapDoc);
+      "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear", "mask"_a = true,
+      "out"_a = py::none(), "mask_out"_a = py::none(), kRemapDoc);
   m.attr("_default_remapper") = py::none();
 
   m.def("read_image", [](const std::filesystem::path& path) {

@@ -127,3 +127,25 @@ def test_help_says_what_the_cli_docs_say():
     for words in ("input_from_output", "invert_rotation", "bicubic", "255 where the input camera sees",
                   "equirect:WxH", "maxTexelBufferElements"):
         assert words in doc
+
+
+def test_out_arrays_are_written_in_place(cameras):
+    cam, _ = cameras["fish"]
+    batch = random_image((2, 48, 96, 3), np.uint8, seed=9)
+    ref, ref_mask = vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)])
+    out = np.zeros_like(ref)
+    mask = np.zeros_like(ref_mask)
+    got, got_mask = vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)], out=out, mask_out=mask)
+    assert got is out and got_mask is mask
+    np.testing.assert_array_equal(out, ref)
+    np.testing.assert_array_equal(mask, ref_mask)
+    with pytest.raises(ValueError, match=r"out has shape \(2, 48, 40, 3\), the output is \(2, 2, 40, 48, 3\)"):
+        vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)], out=np.zeros((2, 48, 40, 3), np.uint8))
+    with pytest.raises(TypeError, match="out has dtype uint16, the output is uint8"):
+        vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)], out=out.astype(np.uint16))
+    with pytest.raises(ValueError, match="C-contiguous and writable"):
+        ro = out.copy()
+        ro.flags.writeable = False
+        vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)], out=ro)
+    with pytest.raises(ValueError, match="mask_out given with mask=False"):
+        vircam.remap(batch, cam, mask=False, mask_out=mask)
