@@ -36,8 +36,13 @@ gtest_discover_tests(vircam_e2e_tests PROPERTIES LABELS e2e DISCOVERY_TIMEOUT 60
 
 # The installed package (cmake/VircamInstall.cmake) used from a separate project: tests/package.
 if(VIRCAM_INSTALL)
+  set(_package_python "")
+  if(VIRCAM_WITH_PYTHON)
+    set(_package_python -DPYTHON=${Python_EXECUTABLE})
+  endif()
   add_test(NAME package.install_and_use
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                   -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test -P ${PROJECT_SOURCE_DIR}/tests/package/run.cmake)
+                   -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test ${_package_python}
+                   -P ${PROJECT_SOURCE_DIR}/tests/package/run.cmake)
   set_tests_properties(package.install_and_use PROPERTIES LABELS package)
 endif()

@@ -1,7 +1,8 @@
 # ctest package.install_and_use: cmake --install the build tree into a fresh temporary prefix,
 # configure and build tests/package against it (nothing of the source or build tree on its
 # include path), and run it.
-#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -P run.cmake
+# Also runs the installed command line, and imports the installed Python module when PYTHON is given.
+#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DPYTHON=/usr/bin/python3] -P run.cmake
 foreach(v BUILD_DIR SOURCE_DIR WORK_DIR)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "run.cmake needs -D${v}=...")
@@ -21,5 +22,17 @@ run(${CMAKE_COMMAND} --build ${WORK_DIR}/build)
 execute_process(COMMAND ${WORK_DIR}/build/package_test RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "package_test failed (${rc})")
+endif()
+if(EXISTS ${WORK_DIR}/prefix/bin/vircam)
+  run(${WORK_DIR}/prefix/bin/vircam cameras fisheye3)
+endif()
+if(PYTHON)
+  file(GLOB_RECURSE _module ${WORK_DIR}/prefix/*/vircam.*.so)
+  if(NOT _module)
+    message(FATAL_ERROR "the Python module was not installed under ${WORK_DIR}/prefix")
+  endif()
+  get_filename_component(_dir ${_module} DIRECTORY)
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${_dir} PYTHONDONTWRITEBYTECODE=1 ${PYTHON} -c
+      "import vircam, numpy; out, mask = vircam.remap(numpy.zeros((8, 16, 3), numpy.uint8), 'equirect:4x2'); assert out.shape == (2, 4, 3) and mask.all()")
 endif()
 file(REMOVE_RECURSE ${WORK_DIR})
