@@ -1,12 +1,15 @@
 #include "host/atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <random>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -120,6 +123,34 @@ void WriteFileAtomic(const std::filesystem::path& path, std::span<const std::byt
   // close() can report a deferred write error (NFS, quota), so it is checked too.
   if (::close(fd) != 0) Fail(path, "cannot write", errno);
   out.commit();
+}
+
+size_t RemoveStaleTemps(const std::vector<std::filesystem::path>& outputs) {
+  std::map<std::filesystem::path, std::set<std::string>> names_by_dir;
+  for (const auto& o : outputs)
+    names_by_dir[o.has_parent_path() ? o.parent_path() : "."].insert(o.filename().string());
+  size_t removed = 0;
+  for (const auto& [dir, names] : names_by_dir) {
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string f = it->path().filename().string();
+      const size_t mark = f.find(".tmp.");
+      if (f.size() < 2 || f[0] != '.' || mark == std::string::npos) continue;
+      // `.<name>.tmp.<pid>.<random><ext>`: <name> may itself contain ".tmp.", so try each split.
+      for (size_t at = mark; at != std::string::npos; at = f.find(".tmp.", at + 1)) {
+        if (!names.count(f.substr(1, at - 1))) continue;
+        const size_t pid_end = f.find('.', at + 5);
+        if (pid_end == std::string::npos) break;
+        const std::string pid_text = f.substr(at + 5, pid_end - at - 5);
+        if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) break;
+        const long pid = std::stol(pid_text);
+        const bool alive = pid == long(::getpid()) || ::kill(pid_t(pid), 0) == 0 || errno == EPERM;
+        if (!alive && ::unlink(it->path().c_str()) == 0) removed++;
+        break;
+      }
+    }
+  }
+  return removed;
 }
 
 }  // namespace vircam

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <span>
+#include <vector>
 
 namespace vircam {
 
@@ -53,5 +54,11 @@ class AtomicOutput {
 
 // Writes `bytes` to `path` atomically (via AtomicOutput), creating parent directories.
 void WriteFileAtomic(const std::filesystem::path& path, std::span<const std::byte> bytes);
+
+// Removes the temp files that a killed writer of any of `outputs` left behind: `.<name>.tmp.<pid>.*`
+// beside an output, whose writer process <pid> no longer runs on this machine. Temps of other
+// outputs (another shard's, in the same folder) and of live writers are left alone. Returns the
+// number removed; never throws (a file that cannot be listed or removed is left).
+size_t RemoveStaleTemps(const std::vector<std::filesystem::path>& outputs);
 
 }  // namespace vircam

@@ -1,6 +1,7 @@
 #include "host/atomic_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -19,6 +20,31 @@ using testing::TempDir;
 using Files = std::vector<std::filesystem::path>;
 
 std::span<const std::byte> Bytes(const std::string& s) { return std::as_bytes(std::span(s.data(), s.size())); }
+
+// A pid that ran and has exited (and been reaped), so no process has it now (barring reuse within
+// microseconds).
+long DeadPid() {
+  const pid_t pid = ::fork();
+  if (pid == 0) ::_exit(0);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return long(pid);
+}
+
+TEST(AtomicFile, RemoveStaleTempsRemovesOnlyDeadWritersTempsOfTheOutputsGiven) {
+  TempDir dir;
+  const std::string dead = std::to_string(DeadPid()), self = std::to_string(::getpid());
+  const Files made = {
+      ".a.jpg.tmp." + dead + ".0123456789abcdef.jpg",     // a killed writer of a.jpg: removed
+      ".a.jpg.tmp." + self + ".0123456789abcdef.jpg",     // this (live) process's: kept
+      ".b.jpg.tmp." + dead + ".0123456789abcdef.jpg",     // b.jpg is not an output of this run: kept
+      ".x.tmp.y.png.tmp." + dead + ".0123456789abcdef.png",  // an output whose name contains .tmp.: removed
+      "a.jpg",                                             // the output itself: kept
+  };
+  for (const auto& f : made) testing::WriteTextFile(dir / f, "x");
+  EXPECT_EQ(RemoveStaleTemps({dir / "a.jpg", dir / "x.tmp.y.png", dir / "missing/c.jpg"}), 2u);
+  EXPECT_EQ(ListFiles(dir.path()), (Files{made[1], made[2], "a.jpg"}));
+}
 
 TEST(AtomicFile, WriteFileAtomicCreatesParentsAndLeavesOnlyTheFile) {
   TempDir dir;

@@ -16,6 +16,7 @@
 
 #include "engine/gpu/context.h"
 #include "host/dataset/pose.h"
+#include "host/atomic_file.h"
 #include "host/image_io.h"
 
 namespace vircam {
@@ -76,22 +77,32 @@ std::string Seq360Name(const Loc360Sequence& s) {
   return std::string(s.time == TimeOfDay::Day ? "daytime" : "nighttime") + "_360_" + std::to_string(s.index);
 }
 
-struct Job {
+// A failure found while planning, reported only by the shard that owns it.
+struct PlanFailure {
+  fs::path file;
+  std::string reason;
+  std::vector<size_t> seqs;  // the sequence of each crop it fails
+};
+
+struct PlannedCrop {
   size_t seq;  // index into summary.sequences
   const Camera* camera;
   Mat3 frame_from_crop;
   fs::path out;
 };
 
+// One 360° frame: a work item of the shards.
 struct Frame {
   std::optional<fs::path> image;
   std::optional<Pose> pose;
   std::string pose_error;  // why its pose entry was rejected, if it was
-  std::vector<Job> jobs;
+  std::vector<PlannedCrop> crops;
+  std::vector<PlanFailure> failures;
 };
 
 void CheckOptions(const CropOptions& o) {
   WriteOptions{o.jpeg_quality}.Check();
+  o.stream.Check();
   const std::string ext = Lower(o.extension);
   const char* ok[] = {"jpg", "jpeg", "png", "tif", "tiff"};
   if (std::find(std::begin(ok), std::end(ok), ext) == std::end(ok))
@@ -102,7 +113,6 @@ void CheckOptions(const CropOptions& o) {
 
 CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& options, gpu::Context& context) {
   CheckOptions(options);
-  const bool jpeg_out = Lower(options.extension) == "jpg" || Lower(options.extension) == "jpeg";
 
   // The crop sequences chosen, in scene order.
   std::vector<const Loc360Sequence*> seqs;
@@ -125,20 +135,23 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
   CropSummary summary;
   for (const Loc360Sequence* s : seqs) summary.sequences.push_back({s->group, s->name});
 
-  auto fail = [&](const fs::path& file, const std::string& reason, std::vector<size_t> seq_of_crops) {
+  auto fail = [&](const fs::path& file, const std::string& reason, const std::vector<size_t>& seq_of_crops) {
     CropFailure f{file, reason, seq_of_crops.size()};
     for (size_t i : seq_of_crops) summary.sequences[i].failed++;
     summary.failures.push_back(f);
     if (options.on_failure) options.on_failure(summary.failures.back());
+  };
+  std::vector<PlanFailure> unowned;  // failures that belong to no frame: shard 0 reports them
+  auto fail_unowned = [&](const fs::path& file, const std::string& reason, std::vector<size_t> seqs) {
+    unowned.push_back({file, reason, std::move(seqs)});
   };
 
   // Crop sequences grouped by their query_360 sequence, so that one decode feeds all cameras.
   std::map<std::string, std::vector<size_t>> by_360;
   for (size_t i = 0; i < seqs.size(); ++i) by_360[Seq360Name(*seqs[i])].push_back(i);
 
-  Remapper remapper(context);
-  const WriteOptions write_options{options.jpeg_quality};
-
+  // Plan: every frame of every query_360 sequence used, in (sequence, frame name) order.
+  std::vector<Frame> all_frames;
   for (const auto& [name360, members] : by_360) {
     const Loc360Sequence* seq360 = nullptr;
     for (const Loc360Sequence* s : scene.Find(Loc360Kind::Query360))
@@ -171,28 +184,27 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
       }
     }
 
-    // Plan every crop of every member sequence onto its frame.
+    // Every crop of every member sequence onto its frame.
     for (size_t si : members) {
       const Loc360Sequence& s = *seqs[si];
-      CropSequenceCounts& counts = summary.sequences[si];
       if (!s.camera_pose_json) continue;  // nothing to render
       PoseEntries crops;
       try {
         crops = ReadPoseEntries(*s.camera_pose_json);
       } catch (const std::exception& ex) {
-        fail(*s.camera_pose_json, ex.what(), {si});
+        fail_unowned(*s.camera_pose_json, ex.what(), {si});
         continue;
       }
-      for (auto& [stem, reason] : crops.bad) fail(*s.camera_pose_json, reason, {si});
+      for (auto& [stem, reason] : crops.bad) fail_unowned(*s.camera_pose_json, reason, {si});
       const size_t n = crops.good.size();
       auto cam = scene.cameras.find(s.camera);
       if (cam == scene.cameras.end()) {
-        fail(scene.root / "camera_config" / (s.camera + ".yaml"), "no such camera file (needed by " + s.group + "/" + s.name + ")",
-             std::vector<size_t>(n, si));
+        fail_unowned(scene.root / "camera_config" / (s.camera + ".yaml"),
+                     "no such camera file (needed by " + s.group + "/" + s.name + ")", std::vector<size_t>(n, si));
         continue;
       }
       if (frames_error) {
-        fail(frames_error_file, *frames_error, std::vector<size_t>(n, si));
+        fail_unowned(frames_error_file, *frames_error, std::vector<size_t>(n, si));
         continue;
       }
       for (auto& [stem, crop_pose] : crops.good) {
@@ -207,83 +219,96 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
           }
         const std::string crop_where = s.group + "/" + s.name + " crop " + stem;
         if (frame == nullptr) {
-          fail(*s.camera_pose_json, "crop " + stem + ": no 360° frame in query_360/" + name360 + " whose name it starts with", {si});
+          fail_unowned(*s.camera_pose_json, "crop " + stem + ": no 360° frame in query_360/" + name360 + " whose name it starts with", {si});
           continue;
         }
         const std::string fstem = stem.substr(0, best);
         if (!frame->image) {
-          fail(dir360 / "image" / (fstem + ".jpg"), "missing 360° frame image (needed by " + crop_where + ")", {si});
+          frame->failures.push_back({dir360 / "image" / (fstem + ".jpg"), "missing 360° frame image (needed by " + crop_where + ")", {si}});
           continue;
         }
         if (!frame->pose) {
-          fail(*seq360->camera_pose_json,
+          frame->failures.push_back(
+              {*seq360->camera_pose_json,
                "frame " + fstem + ": " + (frame->pose_error.empty() ? "no pose" : "malformed pose: " + frame->pose_error) +
                    " (needed by " + crop_where + ")",
-               {si});
-          continue;
-        }
-        const fs::path out = s.dir / "image" / (stem + "." + options.extension);
-        std::error_code ec;
-        if (!options.force && fs::exists(out, ec)) {
-          counts.skipped++;
+               {si}});
           continue;
         }
         // frame_from_crop = R_wc(frame)^T R_wc(crop) = R_cw(frame) R_wc(crop).
         const Mat3 frame_from_crop = frame->pose->rotation.toRotationMatrix() * crop_pose.rotation.toRotationMatrix().transpose();
-        frame->jobs.push_back({si, &cam->second, frame_from_crop, out});
+        frame->crops.push_back({si, &cam->second, frame_from_crop, s.dir / "image" / (stem + "." + options.extension)});
       }
     }
-
-    // Render: one decode, one upload and one submission per frame.
-    for (auto& [fstem, frame] : frames) {
-      if (frame.jobs.empty()) continue;
-      std::vector<size_t> all;
-      for (const Job& j : frame.jobs) all.push_back(j.seq);
-      std::vector<RemapResult> results;
-      try {
-        const ImageInfo info = ProbeImage(*frame.image);
-        remapper.RequireInputFits(info.width, info.height, info.channels, info.type);
-        Image img = ReadImage(*frame.image);
-        summary.frames_read++;
-        if (jpeg_out) {
-          if (img.type != PixelType::U8) img = ConvertPixelType(img, PixelType::U8);
-          if (img.channels == 2) img = ConvertChannels(img, 1);
-          if (img.channels == 4) img = ConvertChannels(img, 3);
-        }
-        const Camera frame_cam = Camera::Equirect(img.width, img.height);
-        Remapper::ResidentImage resident = remapper.Upload(img);
-        Remapper::Input input{nullptr, frame_cam, &resident};
-        std::vector<Remapper::Job> jobs;
-        for (const Job& j : frame.jobs) jobs.push_back({0, {*j.camera, j.frame_from_crop, options.interp}, false});
-        results = remapper.Run(std::span(&input, 1), jobs);
-      } catch (const std::exception& ex) {
-        std::string reason = ex.what();
-        const std::string prefix = frame.image->string() + ": ";
-        if (reason.rfind(prefix, 0) == 0) reason = reason.substr(prefix.size());  // the file is named once
-        fail(*frame.image, reason, all);
-        continue;
-      }
-      for (size_t k = 0; k < frame.jobs.size(); ++k) {
-        const Job& j = frame.jobs[k];
-        try {
-          fs::create_directories(j.out.parent_path());
-          WriteImage(j.out, results[k].image, write_options);
-          summary.sequences[j.seq].written++;
-        } catch (const std::exception& ex) {
-          fail(j.out, ex.what(), {j.seq});
-        }
-      }
-    }
-    for (size_t si : members)
-      if (options.on_sequence) options.on_sequence(summary.sequences[si]);
+    for (auto& [fstem, fr] : frames) all_frames.push_back(std::move(fr));
   }
 
+  // This shard's frames: report their planning failures, skip what exists, stream the rest.
+  if (options.shard.index == 0)
+    for (const PlanFailure& f : unowned) fail(f.file, f.reason, f.seqs);
+  std::vector<FrameTask> tasks;
+  std::vector<fs::path> outputs;
+  for (size_t i = 0; i < all_frames.size(); ++i) {
+    if (!options.shard.Contains(i)) continue;
+    Frame& fr = all_frames[i];
+    for (const PlanFailure& f : fr.failures) fail(f.file, f.reason, f.seqs);
+    if (fr.crops.empty()) continue;
+    FrameTask task{*fr.image, std::nullopt, {}};
+    for (const PlannedCrop& c : fr.crops) {
+      std::error_code ec;
+      outputs.push_back(c.out);
+      if (!options.force && fs::exists(c.out, ec)) {
+        summary.sequences[c.seq].skipped++;
+        continue;
+      }
+      task.views.push_back({{*c.camera, c.frame_from_crop, options.interp}, c.out, std::nullopt, c.seq});
+    }
+    if (!task.views.empty()) tasks.push_back(std::move(task));
+  }
+  summary.stale_temps_removed = RemoveStaleTemps(outputs);
+
+  StreamOptions stream = options.stream;
+  stream.write = WriteOptions{options.jpeg_quality};
+  stream.on_failure = [&](const StreamFailure& f) { fail(f.file, f.reason, f.tags); };
+  stream.on_written = [&](const ViewTask& v) { summary.sequences[v.tag].written++; };
+  stream.on_progress = options.on_progress;
+  const StreamStats stats = RunFramePipeline(tasks, stream, context);
+  summary.frames = tasks.size();
+  summary.frames_read = stats.frames - stats.frames_failed;
+  summary.submissions = stats.submissions;
+  summary.peak_reserved_bytes = stats.peak_reserved_bytes;
+  summary.seconds = stats.seconds;
   for (const CropSequenceCounts& c : summary.sequences) {
+    if (options.on_sequence) options.on_sequence(c);
     summary.written += c.written;
     summary.skipped += c.skipped;
     summary.failed += c.failed;
   }
   return summary;
+}
+
+std::string CropSummaryJson(const CropSummary& s, const std::string& scene, const Shard& shard, const std::string& device) {
+  Json j;
+  j["command"] = "crop";
+  j["scene"] = scene;
+  j["shard"] = shard.ToString();
+  j["device"] = device;
+  j["ok"] = s.ok();
+  j["frames"] = {{"to_render", s.frames}, {"read", s.frames_read}};
+  j["crops"] = {{"written", s.written}, {"skipped", s.skipped}, {"failed", s.failed}};
+  j["seconds"] = s.seconds;
+  j["frames_per_second"] = s.seconds > 0 ? double(s.frames_read) / s.seconds : 0.0;
+  j["submissions"] = s.submissions;
+  j["peak_memory_bytes"] = s.peak_reserved_bytes;
+  j["stale_temps_removed"] = s.stale_temps_removed;
+  j["sequences"] = Json::array();
+  for (const CropSequenceCounts& c : s.sequences)
+    j["sequences"].push_back(
+        {{"group", c.group}, {"name", c.name}, {"written", c.written}, {"skipped", c.skipped}, {"failed", c.failed}});
+  j["failures"] = Json::array();
+  for (const CropFailure& f : s.failures)
+    j["failures"].push_back({{"file", f.file.string()}, {"reason", f.reason}, {"crops", f.crops}});
+  return j.dump(2);
 }
 
 }  // namespace vircam

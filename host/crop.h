@@ -10,9 +10,17 @@
 //   - each crop is rendered from its frame's image (an equirect of the image's size) with camera
 //     camera_config/<cam>.yaml and input_from_output = frame_from_crop = R_wc(frame)^T R_wc(crop),
 //     and written to query_<cam>/<seq>/image/<crop stem>.<ext> (atomically: temp + rename).
-// All crops of one 360° frame, over all chosen cameras, are one Remapper::Run on one upload, and
-// the frame is decoded once. An existing output is skipped unless `force` (so a rerun resumes;
-// the output of a given input is deterministic, so a resumed run gives the same bytes).
+// The crops stream through host/stream/frame_pipeline.h: each 360° frame is decoded once for all
+// its crops over all chosen cameras, several frames go to the device in one submission, and
+// decoding, remapping and encoding overlap with memory bounded by `stream.memory_budget`.
+// An existing output is skipped unless `force` (so a rerun resumes; the output of a given input is
+// deterministic, so a resumed run gives the same bytes); temp files that a killed run left beside
+// this run's outputs are removed first.
+//
+// Shards: the 360° frames of the chosen sequences, in order (query_360 sequence name, then frame
+// name), are the work items of `shard` (host/stream/shard.h); a shard renders the crops of its
+// frames. Failures that belong to no frame (a pose file or a camera file that cannot be used) are
+// reported by shard 0 only, so the N shards' failures add up to a single run's.
 //
 // Bad input never stops the run: a frame image that fails to read, a crop whose frame has no
 // image or no pose, a malformed pose entry (frame or crop), a camera_pose.json that is not json,
@@ -28,6 +36,8 @@
 
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
+#include "host/stream/frame_pipeline.h"
+#include "host/stream/shard.h"
 
 namespace vircam {
 
@@ -51,8 +61,13 @@ struct CropSequenceCounts {
 struct CropSummary {
   std::vector<CropSequenceCounts> sequences;  // in scene order
   std::vector<CropFailure> failures;          // in the order they happened
-  size_t frames_read = 0;                     // 360° frames decoded
+  size_t frames = 0;                          // 360° frames in this shard with crops to render
+  size_t frames_read = 0;                     // of those, decoded and remapped
   size_t written = 0, skipped = 0, failed = 0;
+  size_t submissions = 0;                     // GPU submissions
+  size_t peak_reserved_bytes = 0;             // the pipeline's memory high-water mark
+  size_t stale_temps_removed = 0;             // temp files of a killed run, removed
+  double seconds = 0;                         // wall clock of the rendering
   bool ok() const { return failures.empty(); }
 };
 
@@ -62,10 +77,18 @@ struct CropOptions {
   int jpeg_quality = 95;
   std::string extension = "jpg";     // output extension without the dot: jpg (360Loc's) or png, ...
   bool force = false;                // re-render outputs that exist
+  Shard shard;                       // this run's part of the frames
+  StreamOptions stream;              // memory budget, threads, frames per submission (callbacks unused)
   // Called as things happen (may be empty): each failure, and each crop sequence when it is done.
   std::function<void(const CropFailure&)> on_failure;
   std::function<void(const CropSequenceCounts&)> on_sequence;
+  std::function<void(const StreamProgress&)> on_progress;
 };
+
+// The run's summary as JSON (docs/cli.md, "vircam crop --summary"): counts, per-sequence counts,
+// every failure with its file and reason, time and frames/s.
+std::string CropSummaryJson(const CropSummary& summary, const std::string& scene, const Shard& shard,
+                            const std::string& device);
 
 CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& options, gpu::Context& context);
 

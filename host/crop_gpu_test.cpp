@@ -264,3 +264,46 @@ TEST_F(CropGpu, MissingFrameAndMalformedPoseAreReportedPerCrop) {
 
 }  // namespace
 }  // namespace vircam
+
+namespace vircam {
+namespace {
+
+TEST_F(CropGpu, ShardsTogetherGiveTheSingleRunByteForByte) {
+  const auto crops = MakeScene(dir_.path());
+  // Scene "whole" renders in one run; scene "sharded" (a copy) in three shards, one with a broken
+  // frame pose file so that an unowned failure shows it is reported once.
+  const fs::path whole = dir_ / "whole", sharded = dir_ / "sharded";
+  fs::create_directories(whole);
+  for (const auto& e : fs::directory_iterator(dir_.path()))
+    if (e.path() != whole) fs::rename(e.path(), whole / e.path().filename());
+  fs::copy(whole, sharded, fs::copy_options::recursive);
+  CropOptions opt;
+  const CropSummary one = RenderQueryCrops(OpenLoc360Scene(whole), opt, ctx());
+  ASSERT_TRUE(one.ok());
+  size_t written = 0, frames = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    opt.shard = Shard{i, 3};
+    const CropSummary s = RenderQueryCrops(OpenLoc360Scene(sharded), opt, ctx());
+    EXPECT_TRUE(s.ok());
+    written += s.written;
+    frames += s.frames;
+    EXPECT_LE(s.frames, 1u) << "2 frames over 3 shards";
+  }
+  EXPECT_EQ(written, one.written);
+  EXPECT_EQ(frames, one.frames);
+  EXPECT_EQ(CropOutputs(sharded), CropOutputs(whole));
+  for (const fs::path& p : CropOutputs(whole)) EXPECT_EQ(Bytes(sharded / p), Bytes(whole / p)) << p;
+
+  // A crop pose file that is not json: its crops fail, reported by shard 0 alone.
+  testing::WriteTextFile(sharded / "query_pinhole/daytime_pinhole_0/camera_pose.json", "{not json");
+  opt.force = true;
+  size_t failures = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    opt.shard = Shard{i, 3};
+    failures += RenderQueryCrops(OpenLoc360Scene(sharded), opt, ctx()).failures.size();
+  }
+  EXPECT_EQ(failures, 1u);
+}
+
+}  // namespace
+}  // namespace vircam

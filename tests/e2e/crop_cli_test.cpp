@@ -84,6 +84,41 @@ TEST_F(CropCli, TruncatedFrameIsReportedAndTheOthersFinish) {
                                             "daytime_pinhole_1/image/day_002_1.jpg"}));
 }
 
+TEST_F(CropCli, SummaryJsonCountsAndNamesEveryFailure) {
+  const fs::path bad = dir_ / "query_360/daytime_360_1/image/day_002.jpg";
+  fs::resize_file(bad, fs::file_size(bad) / 2);
+  const fs::path summary = dir_ / "out/summary.json";
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --summary " + ShellQuote(summary.string())));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  const auto j = nlohmann::json::parse(testing::ReadTextFile(summary));
+  EXPECT_EQ(j["command"], "crop");
+  EXPECT_EQ(j["ok"], false);
+  EXPECT_EQ(j["shard"], "0/1");
+  EXPECT_EQ(j["frames"]["to_render"], 2);
+  EXPECT_EQ(j["frames"]["read"], 1);
+  EXPECT_EQ(j["crops"]["written"], 2);
+  EXPECT_EQ(j["crops"]["failed"], 2);
+  ASSERT_EQ(j["failures"].size(), 1u);
+  EXPECT_EQ(j["failures"][0]["file"], bad.string());
+  EXPECT_EQ(j["failures"][0]["crops"], 2);
+  EXPECT_NE(j["failures"][0]["reason"].get<std::string>().find("cannot read image"), std::string::npos) << j.dump();
+  EXPECT_GT(j["seconds"].get<double>(), 0.0);
+  EXPECT_GT(j["frames_per_second"].get<double>(), 0.0);
+  ASSERT_EQ(j["sequences"].size(), 1u);
+  EXPECT_EQ(j["sequences"][0]["name"], "daytime_pinhole_1");
+  // Not a terminal: plain progress lines on stderr.
+  EXPECT_NE(r.err.find("vircam crop: 2/2 frames (100%)"), std::string::npos) << r.err;
+}
+
+TEST_F(CropCli, BadShardOrMemoryIsAUsageError) {
+  for (const char* bad : {"--shard 2/2", "--shard x", "--memory 12Q"}) {
+    auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " " + bad));
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "query_pinhole/daytime_pinhole_1/image")) << bad;
+  }
+}
+
 TEST_F(CropCli, UnknownCameraIsAUsageError) {
   auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras fisheye9"));
   EXPECT_EQ(r.exit_code, 2);

@@ -1,20 +1,24 @@
 // vircam crop: a 360Loc scene's crop queries rendered from its 360° frames (docs/cli.md).
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
 #include "engine/gpu/context.h"
 #include "host/crop.h"
+#include "host/atomic_file.h"
 #include "host/dataset/loc360.h"
+#include "host/stream/progress.h"
+#include "host/stream/shard.h"
 #include "tools/vircam/commands.h"
 
 namespace vircam::cli {
 
 Runner AddCropCommand(CLI::App& app) {
   struct Options {
-    std::string scene, cameras, interp = "bilinear", device, ext = "jpg";
-    int quality = 95;
+    std::string scene, cameras, interp = "bilinear", device, ext = "jpg", shard = "0/1", memory, summary;
+    int quality = 95, threads = 0, batch = 8;
     bool force = false;
   };
   auto o = std::make_shared<Options>();
@@ -28,6 +32,11 @@ Runner AddCropCommand(CLI::App& app) {
   cmd->add_option("--ext", o->ext, "output extension: jpg (default, 360Loc's), png, tif")
       ->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
   cmd->add_flag("--force", o->force, "re-render crops whose output exists (default: skip them, so a rerun resumes)");
+  cmd->add_option("--shard", o->shard, "I/N: render only the frames whose index is I modulo N (0 <= I < N), for job arrays");
+  cmd->add_option("--memory", o->memory, "memory for frames and crops in flight, e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
+  cmd->add_option("--threads", o->threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--batch", o->batch, "360° frames per GPU submission (default 8)")->check(CLI::PositiveNumber);
+  cmd->add_option("--summary", o->summary, "write a JSON summary of the run to this file (- for stdout)");
   cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
   return [o]() -> int {
     CropOptions opt;
@@ -38,10 +47,23 @@ Runner AddCropCommand(CLI::App& app) {
     opt.jpeg_quality = o->quality;
     opt.extension = o->ext;
     opt.force = o->force;
-    opt.on_failure = [](const CropFailure& f) {
+    try {
+      opt.shard = Shard::Parse(o->shard);
+      if (!o->memory.empty()) opt.stream.memory_budget = ParseByteSize(o->memory);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "vircam crop: error: %s\n", e.what());
+      return kExitUsage;
+    }
+    opt.stream.decode_threads = opt.stream.encode_threads = o->threads;
+    opt.stream.max_frames_per_submit = size_t(o->batch);
+    ProgressPrinter progress(stderr, "vircam crop");
+    opt.on_progress = [&](const StreamProgress& p) { progress.Update(p); };
+    opt.on_failure = [&](const CropFailure& f) {
+      progress.Finish();
       std::fprintf(stderr, "vircam crop: error: %s (%zu crop%s)\n", f.message().c_str(), f.crops, f.crops == 1 ? "" : "s");
     };
-    opt.on_sequence = [](const CropSequenceCounts& c) {
+    opt.on_sequence = [&](const CropSequenceCounts& c) {
+      progress.Finish();
       std::printf("%s/%s: %zu crops written, %zu skipped, %zu failed\n", c.group.c_str(), c.name.c_str(), c.written,
                   c.skipped, c.failed);
       std::fflush(stdout);
@@ -55,9 +77,20 @@ Runner AddCropCommand(CLI::App& app) {
       std::fprintf(stderr, "vircam crop: error: %s\n", e.what());
       return kExitUsage;
     }
-    std::printf("%s: %zu sequences, %zu frames read, %zu crops written, %zu skipped, %zu failed (%zu errors) on %s\n",
+    progress.Finish();
+    std::printf("%s: %zu sequences, %zu frames read, %zu crops written, %zu skipped, %zu failed (%zu errors) in %s "
+                "(%.2f frames/s) on %s\n",
                 o->scene.c_str(), sum.sequences.size(), sum.frames_read, sum.written, sum.skipped, sum.failed,
-                sum.failures.size(), ctx.info().name.c_str());
+                sum.failures.size(), FormatDuration(sum.seconds).c_str(), sum.seconds > 0 ? sum.frames_read / sum.seconds : 0.0,
+                ctx.info().name.c_str());
+    if (!o->summary.empty()) {
+      const std::string json = CropSummaryJson(sum, o->scene, opt.shard, ctx.info().name) + "\n";
+      if (o->summary == "-") {
+        std::fputs(json.c_str(), stdout);
+      } else {
+        WriteFileAtomic(o->summary, std::as_bytes(std::span(json.data(), json.size())));
+      }
+    }
     return sum.ok() ? kExitOk : kExitFailure;
   };
 }

@@ -1,0 +1,36 @@
+#pragma once
+// Progress of a long run, for people: on a terminal a bar redrawn in place,
+//   [#########...........]  412/1000 frames  3.4 frames/s  ETA 2m53s
+// and otherwise (a log file, CI, a job array's output) a plain line for the first frame, then every
+// 10 % of the frames or every `log_interval_s` seconds, whichever comes first:
+//   vircam crop: 412/1000 frames (41%), 3.4 frames/s, ETA 2m53s
+// The rate is over the whole run so far (frames done / seconds), which is steady enough for an
+// ETA once a few frames are done; frames skipped as already done are not counted in it.
+#include <cstdio>
+#include <string>
+
+#include "host/stream/frame_pipeline.h"
+
+namespace vircam {
+
+// "2m53s", "1h02m", "45s"; "?" for a negative or non-finite value.
+std::string FormatDuration(double seconds);
+
+class ProgressPrinter {
+ public:
+  // `tty`: draw the bar (default: whether `out` is a terminal).
+  ProgressPrinter(std::FILE* out, std::string label, int tty = -1, double log_interval_s = 30);
+  void Update(const StreamProgress& p);
+  void Finish();  // ends the bar's line; prints nothing when no update was printed
+
+ private:
+  std::FILE* out_;
+  std::string label_;
+  bool tty_;
+  double log_interval_s_;
+  double last_print_s_ = -1e9;
+  size_t last_decile_ = 0;
+  bool drawn_ = false;
+};
+
+}  // namespace vircam
