@@ -15,7 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/gpu/context.h"
+#include "engine/core/camera_file.h"
 #include "host/dataset/pose.h"
+#include "host/query_sampling.h"
 #include "host/atomic_file.h"
 #include "host/image_io.h"
 
@@ -102,6 +104,11 @@ struct Frame {
 
 void CheckOptions(const CropOptions& o) {
   WriteOptions{o.jpeg_quality}.Check();
+  if (o.sample.count < 0) throw std::invalid_argument("--sample must be >= 0");
+  if (o.sample.count > 0) {
+    o.sample.distribution.Check();
+    if (o.sample.out.empty()) throw std::invalid_argument("--sample needs --out DIR (the new scene's root)");
+  }
   o.stream.Check();
   const std::string ext = Lower(o.extension);
   const char* ok[] = {"jpg", "jpeg", "png", "tif", "tiff"};
@@ -109,11 +116,9 @@ void CheckOptions(const CropOptions& o) {
     throw std::invalid_argument("output extension '" + o.extension + "': expected jpg, jpeg, png, tif or tiff");
 }
 
-}  // namespace
-
-CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& options, gpu::Context& context) {
-  CheckOptions(options);
-
+// The shipped crops: every entry of every chosen query_<cam> sequence's camera_pose.json.
+void PlanShippedCrops(const Loc360Scene& scene, const CropOptions& options, CropSummary& summary,
+                      std::vector<Frame>& all_frames, std::vector<PlanFailure>& unowned) {
   // The crop sequences chosen, in scene order.
   std::vector<const Loc360Sequence*> seqs;
   {
@@ -132,16 +137,8 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
         seqs.push_back(s);
   }
 
-  CropSummary summary;
   for (const Loc360Sequence* s : seqs) summary.sequences.push_back({s->group, s->name});
 
-  auto fail = [&](const fs::path& file, const std::string& reason, const std::vector<size_t>& seq_of_crops) {
-    CropFailure f{file, reason, seq_of_crops.size()};
-    for (size_t i : seq_of_crops) summary.sequences[i].failed++;
-    summary.failures.push_back(f);
-    if (options.on_failure) options.on_failure(summary.failures.back());
-  };
-  std::vector<PlanFailure> unowned;  // failures that belong to no frame: shard 0 reports them
   auto fail_unowned = [&](const fs::path& file, const std::string& reason, std::vector<size_t> seqs) {
     unowned.push_back({file, reason, std::move(seqs)});
   };
@@ -150,8 +147,7 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
   std::map<std::string, std::vector<size_t>> by_360;
   for (size_t i = 0; i < seqs.size(); ++i) by_360[Seq360Name(*seqs[i])].push_back(i);
 
-  // Plan: every frame of every query_360 sequence used, in (sequence, frame name) order.
-  std::vector<Frame> all_frames;
+  // Every frame of every query_360 sequence used, in (sequence, frame name) order.
   for (const auto& [name360, members] : by_360) {
     const Loc360Sequence* seq360 = nullptr;
     for (const Loc360Sequence* s : scene.Find(Loc360Kind::Query360))
@@ -242,6 +238,135 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
     }
     for (auto& [fstem, fr] : frames) all_frames.push_back(std::move(fr));
   }
+}
+
+// Sampled crops (`sample.count` > 0): for every 360° frame of every query_360 sequence with an
+// image and a pose, `count` rotations per camera (host/query_sampling.h), written under
+// sample.out in the 360Loc layout with their poses and camera files.
+void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, CropSummary& summary,
+                      std::vector<Frame>& all_frames, std::vector<PlanFailure>& unowned,
+                      std::map<std::string, Camera>& cameras) {
+  const CropSampling& sm = options.sample;
+  // The cameras: the scene's camera_config/ first, then the presets.
+  std::vector<std::string> names = options.cameras;
+  if (names.empty())
+    for (const auto& [name, cam] : scene.cameras) names.push_back(name);
+  if (names.empty())
+    throw std::invalid_argument("--sample: no camera_config/*.yaml in " + scene.root.string() + "; name the cameras with --cameras");
+  for (const std::string& n : names) {
+    if (auto it = scene.cameras.find(n); it != scene.cameras.end()) {
+      cameras.emplace(n, it->second);
+    } else if (auto preset = CameraPreset(n)) {
+      cameras.emplace(n, *preset);
+    } else {
+      throw std::invalid_argument("--cameras: '" + n + "' is neither a camera_config/ file of " + scene.root.string() +
+                                  " nor a preset");
+    }
+  }
+
+  struct Out {
+    size_t seq;
+    std::string camera;
+    fs::path dir;
+    PoseList poses;
+  };
+  for (const Loc360Sequence* s360 : scene.Find(Loc360Kind::Query360)) {
+    std::vector<Out> outs;
+    const std::string time = s360->time == TimeOfDay::Day ? "daytime" : "nighttime";
+    for (const auto& [cname, cam] : cameras) {
+      const std::string seq = time + "_" + cname + "_" + std::to_string(s360->index);
+      outs.push_back({summary.sequences.size(), cname, sm.out / ("query_" + cname) / seq, {}});
+      summary.sequences.push_back({"query_" + cname, seq});
+    }
+    std::vector<size_t> all_seqs;
+    for (const Out& o : outs) all_seqs.insert(all_seqs.end(), size_t(sm.count), o.seq);
+
+    std::map<std::string, Frame> frames;
+    for (const std::string& f : s360->images) {
+      Frame& fr = frames[StemOf(f)];
+      if (!fr.image) fr.image = s360->image_dir / f;
+    }
+    if (!s360->camera_pose_json) {
+      unowned.push_back({s360->dir / "camera_pose.json", "no camera_pose.json (the 360° frames' poses)", all_seqs});
+      continue;
+    }
+    try {
+      PoseEntries e = ReadPoseEntries(*s360->camera_pose_json);
+      for (auto& [stem, pose] : e.good) frames[stem].pose = pose;
+      for (auto& [stem, reason] : e.bad) frames[stem].pose_error = reason;
+    } catch (const std::exception& ex) {
+      unowned.push_back({*s360->camera_pose_json, ex.what(), all_seqs});
+      continue;
+    }
+    for (auto& [stem, fr] : frames) {
+      if (!fr.image) {
+        fr.failures.push_back({s360->image_dir / (stem + ".jpg"), "missing 360° frame image (its pose is in camera_pose.json)", all_seqs});
+      } else if (!fr.pose) {
+        fr.failures.push_back({*s360->camera_pose_json,
+                               "frame " + stem + ": " + (fr.pose_error.empty() ? "no pose" : "malformed pose: " + fr.pose_error),
+                               all_seqs});
+      } else {
+        const Mat3 frame_from_world = fr.pose->rotation.toRotationMatrix();
+        const Eigen::Vector3d centre = fr.pose->center_in_world();
+        for (Out& o : outs)
+          for (int j = 0; j < sm.count; ++j) {
+            const Mat3 frame_from_crop =
+                SampleRotation(sm.seed, o.camera + "/" + s360->name + "/" + stem, uint64_t(j), sm.distribution);
+            const std::string name = stem + "_" + std::to_string(j);
+            fr.crops.push_back({o.seq, &cameras.at(o.camera), frame_from_crop, o.dir / "image" / (name + "." + options.extension)});
+            // crop_from_world = crop_from_frame * frame_from_world; the crop shares the frame's centre.
+            const Mat3 crop_from_world = frame_from_crop.transpose() * frame_from_world;
+            Pose p;
+            p.rotation = Eigen::Quaterniond(crop_from_world).normalized();
+            p.translation = -(crop_from_world * centre);
+            o.poses.push_back({name + "." + options.extension, p});
+          }
+      }
+      all_frames.push_back(std::move(fr));
+    }
+    // The poses and cameras of every crop planned, whichever shard renders it (the same bytes
+    // from every shard: each writes them whole, atomically).
+    for (const Out& o : outs) {
+      try {
+        WritePoses(o.dir / "camera_pose.json", o.poses, PoseFormat::Loc360Json);
+        WritePoses(o.dir / "camera_pose_hloc.txt", o.poses, PoseFormat::Hloc);
+      } catch (const std::exception& ex) {
+        unowned.push_back({o.dir / "camera_pose.json", std::string("cannot write the crop poses: ") + ex.what(), {}});
+      }
+    }
+  }
+  for (const auto& [cname, cam] : cameras) {
+    const fs::path f = sm.out / "camera_config" / (cname + ".yaml");
+    try {
+      fs::create_directories(f.parent_path());
+      WriteCameraFile(f, cam);
+    } catch (const std::exception& ex) {
+      std::string reason = ex.what();
+      if (reason.rfind(f.string() + ": ", 0) == 0) reason = reason.substr(f.string().size() + 2);
+      unowned.push_back({f, "cannot write the camera file: " + reason, {}});
+    }
+  }
+}
+
+}  // namespace
+
+CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& options, gpu::Context& context) {
+  CheckOptions(options);
+  CropSummary summary;
+  std::vector<Frame> all_frames;
+  std::vector<PlanFailure> unowned;  // failures that belong to no frame: shard 0 reports them
+  std::map<std::string, Camera> sample_cameras;
+  if (options.sample.count > 0)
+    PlanSampledCrops(scene, options, summary, all_frames, unowned, sample_cameras);
+  else
+    PlanShippedCrops(scene, options, summary, all_frames, unowned);
+
+  auto fail = [&](const fs::path& file, const std::string& reason, const std::vector<size_t>& seq_of_crops) {
+    CropFailure f{file, reason, seq_of_crops.size()};
+    for (size_t i : seq_of_crops) summary.sequences[i].failed++;
+    summary.failures.push_back(f);
+    if (options.on_failure) options.on_failure(summary.failures.back());
+  };
 
   // This shard's frames: report their planning failures, skip what exists, stream the rest.
   if (options.shard.index == 0)

@@ -36,6 +36,7 @@
 
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
+#include "host/query_sampling.h"
 #include "host/stream/frame_pipeline.h"
 #include "host/stream/shard.h"
 
@@ -71,12 +72,29 @@ struct CropSummary {
   bool ok() const { return failures.empty(); }
 };
 
+// `vircam crop --sample N`: our own queries instead of the shipped crop poses.
+// For every 360° frame (with image and pose) of every query_360/<time>_360_<k>/ sequence and every
+// chosen camera (`cameras`, default all of camera_config/; a name that is no camera file there
+// may be a preset), `count` rotations frame_from_crop from `distribution` under `seed`
+// (host/query_sampling.h), rendered to
+//   out/query_<cam>/<time>_<cam>_<k>/image/<frame>_<j>.<ext>    j = 0 .. count-1
+// with the crops' poses in out/query_<cam>/<time>_<cam>_<k>/camera_pose.json (360Loc form) and
+// camera_pose_hloc.txt (hloc form, cam_from_world), and out/camera_config/<cam>.yaml: `out` is a
+// 360Loc-layout scene of its own (without query_360/). The same seed gives the same bytes.
+struct CropSampling {
+  int count = 0;  // crops per frame per camera; 0: render the shipped crop poses
+  uint64_t seed = 0;
+  RotationDistribution distribution;
+  std::filesystem::path out;  // required when count > 0
+};
+
 struct CropOptions {
   std::vector<std::string> cameras;  // empty: every query_<cam> camera found
   Interp interp = Interp::Bilinear;
   int jpeg_quality = 95;
   std::string extension = "jpg";     // output extension without the dot: jpg (360Loc's) or png, ...
   bool force = false;                // re-render outputs that exist
+  CropSampling sample;               // count > 0: sampled crops instead of the shipped ones
   Shard shard;                       // this run's part of the frames
   StreamOptions stream;              // memory budget, threads, frames per submission (callbacks unused)
   // Called as things happen (may be empty): each failure, and each crop sequence when it is done.

@@ -4,6 +4,7 @@
 // code uses. Outputs are PNG (CropOptions::extension) where pixels are compared (GPU vs CPU within
 // 1 level), JPEG (360Loc's) where bytes are compared across runs (resume).
 #include <fstream>
+#include <map>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "engine/ops/remap_test_util.h"
 #include "host/crop.h"
 #include "host/dataset/loc360.h"
+#include "host/dataset/pose.h"
 #include "host/image_io.h"
 #include "tests/support/gpu_fixture.h"
 #include "tests/support/test_support.h"
@@ -303,6 +305,94 @@ TEST_F(CropGpu, ShardsTogetherGiveTheSingleRunByteForByte) {
     failures += RenderQueryCrops(OpenLoc360Scene(sharded), opt, ctx()).failures.size();
   }
   EXPECT_EQ(failures, 1u);
+}
+
+}  // namespace
+}  // namespace vircam
+
+namespace vircam {
+namespace {
+
+std::map<fs::path, std::string> TreeBytes(const fs::path& root) {
+  std::map<fs::path, std::string> m;
+  for (const fs::path& p : ListFiles(root)) m[p] = Bytes(root / p);
+  return m;
+}
+
+TEST_F(CropGpu, SampleIsDeterministicAcrossRunsThreadsAndShardsAndItsPosesRenderItsImages) {
+  MakeScene(dir_.path());
+  const Loc360Scene scene = OpenLoc360Scene(dir_.path());
+  CropOptions opt;
+  opt.sample.count = 3;
+  opt.sample.seed = 11;
+  opt.extension = "png";
+  opt.cameras = {"fisheye1", "fisheye3"};  // fisheye3: no camera file in the scene, so the preset
+  opt.sample.out = dir_ / "a";
+  const CropSummary a = RenderQueryCrops(scene, opt, ctx());
+  ASSERT_TRUE(a.ok()) << a.failures[0].message();
+  EXPECT_EQ(a.written, 2u * 2 * 3);  // 2 frames x 2 cameras x 3
+  // Another run: one thread each, one frame per submission, in two shards.
+  opt.sample.out = dir_ / "b";
+  opt.stream.decode_threads = opt.stream.encode_threads = 1;
+  opt.stream.max_frames_per_submit = 1;
+  for (size_t i = 0; i < 2; ++i) {
+    opt.shard = Shard{i, 2};
+    EXPECT_TRUE(RenderQueryCrops(scene, opt, ctx()).ok());
+  }
+  const auto ta = TreeBytes(dir_ / "a"), tb = TreeBytes(dir_ / "b");
+  EXPECT_EQ(ta, tb);
+  ASSERT_TRUE(ta.count("query_fisheye3/daytime_fisheye3_0/image/frame_002_2.png"));
+  ASSERT_TRUE(ta.count("query_fisheye3/daytime_fisheye3_0/camera_pose_hloc.txt"));
+  ASSERT_TRUE(ta.count("camera_config/fisheye3.yaml"));
+  // Another seed: other rotations.
+  opt.shard = {};
+  opt.sample.seed = 12;
+  opt.sample.out = dir_ / "c";
+  EXPECT_TRUE(RenderQueryCrops(scene, opt, ctx()).ok());
+  EXPECT_NE(Bytes(dir_ / "c/query_fisheye1/daytime_fisheye1_0/camera_pose.json"),
+            Bytes(dir_ / "a/query_fisheye1/daytime_fisheye1_0/camera_pose.json"));
+
+  // The written poses are the images': the shipped-crop path, given the original frames and the
+  // sampled poses and cameras, renders the very same bytes.
+  const fs::path again = dir_ / "again";
+  fs::create_directories(again);
+  fs::copy(dir_ / "query_360", again / "query_360", fs::copy_options::recursive);
+  fs::copy(dir_ / "a", again, fs::copy_options::recursive);
+  for (const char* cam : {"fisheye1", "fisheye3"})
+    fs::remove_all(again / ("query_" + std::string(cam)) / ("daytime_" + std::string(cam) + "_0") / "image");
+  CropOptions shipped;
+  shipped.extension = "png";
+  const CropSummary s = RenderQueryCrops(OpenLoc360Scene(again), shipped, ctx());
+  EXPECT_TRUE(s.ok());
+  EXPECT_EQ(s.written, a.written);
+  for (const auto& [p, bytes] : ta)
+    if (p.extension() == ".png") {
+      EXPECT_EQ(Bytes(again / p), bytes) << p;
+    }
+  // And the hloc file has the same poses: crop_from_world = crop_from_frame * frame_from_world.
+  const PoseList json = ReadPoses(dir_ / "a/query_fisheye1/daytime_fisheye1_0/camera_pose.json", PoseFormat::Loc360Json);
+  const PoseList hloc = ReadPoses(dir_ / "a/query_fisheye1/daytime_fisheye1_0/camera_pose_hloc.txt", PoseFormat::Hloc);
+  ASSERT_EQ(json.size(), 6u);
+  ASSERT_EQ(hloc.size(), 6u);
+  for (size_t i = 0; i < json.size(); ++i) {
+    EXPECT_EQ(json[i].name, hloc[i].name);
+    EXPECT_LT(json[i].pose.rotation.angularDistance(hloc[i].pose.rotation), 1e-9);
+    EXPECT_LT((json[i].pose.center_in_world() - hloc[i].pose.center_in_world()).norm(), 1e-9);
+  }
+}
+
+TEST_F(CropGpu, SampleOptionsAreChecked) {
+  MakeScene(dir_.path());
+  const Loc360Scene scene = OpenLoc360Scene(dir_.path());
+  CropOptions opt;
+  opt.sample.count = 2;
+  EXPECT_THROW(RenderQueryCrops(scene, opt, ctx()), std::invalid_argument);  // no out
+  opt.sample.out = dir_ / "o";
+  opt.cameras = {"nosuchcamera"};
+  EXPECT_THROW(RenderQueryCrops(scene, opt, ctx()), std::invalid_argument);
+  opt.cameras = {};
+  opt.sample.distribution.pitch_max = 100;
+  EXPECT_THROW(RenderQueryCrops(scene, opt, ctx()), std::invalid_argument);
 }
 
 }  // namespace

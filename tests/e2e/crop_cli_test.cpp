@@ -2,6 +2,7 @@
 // as in the release): exit 0 and 360Loc's file names; a truncated frame: exit 1, the file named,
 // the other frame's crops written, no partial file.
 #include <fstream>
+#include <map>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -116,6 +117,36 @@ TEST_F(CropCli, BadShardOrMemoryIsAUsageError) {
     EXPECT_EQ(r.exit_code, 2) << bad;
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ / "query_pinhole/daytime_pinhole_1/image")) << bad;
+  }
+}
+
+TEST_F(CropCli, SampleWritesTheSameBytesForTheSameSeed) {
+  std::map<fs::path, std::string> first;
+  for (const char* out : {"s1", "s2"}) {
+    auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --sample 2 --seed 5 --pitch -10,10 --roll 0,0 --out " +
+                               ShellQuote((dir_ / out).string())));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::map<fs::path, std::string> tree;
+    for (const fs::path& p : ListFiles(dir_ / out)) tree[p] = testing::ReadTextFile(dir_ / out / p);
+    EXPECT_EQ(tree.size(), 4u + 3u) << "4 crops, camera_pose.json, camera_pose_hloc.txt, camera_config/pinhole.yaml";
+    if (first.empty()) {
+      first = tree;
+    } else {
+      EXPECT_EQ(tree, first);
+    }
+  }
+  EXPECT_TRUE(first.count("query_pinhole/daytime_pinhole_1/image/day_002_1.jpg"));
+  EXPECT_TRUE(first.count("camera_config/pinhole.yaml"));
+  // The shipped crops are not touched.
+  EXPECT_FALSE(fs::exists(dir_ / "query_pinhole/daytime_pinhole_1/image"));
+}
+
+TEST_F(CropCli, SampleOptionsWithoutTheirPartnerAreUsageErrors) {
+  for (const char* bad : {"--sample 2", "--out x", "--so3", "--sample 2 --out x --pitch 10", "--sample 2 --out x --pitch 50,10",
+                          "--sample 2 --out x --cameras nosuch"}) {
+    auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " " + bad));
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
   }
 }
 

@@ -24,3 +24,11 @@ if(VIRCAM_BUILD_TESTS AND TARGET vircam_python)
   set_tests_properties(bench_python_smoke PROPERTIES LABELS "bench;python"
                        ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:vircam_python>;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# vircam crop's pipeline against its stages measured alone (issue 3); docs/performance.md.
+add_executable(vircam_bench_crop crop_bench.cpp)
+target_link_libraries(vircam_bench_crop PRIVATE vircam_host nlohmann_json::nlohmann_json Threads::Threads vircam_warnings)
+if(VIRCAM_BUILD_TESTS)
+  add_test(NAME bench_crop_smoke COMMAND vircam_bench_crop --quick)
+  set_tests_properties(bench_crop_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
+endif()

@@ -18,7 +18,10 @@ namespace vircam::cli {
 Runner AddCropCommand(CLI::App& app) {
   struct Options {
     std::string scene, cameras, interp = "bilinear", device, ext = "jpg", shard = "0/1", memory, summary;
-    int quality = 95, threads = 0, batch = 8;
+    std::string out, pitch = "-30,30", roll = "-10,10";
+    int quality = 95, threads = 0, batch = 8, sample = 0;
+    uint64_t seed = 0;
+    bool so3 = false;
     bool force = false;
   };
   auto o = std::make_shared<Options>();
@@ -32,6 +35,14 @@ Runner AddCropCommand(CLI::App& app) {
   cmd->add_option("--ext", o->ext, "output extension: jpg (default, 360Loc's), png, tif")
       ->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
   cmd->add_flag("--force", o->force, "re-render crops whose output exists (default: skip them, so a rerun resumes)");
+  cmd->add_option("--sample", o->sample,
+                  "instead of the shipped crop poses: N random crops per 360° frame per camera (needs --out)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--out", o->out, "with --sample: the folder of the new scene (query_<camera>/, camera_config/)");
+  cmd->add_option("--seed", o->seed, "with --sample: the random seed (default 0); the same seed gives the same bytes");
+  cmd->add_option("--pitch", o->pitch, "with --sample: pitch range MIN,MAX in degrees (default -30,30)");
+  cmd->add_option("--roll", o->roll, "with --sample: roll range MIN,MAX in degrees (default -10,10)");
+  cmd->add_flag("--so3", o->so3, "with --sample: rotations uniform on SO(3) instead of yaw/pitch/roll ranges");
   cmd->add_option("--shard", o->shard, "I/N: render only the frames whose index is I modulo N (0 <= I < N), for job arrays");
   cmd->add_option("--memory", o->memory, "memory for frames and crops in flight, e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
   cmd->add_option("--threads", o->threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
@@ -48,6 +59,28 @@ Runner AddCropCommand(CLI::App& app) {
     opt.extension = o->ext;
     opt.force = o->force;
     try {
+      if (o->sample == 0 && (!o->out.empty() || o->so3))
+        throw std::invalid_argument("--out and --so3 go with --sample N");
+      opt.sample.count = o->sample;
+      opt.sample.out = o->out;
+      opt.sample.seed = o->seed;
+      if (o->so3) opt.sample.distribution.kind = RotationDistribution::Kind::SO3;
+      auto range = [](const std::string& text, const char* what, double& lo, double& hi) {
+        const size_t comma = text.find(',');
+        size_t a = 0, b = 0;
+        try {
+          if (comma == std::string::npos) throw std::invalid_argument("");
+          lo = std::stod(text.substr(0, comma), &a);
+          hi = std::stod(text.substr(comma + 1), &b);
+        } catch (const std::exception&) {
+          a = 0;
+        }
+        if (comma == std::string::npos || a != comma || b != text.size() - comma - 1)
+          throw std::invalid_argument(std::string(what) + " '" + text + "': expected MIN,MAX in degrees, e.g. -30,30");
+      };
+      range(o->pitch, "--pitch", opt.sample.distribution.pitch_min, opt.sample.distribution.pitch_max);
+      range(o->roll, "--roll", opt.sample.distribution.roll_min, opt.sample.distribution.roll_max);
+      if (o->sample > 0) opt.sample.distribution.Check();
       opt.shard = Shard::Parse(o->shard);
       if (!o->memory.empty()) opt.stream.memory_budget = ParseByteSize(o->memory);
     } catch (const std::invalid_argument& e) {
