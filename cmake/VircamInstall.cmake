@@ -34,6 +34,40 @@ if(TARGET vircam)
   install(TARGETS vircam RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
+# The packages the config must find again: taken from what the libraries link (so a dependency
+# added to engine/ or host/ is found by the installed package without editing this file). A link
+# item `Pkg::target` or `name` counts when it came from find_package (config mode leaves
+# <Pkg>_DIR in the cache; Vulkan and Threads are CMake's own find modules); OpenCV's opencv_<c>
+# targets become one find_dependency(OpenCV COMPONENTS ...). Other items (plain -l libraries) need
+# no finding.
+set(_vircam_packages "")
+set(_vircam_opencv "")
+foreach(_target vircam_core vircam_engine vircam_host)
+  get_target_property(_links ${_target} LINK_LIBRARIES)
+  foreach(_item IN LISTS _links)
+    if(_item MATCHES "^vircam" OR _item MATCHES "^\\$<" OR _item MATCHES "^-")
+      continue()
+    elseif(_item MATCHES "^opencv_(.+)$")
+      list(APPEND _vircam_opencv ${CMAKE_MATCH_1})
+    else()
+      string(REGEX REPLACE "::.*$" "" _pkg "${_item}")
+      if(DEFINED CACHE{${_pkg}_DIR} OR _pkg MATCHES "^(Vulkan|Threads)$")
+        list(APPEND _vircam_packages ${_pkg})
+      endif()
+    endif()
+  endforeach()
+endforeach()
+list(REMOVE_DUPLICATES _vircam_packages)
+set(VIRCAM_FIND_DEPENDENCIES "")
+foreach(_pkg IN LISTS _vircam_packages)
+  string(APPEND VIRCAM_FIND_DEPENDENCIES "find_dependency(${_pkg})\n")
+endforeach()
+if(_vircam_opencv)
+  list(REMOVE_DUPLICATES _vircam_opencv)
+  list(JOIN _vircam_opencv " " _components)
+  string(APPEND VIRCAM_FIND_DEPENDENCIES "find_dependency(OpenCV COMPONENTS ${_components})\n")
+endif()
+
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vircamConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/cmake/vircamConfig.cmake
                               INSTALL_DESTINATION ${VIRCAM_INSTALL_CMAKEDIR})
