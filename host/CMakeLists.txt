@@ -7,4 +7,13 @@ target_link_libraries(vircam_host PUBLIC vircam_engine OpenImageIO::OpenImageIO 
 # OpenCV: drawing the evaluation plots (host/metrics), local features (host/localize).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 target_link_libraries(vircam_host PRIVATE opencv_core opencv_imgproc)
+# OpenGV (host/localize): Debian's libopengv is built for plain x86-64 (16-byte Eigen alignment);
+# the files that include it are kept off AVX whatever flags the build adds, and
+# host/localize/opengv_avx_guard.h stops the build if AVX gets through (ctest opengv_avx_guard).
+find_package(opengv REQUIRED)
+target_link_libraries(vircam_host PRIVATE opengv)
+set(VIRCAM_OPENGV_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/localize/pose_solver.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${VIRCAM_OPENGV_SOURCES} PROPERTIES COMPILE_OPTIONS "-mno-avx")
+endif()
 set_target_properties(vircam_host PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -46,3 +46,13 @@ if(VIRCAM_INSTALL)
                    -P ${PROJECT_SOURCE_DIR}/tests/package/run.cmake)
   set_tests_properties(package.install_and_use PROPERTIES LABELS package)
 endif()
+
+# The OpenGV AVX guard (host/localize/opengv_avx_guard.h) must stop an AVX build of the OpenGV files.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_test(NAME opengv_avx_guard
+           COMMAND ${CMAKE_CXX_COMPILER} -mavx -fsyntax-only -x c++ ${PROJECT_SOURCE_DIR}/host/localize/opengv_avx_guard.h)
+  set_tests_properties(opengv_avx_guard PROPERTIES LABELS unit WILL_FAIL TRUE)
+  add_test(NAME opengv_avx_guard_without_avx
+           COMMAND ${CMAKE_CXX_COMPILER} -fsyntax-only -x c++ ${PROJECT_SOURCE_DIR}/host/localize/opengv_avx_guard.h)
+  set_tests_properties(opengv_avx_guard_without_avx PROPERTIES LABELS unit)
+endif()

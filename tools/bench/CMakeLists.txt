@@ -32,3 +32,12 @@ if(VIRCAM_BUILD_TESTS)
   add_test(NAME bench_crop_smoke COMMAND vircam_bench_crop --quick)
   set_tests_properties(bench_crop_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
 endif()
+
+# Pose solver vs plain OpenGV RANSAC (docs/performance.md). No OpenGV header here: the baseline
+# lives in host/localize/pose_solver.cpp, the one place compiled for OpenGV's ABI.
+add_executable(vircam_bench_pose pose_bench.cpp)
+target_link_libraries(vircam_bench_pose PRIVATE vircam_host vircam_warnings)
+if(VIRCAM_BUILD_TESTS)
+  add_test(NAME bench_pose_smoke COMMAND vircam_bench_pose --quick)
+  set_tests_properties(bench_pose_smoke PROPERTIES LABELS "unit;bench" TIMEOUT 120)
+endif()
