@@ -5,8 +5,8 @@ add_library(vircam_host STATIC ${_host_sources})
 add_library(vircam::host ALIAS vircam_host)
 target_link_libraries(vircam_host PUBLIC vircam_engine OpenImageIO::OpenImageIO PRIVATE nlohmann_json::nlohmann_json vircam_warnings)
 # OpenCV: drawing the evaluation plots (host/metrics), local features (host/localize).
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-target_link_libraries(vircam_host PRIVATE opencv_core opencv_imgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc features2d)
+target_link_libraries(vircam_host PRIVATE opencv_core opencv_imgproc opencv_features2d)
 # OpenGV (host/localize): Debian's libopengv is built for plain x86-64 (16-byte Eigen alignment);
 # the files that include it are kept off AVX whatever flags the build adds, and
 # host/localize/opengv_avx_guard.h stops the build if AVX gets through (ctest opengv_avx_guard).
