@@ -270,11 +270,39 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
     fs::path dir;
     PoseList poses;
   };
-  for (const Loc360Sequence* s360 : scene.Find(Loc360Kind::Query360)) {
+  // The 360° sequences: the scene's query_360/, or one plain folder of images and a pose file.
+  struct Source {
+    std::string name;
+    TimeOfDay time = TimeOfDay::Day;
+    int index = 0;
+    fs::path image_dir;
+    std::vector<std::string> images;
+    std::optional<fs::path> pose_file;
+    std::optional<PoseFormat> format;  // nullopt: 360Loc json, read entry by entry
+  };
+  std::vector<Source> sources;
+  if (sm.plain) {
+    const auto parsed = ParseLoc360SequenceName(sm.plain->sequence);
+    if (!parsed || parsed->camera != "360")
+      throw std::invalid_argument("sequence name '" + sm.plain->sequence + "': expected <daytime|nighttime>_360_<k>");
+    Source src{sm.plain->sequence, parsed->time, parsed->index, sm.plain->images, {}, sm.plain->poses, sm.plain->format};
+    std::error_code ec;
+    if (!fs::is_directory(sm.plain->images, ec)) throw std::invalid_argument("--images " + sm.plain->images.string() + ": not a folder");
+    for (const auto& e : fs::directory_iterator(sm.plain->images))
+      if (e.is_regular_file() && HasImageExtension(e.path()) && e.path().filename().string()[0] != '.')
+        src.images.push_back(e.path().filename().string());
+    std::sort(src.images.begin(), src.images.end());
+    sources.push_back(std::move(src));
+  } else {
+    for (const Loc360Sequence* s360 : scene.Find(Loc360Kind::Query360))
+      sources.push_back({s360->name, s360->time, s360->index, s360->image_dir, s360->images, s360->camera_pose_json, std::nullopt});
+  }
+
+  for (const Source& src : sources) {
     std::vector<Out> outs;
-    const std::string time = s360->time == TimeOfDay::Day ? "daytime" : "nighttime";
+    const std::string time = src.time == TimeOfDay::Day ? "daytime" : "nighttime";
     for (const auto& [cname, cam] : cameras) {
-      const std::string seq = time + "_" + cname + "_" + std::to_string(s360->index);
+      const std::string seq = time + "_" + cname + "_" + std::to_string(src.index);
       outs.push_back({summary.sequences.size(), cname, sm.out / ("query_" + cname) / seq, {}});
       summary.sequences.push_back({"query_" + cname, seq});
     }
@@ -282,27 +310,34 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
     for (const Out& o : outs) all_seqs.insert(all_seqs.end(), size_t(sm.count), o.seq);
 
     std::map<std::string, Frame> frames;
-    for (const std::string& f : s360->images) {
+    for (const std::string& f : src.images) {
       Frame& fr = frames[StemOf(f)];
-      if (!fr.image) fr.image = s360->image_dir / f;
+      if (!fr.image) fr.image = src.image_dir / f;
     }
-    if (!s360->camera_pose_json) {
-      unowned.push_back({s360->dir / "camera_pose.json", "no camera_pose.json (the 360° frames' poses)", all_seqs});
+    if (!src.pose_file) {
+      unowned.push_back({src.image_dir.parent_path() / "camera_pose.json", "no camera_pose.json (the 360° frames' poses)", all_seqs});
       continue;
     }
+    const fs::path pose_file = *src.pose_file;
     try {
-      PoseEntries e = ReadPoseEntries(*s360->camera_pose_json);
-      for (auto& [stem, pose] : e.good) frames[stem].pose = pose;
-      for (auto& [stem, reason] : e.bad) frames[stem].pose_error = reason;
+      if (src.format) {
+        for (const NamedPose& p : ReadPoses(pose_file, *src.format)) frames[StemOf(p.name)].pose = p.pose;
+      } else {
+        PoseEntries e = ReadPoseEntries(pose_file);
+        for (auto& [stem, pose] : e.good) frames[stem].pose = pose;
+        for (auto& [stem, reason] : e.bad) frames[stem].pose_error = reason;
+      }
     } catch (const std::exception& ex) {
-      unowned.push_back({*s360->camera_pose_json, ex.what(), all_seqs});
+      std::string reason = ex.what();
+      if (reason.rfind(pose_file.string() + ": ", 0) == 0) reason = reason.substr(pose_file.string().size() + 2);
+      unowned.push_back({pose_file, reason, all_seqs});
       continue;
     }
     for (auto& [stem, fr] : frames) {
       if (!fr.image) {
-        fr.failures.push_back({s360->image_dir / (stem + ".jpg"), "missing 360° frame image (its pose is in camera_pose.json)", all_seqs});
+        fr.failures.push_back({src.image_dir / (stem + ".jpg"), "missing 360° frame image (its pose is in " + pose_file.filename().string() + ")", all_seqs});
       } else if (!fr.pose) {
-        fr.failures.push_back({*s360->camera_pose_json,
+        fr.failures.push_back({pose_file,
                                "frame " + stem + ": " + (fr.pose_error.empty() ? "no pose" : "malformed pose: " + fr.pose_error),
                                all_seqs});
       } else {
@@ -311,7 +346,7 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
         for (Out& o : outs)
           for (int j = 0; j < sm.count; ++j) {
             const Mat3 frame_from_crop =
-                SampleRotation(sm.seed, o.camera + "/" + s360->name + "/" + stem, uint64_t(j), sm.distribution);
+                SampleRotation(sm.seed, o.camera + "/" + src.name + "/" + stem, uint64_t(j), sm.distribution);
             const std::string name = stem + "_" + std::to_string(j);
             fr.crops.push_back({o.seq, &cameras.at(o.camera), frame_from_crop, o.dir / "image" / (name + "." + options.extension)});
             // crop_from_world = crop_from_frame * frame_from_world; the crop shares the frame's centre.

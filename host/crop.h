@@ -31,11 +31,13 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
+#include "host/dataset/pose.h"
 #include "host/query_sampling.h"
 #include "host/stream/frame_pipeline.h"
 #include "host/stream/shard.h"
@@ -81,8 +83,18 @@ struct CropSummary {
 // with the crops' poses in out/query_<cam>/<time>_<cam>_<k>/camera_pose.json (360Loc form) and
 // camera_pose_hloc.txt (hloc form, cam_from_world), and out/camera_config/<cam>.yaml: `out` is a
 // 360Loc-layout scene of its own (without query_360/). The same seed gives the same bytes.
+// The plain form of a 360° sequence: a folder of equirect images and one pose file in a named format
+// (docs/formats.md), treated as query_360/<sequence>/ (image names match pose names by stem).
+struct PlainFrames {
+  std::filesystem::path images;
+  std::filesystem::path poses;
+  PoseFormat format = PoseFormat::Hloc;
+  std::string sequence = "daytime_360_0";
+};
+
 struct CropSampling {
   int count = 0;  // crops per frame per camera; 0: render the shipped crop poses
+  std::optional<PlainFrames> plain;  // the frames from a plain folder instead of the scene's query_360/
   uint64_t seed = 0;
   RotationDistribution distribution;
   std::filesystem::path out;  // required when count > 0

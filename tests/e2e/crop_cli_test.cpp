@@ -10,6 +10,7 @@
 #include "engine/core/camera.h"
 #include "engine/core/rotation.h"
 #include "engine/ops/remap_test_util.h"
+#include "host/dataset/pose.h"
 #include "host/image_io.h"
 #include "tests/support/test_support.h"
 
@@ -155,6 +156,41 @@ TEST_F(CropCli, UnknownCameraIsAUsageError) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("fisheye9"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("pinhole"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace vircam
+
+namespace vircam {
+namespace {
+
+// The plain form: a folder of 360° images and an hloc pose file. The crops equal those sampled
+// from the same frames in the 360Loc layout (same sequence name, seed and camera: the fisheye1
+// preset, since the scene has no camera_config/fisheye1.yaml).
+TEST_F(CropCli, SampleFromAPlainFolderEqualsTheSceneForm) {
+  const fs::path plain = dir_ / "plain";
+  fs::create_directories(plain / "images");
+  const PoseList poses = ReadPoses(dir_ / "query_360/daytime_360_1/camera_pose.json", PoseFormat::Loc360Json);
+  for (const NamedPose& p : poses) fs::copy_file(dir_ / "query_360/daytime_360_1/image" / p.name, plain / "images" / p.name);
+  testing::WriteTextFile(plain / "poses.txt", PosesToText(poses, PoseFormat::Hloc));
+  auto r = RunCommand(Vircam("crop --images " + ShellQuote((plain / "images").string()) + " --poses " +
+                             ShellQuote((plain / "poses.txt").string()) + " --format hloc --sequence daytime_360_1 --sample 1 "
+                             "--cameras fisheye1 --seed 3 --out " + ShellQuote((dir_ / "from_plain").string())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --sample 1 --cameras fisheye1 --seed 3 --out " +
+                        ShellQuote((dir_ / "from_scene").string())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"day_001_0.jpg", "day_002_0.jpg"}) {
+    const fs::path rel = fs::path("query_fisheye1/daytime_fisheye1_1/image") / f;
+    ASSERT_TRUE(fs::exists(dir_ / "from_plain" / rel)) << rel;
+    EXPECT_TRUE(testing::ReadTextFile(dir_ / "from_plain" / rel) == testing::ReadTextFile(dir_ / "from_scene" / rel)) << rel;
+  }
+  // --images without --poses, or without --cameras: usage errors.
+  r = RunCommand(Vircam("crop --images " + ShellQuote((plain / "images").string()) + " --sample 1 --cameras pinhole --out x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  r = RunCommand(Vircam("crop --images " + ShellQuote((plain / "images").string()) + " --poses " +
+                        ShellQuote((plain / "poses.txt").string()) + " --sample 1 --out x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
 }  // namespace

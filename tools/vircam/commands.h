@@ -19,6 +19,8 @@ Runner AddCamerasCommand(CLI::App& app);
 Runner AddDevicesCommand(CLI::App& app);
 Runner AddDemoCommand(CLI::App& app);
 Runner AddCropCommand(CLI::App& app);
+Runner AddVc1Command(CLI::App& app);
+Runner AddVc2Command(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -18,7 +18,7 @@ namespace vircam::cli {
 Runner AddCropCommand(CLI::App& app) {
   struct Options {
     std::string scene, cameras, interp = "bilinear", device, ext = "jpg", shard = "0/1", memory, summary;
-    std::string out, pitch = "-30,30", roll = "-10,10";
+    std::string out, pitch = "-30,30", roll = "-10,10", images, poses, format = "hloc", sequence = "daytime_360_0";
     int quality = 95, threads = 0, batch = 8, sample = 0;
     uint64_t seed = 0;
     bool so3 = false;
@@ -27,7 +27,7 @@ Runner AddCropCommand(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "crop", "Render a 360Loc scene's query_<camera> crops from its query_360 frames (360Loc's process.py)");
-  cmd->add_option("SCENE", o->scene, "the scene folder (camera_config/, query_360/, query_<camera>/)")->required();
+  cmd->add_option("SCENE", o->scene, "the scene folder (camera_config/, query_360/, query_<camera>/)");
   cmd->add_option("--cameras", o->cameras, "comma-separated cameras, e.g. pinhole,fisheye1 (default: all found)");
   cmd->add_option("--interp", o->interp, "nearest | bilinear | bicubic")
       ->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
@@ -39,6 +39,10 @@ Runner AddCropCommand(CLI::App& app) {
                   "instead of the shipped crop poses: N random crops per 360° frame per camera (needs --out)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "with --sample: the folder of the new scene (query_<camera>/, camera_config/)");
+  cmd->add_option("--images", o->images, "with --sample, instead of SCENE: a folder of 360° images (the plain form)");
+  cmd->add_option("--poses", o->poses, "with --images: their pose file");
+  cmd->add_option("--format", o->format, "with --images: the pose file's format: hloc (default), 360loc-json, 360loc-txt");
+  cmd->add_option("--sequence", o->sequence, "with --images: the sequence they form (default daytime_360_0)");
   cmd->add_option("--seed", o->seed, "with --sample: the random seed (default 0); the same seed gives the same bytes");
   cmd->add_option("--pitch", o->pitch, "with --sample: pitch range MIN,MAX in degrees (default -30,30)");
   cmd->add_option("--roll", o->roll, "with --sample: roll range MIN,MAX in degrees (default -10,10)");
@@ -59,8 +63,13 @@ Runner AddCropCommand(CLI::App& app) {
     opt.extension = o->ext;
     opt.force = o->force;
     try {
-      if (o->sample == 0 && (!o->out.empty() || o->so3))
-        throw std::invalid_argument("--out and --so3 go with --sample N");
+      if (o->sample == 0 && (!o->out.empty() || o->so3 || !o->images.empty()))
+        throw std::invalid_argument("--out, --so3 and --images go with --sample N");
+      if (o->scene.empty() == o->images.empty()) throw std::invalid_argument("give either SCENE or --images (with --sample)");
+      if (!o->images.empty()) {
+        if (o->poses.empty()) throw std::invalid_argument("--images needs --poses FILE");
+        opt.sample.plain = PlainFrames{o->images, o->poses, PoseFormatFromName(o->format), o->sequence};
+      }
       opt.sample.count = o->sample;
       opt.sample.out = o->out;
       opt.sample.seed = o->seed;
@@ -101,7 +110,16 @@ Runner AddCropCommand(CLI::App& app) {
                   c.skipped, c.failed);
       std::fflush(stdout);
     };
-    const Loc360Scene scene = OpenLoc360Scene(o->scene);
+    Loc360Scene scene;
+    if (!o->scene.empty()) {
+      scene = OpenLoc360Scene(o->scene);
+    } else {
+      scene.root = o->images;
+      if (opt.cameras.empty()) {
+        std::fprintf(stderr, "vircam crop: error: --images needs --cameras (presets, e.g. pinhole,fisheye2)\n");
+        return kExitUsage;
+      }
+    }
     gpu::Context ctx({.device = o->device});
     CropSummary sum;
     try {
@@ -113,11 +131,11 @@ Runner AddCropCommand(CLI::App& app) {
     progress.Finish();
     std::printf("%s: %zu sequences, %zu frames read, %zu crops written, %zu skipped, %zu failed (%zu errors) in %s "
                 "(%.2f frames/s) on %s\n",
-                o->scene.c_str(), sum.sequences.size(), sum.frames_read, sum.written, sum.skipped, sum.failed,
+                (o->scene.empty() ? o->images : o->scene).c_str(), sum.sequences.size(), sum.frames_read, sum.written, sum.skipped, sum.failed,
                 sum.failures.size(), FormatDuration(sum.seconds).c_str(), sum.seconds > 0 ? sum.frames_read / sum.seconds : 0.0,
                 ctx.info().name.c_str());
     if (!o->summary.empty()) {
-      const std::string json = CropSummaryJson(sum, o->scene, opt.shard, ctx.info().name) + "\n";
+      const std::string json = CropSummaryJson(sum, o->scene.empty() ? o->images : o->scene, opt.shard, ctx.info().name) + "\n";
       if (o->summary == "-") {
         std::fputs(json.c_str(), stdout);
       } else {

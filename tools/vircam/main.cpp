@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   add(AddDevicesCommand);
   add(AddDemoCommand);
   add(AddCropCommand);
+  add(AddVc1Command);
+  add(AddVc2Command);
   add(AddEvalCommand);
   try {
     app.parse(argc, argv);

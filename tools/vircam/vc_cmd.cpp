@@ -1,0 +1,129 @@
+// vircam vc1 / vc2: the paper's virtual-camera image sets (host/virtual_views.h, docs/cli.md).
+#include <cstdio>
+#include <memory>
+#include <span>
+#include <sstream>
+#include <stdexcept>
+
+#include "engine/core/camera_file.h"
+#include "engine/gpu/context.h"
+#include "host/atomic_file.h"
+#include "host/dataset/loc360.h"
+#include "host/stream/progress.h"
+#include "host/virtual_views.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+namespace {
+
+struct Common {
+  std::string scene, out, cameras, interp = "bilinear", ext = "jpg", shard = "0/1", memory, summary, device;
+  int quality = 95, threads = 0, batch = 8;
+  bool force = false;
+};
+
+void AddCommon(CLI::App* cmd, Common& c, const char* cameras_help) {
+  cmd->add_option("SCENE", c.scene, "the 360Loc scene folder")->required();
+  cmd->add_option("--out", c.out, "the output folder")->required();
+  cmd->add_option("--cameras", c.cameras, cameras_help);
+  cmd->add_option("--interp", c.interp, "nearest | bilinear | bicubic")->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
+  cmd->add_option("--ext", c.ext, "image extension: jpg (default), png, tif")->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
+  cmd->add_option("--quality", c.quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
+  cmd->add_flag("--force", c.force, "render views whose output exists (default: skip them, so a rerun resumes)");
+  cmd->add_option("--shard", c.shard, "I/N: only the input images whose index is I modulo N");
+  cmd->add_option("--memory", c.memory, "memory for images in flight, e.g. 2G (default: a quarter of RAM, at most 8G)");
+  cmd->add_option("--threads", c.threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--batch", c.batch, "input images per GPU submission (default 8)")->check(CLI::PositiveNumber);
+  cmd->add_option("--summary", c.summary, "write a JSON summary to this file (- for stdout)");
+  cmd->add_option("--device", c.device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+}
+
+// Options -> ViewJobOptions; throws std::invalid_argument for bad values (a usage error).
+ViewJobOptions JobOptions(const Common& c) {
+  ViewJobOptions o;
+  o.out = c.out;
+  std::stringstream s(c.cameras);
+  for (std::string x; std::getline(s, x, ',');)
+    if (!x.empty()) o.cameras.push_back(x);
+  o.interp = *InterpFromName(c.interp);
+  o.extension = c.ext;
+  o.jpeg_quality = c.quality;
+  o.force = c.force;
+  o.shard = Shard::Parse(c.shard);
+  if (!c.memory.empty()) o.stream.memory_budget = ParseByteSize(c.memory);
+  o.stream.decode_threads = o.stream.encode_threads = c.threads;
+  o.stream.max_frames_per_submit = size_t(c.batch);
+  return o;
+}
+
+template <class Render>
+int RunJob(const char* name, const Common& c, Render&& render) {
+  ViewJobOptions o;
+  try {
+    o = JobOptions(c);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "vircam %s: error: %s\n", name, e.what());
+    return kExitUsage;
+  }
+  const std::string label = std::string("vircam ") + name;
+  ProgressPrinter progress(stderr, label);
+  o.on_progress = [&](const StreamProgress& p) { progress.Update(p); };
+  o.on_failure = [&](const StreamFailure& f) {
+    progress.Finish();
+    std::fprintf(stderr, "%s: error: %s (%zu view%s)\n", label.c_str(), f.message().c_str(), f.tags.size(), f.tags.size() == 1 ? "" : "s");
+  };
+  const Loc360Scene scene = OpenLoc360Scene(c.scene);
+  gpu::Context ctx({.device = c.device});
+  ViewJobSummary sum;
+  try {
+    sum = render(scene, o, ctx);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "%s: error: %s\n", label.c_str(), e.what());
+    return kExitUsage;
+  }
+  progress.Finish();
+  std::printf("%s: %zu images read, %zu views written, %zu skipped, %zu failed (%zu errors) in %s (%.2f images/s) on %s\n",
+              c.scene.c_str(), sum.inputs_read, sum.written, sum.skipped, sum.failed, sum.failures.size(),
+              FormatDuration(sum.seconds).c_str(), sum.seconds > 0 ? sum.inputs_read / sum.seconds : 0.0, ctx.info().name.c_str());
+  if (!c.summary.empty()) {
+    const std::string json = sum.Json(name, c.scene, ctx.info().name) + "\n";
+    if (c.summary == "-") std::fputs(json.c_str(), stdout);
+    else WriteFileAtomic(c.summary, std::as_bytes(std::span(json.data(), json.size())));
+  }
+  return sum.ok() ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+Runner AddVc1Command(CLI::App& app) {
+  auto c = std::make_shared<Common>();
+  auto to = std::make_shared<std::string>("equirect:2048x1024");
+  CLI::App* cmd = app.add_subcommand("vc1", "VC1: paint every query_<camera> image back onto the sphere, with its mask");
+  AddCommon(cmd, *c, "comma-separated query cameras, e.g. pinhole,fisheye2 (default: all found)");
+  cmd->add_option("--to", *to, "the output camera, as in vircam remap (default equirect:2048x1024)");
+  return [c, to]() -> int {
+    Vc1Options vc1;
+    try {
+      vc1.sphere = ResolveCamera(*to, std::make_pair(2048, 1024));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "vircam vc1: error: --to: %s\n", e.what());
+      return kExitUsage;
+    }
+    return RunJob("vc1", *c, [&](const Loc360Scene& s, const ViewJobOptions& o, gpu::Context& ctx) { return RenderVc1(s, vc1, o, ctx); });
+  };
+}
+
+Runner AddVc2Command(CLI::App& app) {
+  auto c = std::make_shared<Common>();
+  auto vc2 = std::make_shared<Vc2Options>();
+  CLI::App* cmd = app.add_subcommand("vc2", "VC2: expand every mapping (reference) image into a cube map and virtual camera views");
+  AddCommon(cmd, *c, "virtual cameras besides the cube map, e.g. fisheye2,pinhole (camera_config/ names or presets; default none)");
+  cmd->add_option("--faces", vc2->cube_faces, "cube faces: 6, or 5 without the bottom face (default 6)")->check(CLI::IsMember({5, 6}));
+  cmd->add_option("--face-size", vc2->cube_size, "cube face size in pixels (default 512)")->check(CLI::PositiveNumber);
+  cmd->add_option("--yaws", vc2->yaws, "views per --cameras camera, at evenly spaced yaws (default 4)")->check(CLI::PositiveNumber);
+  return [c, vc2]() -> int {
+    return RunJob("vc2", *c, [&](const Loc360Scene& s, const ViewJobOptions& o, gpu::Context& ctx) { return RenderVc2(s, *vc2, o, ctx); });
+  };
+}
+
+}  // namespace vircam::cli
