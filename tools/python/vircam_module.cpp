@@ -35,6 +35,7 @@
 #include "host/dataset/pose.h"
 #include "host/dataset/pairs.h"
 #include "host/image_io.h"
+#include "host/localize/pose_solver.h"
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
 
@@ -489,6 +490,15 @@ maxTexelBufferElements: 512 MiB of pixels on lavapipe); ValueError for an image 
 differs from from_'s, a wrong shape, a matrix that is not a rotation, a zero quaternion, an
 unknown interp; TypeError for a wrong dtype or argument type.)doc";
 
+// (N, 3) float64 rows as Eigen vectors (one copy: the solver takes spans of Vector3d).
+std::vector<Eigen::Vector3d> Vectors3(const py::handle& obj, const char* what) {
+  auto a = Points(obj, 3, what);
+  if (a.ndim() != 2) throw py::value_error(std::string(what) + " must have shape (N, 3), got " + ShapeText(a));
+  std::vector<Eigen::Vector3d> v(size_t(a.shape(0)));
+  for (size_t i = 0; i < v.size(); ++i) v[i] = Eigen::Vector3d(a.data()[3 * i], a.data()[3 * i + 1], a.data()[3 * i + 2]);
+  return v;
+}
+
 }  // namespace
 }  // namespace vircam::python
 
@@ -744,6 +754,37 @@ camera-to-world matrices.)doc")
           }, "kind"_a, "camera"_a = "", "The sequences of a kind (mapping, query_360, query_camera), optionally of one camera.");
   m.def("open_loc360_scene", &OpenLoc360Scene, "root"_a,
         "List a 360Loc scene: camera_config/*.yaml, pose/*.txt, mapping/, query_360/, query_<camera>/ sequences.");
+
+  // ---- localization (host/localize) ----
+  py::class_<PoseSolution>(m, "PoseSolution", "An absolute pose found by solve_absolute_pose.")
+      .def_readonly("cam_from_world", &PoseSolution::cam_from_world)
+      .def_readonly("inliers", &PoseSolution::inliers, "Indices of the inlier correspondences, increasing.")
+      .def_readonly("iterations", &PoseSolution::iterations)
+      .def_readonly("local_optimizations", &PoseSolution::local_optimizations);
+  m.def("solve_absolute_pose", [](const py::handle& bearings_obj, const py::handle& points_obj, double threshold_deg,
+                                  double confidence, int max_iterations, int min_inliers, bool local_optimization,
+                                  bool refine, uint64_t seed) {
+        const auto bearings = Vectors3(bearings_obj, "bearings");
+        const auto points = Vectors3(points_obj, "points");
+        PoseSolverOptions o{.threshold_deg = threshold_deg, .confidence = confidence, .max_iterations = max_iterations,
+                            .min_inliers = min_inliers, .local_optimization = local_optimization, .refine = refine,
+                            .seed = seed};
+        o.Check();
+        py::gil_scoped_release release;
+        return SolveAbsolutePose(bearings, points, o);
+      }, "bearings"_a, "points"_a, py::kw_only(), "threshold_deg"_a = 1.0, "confidence"_a = 0.9999,
+      "max_iterations"_a = 10000, "min_inliers"_a = 6, "local_optimization"_a = true, "refine"_a = true, "seed"_a = 0,
+      "Absolute pose of a central camera: bearings (N, 3) in the camera frame (Camera.unproject of any\n"
+      "model, so they may cover the whole sphere) seeing points (N, 3) in the world -> a PoseSolution\n"
+      "(cam_from_world, inliers) or None when no pose has min_inliers inliers. OpenGV's P3P in RANSAC\n"
+      "with an angular inlier test (threshold_deg), SPRT, local optimisation and a final non-linear\n"
+      "refinement (host/localize/pose_solver.h). The same seed and data give the same pose.");
+  m.def("angular_inliers", [](const Pose& pose, const py::handle& bearings, const py::handle& points, double threshold_deg) {
+        return AngularInliers(pose, Vectors3(bearings, "bearings"), Vectors3(points, "points"), threshold_deg);
+      }, "cam_from_world"_a, "bearings"_a, "points"_a, "threshold_deg"_a,
+      "Indices where the angle between the bearing and R p + t is at most threshold_deg.");
+  m.def("angular_threshold_deg", &AngularThresholdDeg, "camera"_a, "pixels"_a,
+        "The angle between the rays of the image centre and a pixel `pixels` to its right: a pixel threshold as an angle.");
 
   // ---- metrics (host/metrics, `vircam eval`) ----
   py::class_<PoseError>(m, "PoseError", "translation_m: |c_gt - c| in metres; rotation_deg: the relative rotation's angle.")
