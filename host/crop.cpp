@@ -253,16 +253,7 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
     for (const auto& [name, cam] : scene.cameras) names.push_back(name);
   if (names.empty())
     throw std::invalid_argument("--sample: no camera_config/*.yaml in " + scene.root.string() + "; name the cameras with --cameras");
-  for (const std::string& n : names) {
-    if (auto it = scene.cameras.find(n); it != scene.cameras.end()) {
-      cameras.emplace(n, it->second);
-    } else if (auto preset = CameraPreset(n)) {
-      cameras.emplace(n, *preset);
-    } else {
-      throw std::invalid_argument("--cameras: '" + n + "' is neither a camera_config/ file of " + scene.root.string() +
-                                  " nor a preset");
-    }
-  }
+  for (const std::string& n : names) cameras.emplace(n, scene.CameraOrPreset(n));
 
   struct Out {
     size_t seq;

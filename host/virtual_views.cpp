@@ -170,16 +170,7 @@ ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const 
   if (vc2.yaws < 1) throw std::invalid_argument("--yaws must be >= 1");
   const std::vector<CubeFace> faces = CubeFaces(vc2.cube_faces);
   std::vector<std::pair<std::string, Camera>> cameras = {{"cube_face", CubeFaceCamera(vc2.cube_size)}};
-  for (const std::string& c : o.cameras) {
-    if (auto it = scene.cameras.find(c); it != scene.cameras.end()) {
-      cameras.emplace_back(c, it->second);
-    } else if (auto preset = CameraPreset(c)) {
-      cameras.emplace_back(c, *preset);
-    } else {
-      throw std::invalid_argument("--cameras: '" + c + "' is neither a camera_config/ file of " + scene.root.string() +
-                                  " nor a preset");
-    }
-  }
+  for (const std::string& c : o.cameras) cameras.emplace_back(c, scene.CameraOrPreset(c));
   // The views of one reference: (name, camera index, reference_from_view).
   struct View {
     std::string name;

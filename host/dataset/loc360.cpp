@@ -143,4 +143,10 @@ Loc360Scene OpenLoc360Scene(const std::filesystem::path& root) {
   return scene;
 }
 
+Camera Loc360Scene::CameraOrPreset(const std::string& name) const {
+  if (auto it = cameras.find(name); it != cameras.end()) return it->second;
+  if (auto preset = CameraPreset(name)) return *preset;
+  throw std::invalid_argument("camera '" + name + "' is neither a camera_config/ file of " + root.string() + " nor a preset");
+}
+
 }  // namespace vircam

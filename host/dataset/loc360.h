@@ -67,6 +67,10 @@ struct Loc360Scene {
   std::vector<std::filesystem::path> pose_files;     // pose/*.txt, sorted
   std::vector<Loc360Sequence> sequences;             // sorted by (group, name): mapping, query_360, query_*
 
+  // A camera by name: camera_config/<name>.yaml, else the preset of that name (camera_file.h).
+  // Throws std::invalid_argument naming both places when it is neither.
+  Camera CameraOrPreset(const std::string& name) const;
+
   // The sequences of one kind (and, if given, one camera), in order.
   std::vector<const Loc360Sequence*> Find(Loc360Kind kind, std::string_view camera = {}) const;
 };

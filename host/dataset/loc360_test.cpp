@@ -129,6 +129,21 @@ TEST(Loc360, AMappingOnlySceneIsFine) {
   EXPECT_EQ(scene.sequences[0].images, Names{"0001.jpg"});
 }
 
+TEST(Loc360, CameraOrPresetPrefersTheScenesFile) {
+  TempDir dir;
+  Touch(dir / "camera_config/pinhole.yaml", "imgw: 40\nimgh: 30\nfx: 25\nfy: 25\ncx: 20\ncy: 15\n");
+  const Loc360Scene scene = OpenLoc360Scene(dir.path());
+  EXPECT_EQ(scene.CameraOrPreset("pinhole").width(), 40);                          // the scene's file
+  EXPECT_EQ(scene.CameraOrPreset("fisheye3").width(), CameraPreset("fisheye3")->width());  // a preset
+  try {
+    scene.CameraOrPreset("nosuch");
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("nosuch"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("preset"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Loc360, ASequenceWithoutImagesNeedsNoPoseFile) {
   TempDir dir;
   fs::create_directories(dir / "query_fisheye1/daytime_fisheye1_0");
