@@ -22,5 +22,6 @@ Runner AddCropCommand(CLI::App& app);
 Runner AddVc1Command(CLI::App& app);
 Runner AddVc2Command(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
+Runner AddLocalizeCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   add(AddVc1Command);
   add(AddVc2Command);
   add(AddEvalCommand);
+  add(AddLocalizeCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

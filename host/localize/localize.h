@@ -1,0 +1,59 @@
+#pragma once
+// Localizing a 360Loc scene's queries against its 360° references (issue 7): `vircam localize`.
+//
+// For every query sequence (query_360/ and query_<camera>/, restricted to `cameras` if given) and
+// every image in its image/ folder: SIFT/RootSIFT features (features.h); its top-k references from
+// the retrieval pairs (hloc pairs files; names relative to the scene root, pairs.h); for each
+// reference, mutual ratio-test matches, each reference keypoint lifted to a world point through
+// the reference's depth map `mapping/<seq>/depth/<frame>.exr` (float range in metres, 0 = no hit;
+// <frame> = the image's name without its extension) and pose (camera_pose.json); the query
+// keypoints' bearings through the query's camera (camera_config/<camera>.yaml; a 360 query is the
+// equirect of its image size); correspondences pooled over the top-k; the pose by
+// SolveAbsolutePose with the threshold in pixels converted to an angle for the query's camera.
+//
+// Writes, atomically, for each query sequence <group>/<seq>:
+//   out/<group>/<seq>.txt   hloc results (name qw qx qy qz tx ty tz, cam_from_world) of the
+//                           queries that got a pose; names as in the sequence's camera_pose.json
+//                           (the image file names), ready for `vircam eval`
+//   out/<group>/<seq>.log   one line per query: name, references used, matches,
+//                           correspondences, inliers, milliseconds, and `ok` or why it failed
+// A query whose image cannot be read or whose references cannot be (a missing depth map, pose,
+// ...) is logged with the reason and counted failed; the others still run.
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/dataset/loc360.h"
+#include "host/localize/features.h"
+#include "host/localize/pose_solver.h"
+
+namespace vircam {
+
+struct LocalizeOptions {
+  std::vector<std::string> cameras;                // query cameras; empty: all
+  std::vector<std::filesystem::path> pairs;        // retrieval pairs files (at least one)
+  int top_k = 5;
+  FeatureOptions reference_features;               // max_width 1228 (360Loc's reference width)
+  FeatureOptions query_features = {.max_width = 0, .max_features = 8000, .root_sift = true};
+  double ratio = 0.8;
+  double threshold_px = 3.0;                       // converted per query camera (AngularThresholdDeg)
+  PoseSolverOptions solver;                        // threshold_deg is set from threshold_px
+  DepthLiftOptions depth;
+  std::function<void(const std::string&)> on_sequence;  // called with "<group>/<seq>: ..." lines
+  void Check() const;                              // throws std::invalid_argument
+};
+
+struct LocalizeSummary {
+  size_t sequences = 0;
+  size_t queries = 0;
+  size_t localized = 0;
+  size_t failed = 0;  // could not be processed (unreadable input); not counted in localized
+  bool ok() const { return failed == 0; }
+};
+
+LocalizeSummary LocalizeScene(const Loc360Scene& scene, const std::filesystem::path& out_dir,
+                              const LocalizeOptions& options);
+
+}  // namespace vircam

@@ -1,0 +1,72 @@
+// vircam localize: a 360Loc scene's queries localized against its 360° references (docs/cli.md).
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "host/dataset/loc360.h"
+#include "host/localize/localize.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+
+Runner AddLocalizeCommand(CLI::App& app) {
+  struct Options {
+    std::string scene, out, cameras;
+    std::vector<std::string> pairs;
+    int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
+    double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
+    uint64_t seed = 0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "localize", "Localize a 360Loc scene's query images against its 360° references (SIFT, depth, OpenGV P3P RANSAC)");
+  cmd->add_option("SCENE", o->scene, "the scene folder (mapping/ with image/, depth/, camera_pose.json; query_*/)")->required();
+  cmd->add_option("--out", o->out, "results folder: <query_folder>/<sequence>.txt (hloc) and .log")->required();
+  cmd->add_option("--pairs", o->pairs, "hloc retrieval pairs file(s): query reference, ranked (repeatable)")->required();
+  cmd->add_option("--cameras", o->cameras, "comma-separated query cameras, e.g. 360,pinhole (default: all)");
+  cmd->add_option("--top-k", o->top_k, "references per query, from the pairs (default 5)")->check(CLI::PositiveNumber);
+  cmd->add_option("--reference-width", o->reference_width, "references resized to this width for features (default 1228)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--query-width", o->query_width, "queries resized to at most this width (default 0: full size)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-features", o->max_features, "SIFT features per image (default 8000)")->check(CLI::PositiveNumber);
+  cmd->add_option("--ratio", o->ratio, "ratio test (default 0.8)")->check(CLI::Range(0.01, 1.0));
+  cmd->add_option("--threshold-px", o->threshold_px, "RANSAC inlier threshold in query pixels, converted to an angle per camera (default 3)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--confidence", o->confidence, "RANSAC confidence (default 0.9999)")->check(CLI::Range(0.5, 0.999999));
+  cmd->add_option("--seed", o->seed, "RANSAC seed (default 0)");
+  return [o]() -> int {
+    LocalizeOptions opt;
+    std::stringstream s(o->cameras);
+    for (std::string c; std::getline(s, c, ',');)
+      if (!c.empty()) opt.cameras.push_back(c);
+    for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
+    opt.top_k = o->top_k;
+    opt.reference_features.max_width = o->reference_width;
+    opt.reference_features.max_features = o->max_features;
+    opt.query_features.max_width = o->query_width;
+    opt.query_features.max_features = o->max_features;
+    opt.ratio = o->ratio;
+    opt.threshold_px = o->threshold_px;
+    opt.solver.confidence = o->confidence;
+    opt.solver.seed = o->seed;
+    opt.on_sequence = [](const std::string& line) {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    };
+    const Loc360Scene scene = OpenLoc360Scene(o->scene);
+    LocalizeSummary sum;
+    try {
+      sum = LocalizeScene(scene, o->out, opt);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "vircam localize: error: %s\n", e.what());
+      return kExitUsage;
+    }
+    std::printf("%s: %zu sequences, %zu queries, %zu localized, %zu failed (see the .log files in %s)\n", o->scene.c_str(),
+                sum.sequences, sum.queries, sum.localized, sum.failed, o->out.c_str());
+    return sum.ok() ? kExitOk : kExitFailure;
+  };
+}
+
+}  // namespace vircam::cli
