@@ -35,6 +35,7 @@
 #include "host/dataset/pose.h"
 #include "host/dataset/pairs.h"
 #include "host/image_io.h"
+#include "host/localize/features.h"
 #include "host/localize/pose_solver.h"
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
@@ -491,6 +492,21 @@ differs from from_'s, a wrong shape, a matrix that is not a rotation, a zero qua
 unknown interp; TypeError for a wrong dtype or argument type.)doc";
 
 // (N, 3) float64 rows as Eigen vectors (one copy: the solver takes spans of Vector3d).
+// Features from NumPy: keypoints (N, 2) and descriptors (N, D) float32.
+Features FeaturesArg(const py::handle& keypoints_obj, const py::handle& descriptors_obj) {
+  auto kp = Points(keypoints_obj, 2, "keypoints");
+  auto d = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(descriptors_obj);
+  if (!d || d.ndim() != 2) throw py::value_error("descriptors must have shape (N, D)");
+  if (kp.ndim() != 2 || kp.shape(0) != d.shape(0))
+    throw py::value_error("keypoints must have shape (N, 2) with N the descriptors' rows, got " + ShapeText(kp) +
+                          " and " + ShapeText(d));
+  Features f;
+  f.dim = int(d.shape(1));
+  for (py::ssize_t i = 0; i < kp.shape(0); ++i) f.keypoints.emplace_back(kp.data()[2 * i], kp.data()[2 * i + 1]);
+  f.descriptors.assign(d.data(), d.data() + d.size());
+  return f;
+}
+
 std::vector<Eigen::Vector3d> Vectors3(const py::handle& obj, const char* what) {
   auto a = Points(obj, 3, what);
   if (a.ndim() != 2) throw py::value_error(std::string(what) + " must have shape (N, 3), got " + ShapeText(a));
@@ -785,6 +801,41 @@ camera-to-world matrices.)doc")
       "Indices where the angle between the bearing and R p + t is at most threshold_deg.");
   m.def("angular_threshold_deg", &AngularThresholdDeg, "camera"_a, "pixels"_a,
         "The angle between the rays of the image centre and a pixel `pixels` to its right: a pixel threshold as an angle.");
+
+  m.def("extract_features", [](const py::handle& image, int max_width, int max_features, bool root_sift) {
+        FeatureOptions o{.max_width = max_width, .max_features = max_features, .root_sift = root_sift};
+        o.Check();
+        Image im = ImageFromArray(image);
+        Features f;
+        {
+          py::gil_scoped_release release;
+          f = ExtractFeatures(im, o);
+        }
+        py::array_t<double> kp(std::vector<py::ssize_t>{py::ssize_t(f.size()), 2});
+        for (size_t i = 0; i < f.size(); ++i) kp.mutable_data()[2 * i] = f.keypoints[i].x(), kp.mutable_data()[2 * i + 1] = f.keypoints[i].y();
+        py::array_t<float> desc(std::vector<py::ssize_t>{py::ssize_t(f.size()), f.dim});
+        std::copy(f.descriptors.begin(), f.descriptors.end(), desc.mutable_data());
+        return py::make_tuple(kp, desc);
+      }, "image"_a, py::kw_only(), "max_width"_a = 1228, "max_features"_a = 8000, "root_sift"_a = true,
+      "SIFT (RootSIFT by default) on an image (HxW or HxWxC, any dtype vircam reads; made 8-bit grey),\n"
+      "resized to at most max_width first -> (keypoints (N, 2) float64 in vircam's pixel convention at\n"
+      "the full image's scale, descriptors (N, 128) float32) (host/localize/features.h).");
+  m.def("match_features", [](const py::handle& query_kp, const py::handle& query_desc, const py::handle& ref_kp,
+                             const py::handle& ref_desc, double ratio) {
+        const Features q = FeaturesArg(query_kp, query_desc), r = FeaturesArg(ref_kp, ref_desc);
+        if (q.dim != r.dim) throw py::value_error("query and reference descriptors differ in length");
+        std::vector<Match> matches;
+        {
+          py::gil_scoped_release release;
+          matches = MatchFeatures(q, r, ratio);
+        }
+        py::array_t<int> out(std::vector<py::ssize_t>{py::ssize_t(matches.size()), 2});
+        for (size_t i = 0; i < matches.size(); ++i)
+          out.mutable_data()[2 * i] = matches[i].query, out.mutable_data()[2 * i + 1] = matches[i].reference;
+        return out;
+      }, "query_keypoints"_a, "query_descriptors"_a, "reference_keypoints"_a, "reference_descriptors"_a, "ratio"_a = 0.8,
+      "Mutual nearest neighbours passing Lowe's ratio test both ways -> (M, 2) int rows (query index,\n"
+      "reference index), ordered by query index.");
 
   // ---- metrics (host/metrics, `vircam eval`) ----
   py::class_<PoseError>(m, "PoseError", "translation_m: |c_gt - c| in metres; rotation_deg: the relative rotation's angle.")

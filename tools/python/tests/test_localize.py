@@ -44,3 +44,31 @@ def test_no_pose_and_bad_arguments():
         vircam.solve_absolute_pose(bearings, points, threshold_deg=-1)
     eq = vircam.Camera.equirect(3600, 1800)
     assert vircam.angular_threshold_deg(eq, 10) == pytest.approx(1.0)
+
+
+def test_features_of_a_shifted_image_match_at_the_shift():
+    # A smooth random texture and the same texture shifted by (7, 4) pixels: matched keypoints
+    # must differ by exactly the shift (a SIFT keypoint is located to a small fraction of a pixel).
+    rng = np.random.default_rng(3)
+    coarse = rng.uniform(0, 255, size=(40, 52))
+    big = np.kron(coarse, np.ones((6, 6)))
+    k = np.exp(-0.5 * (np.arange(-6, 7) / 2.0) ** 2)
+    k /= k.sum()
+    big = np.apply_along_axis(lambda r: np.convolve(r, k, "same"), 1, big)
+    big = np.apply_along_axis(lambda c: np.convolve(c, k, "same"), 0, big)
+    img = big.astype(np.uint8)
+    a = np.ascontiguousarray(img[20:200, 20:280])
+    b = np.ascontiguousarray(img[16:196, 13:273])  # content of a moves by (+7, +4)
+    kp_a, d_a = vircam.extract_features(a, max_width=0)
+    kp_b, d_b = vircam.extract_features(b, max_width=0)
+    assert kp_a.shape[1] == 2 and d_a.shape == (len(kp_a), 128) and d_a.dtype == np.float32
+    assert len(kp_a) > 30
+    m = vircam.match_features(kp_a, d_a, kp_b, d_b)
+    assert len(m) > 20
+    shift = kp_b[m[:, 1]] - kp_a[m[:, 0]]
+    good = np.all(np.abs(shift - [7, 4]) < 0.25, axis=1)
+    assert good.mean() > 0.9, shift
+    with pytest.raises(TypeError, match="dtype float64"):
+        vircam.extract_features(big)
+    with pytest.raises(ValueError, match="differ in length"):
+        vircam.match_features(kp_a, d_a, kp_b, d_b[:, :64])
