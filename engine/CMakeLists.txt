@@ -11,6 +11,12 @@ target_include_directories(vircam_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE
 target_compile_features(vircam_core PUBLIC cxx_std_20)
 target_link_libraries(vircam_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json vircam_warnings)
 set_target_properties(vircam_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Meshes (engine/core/mesh_io.h): glTF through tinygltf, PLY / OBJ / ... through assimp.
+find_package(TinyGLTF REQUIRED)
+find_package(assimp REQUIRED)
+target_link_libraries(vircam_core PRIVATE TinyGLTF::TinyGLTF assimp::assimp)
+# The watertight ray-triangle test needs products left unfused (shaders/shared/bvh_math.h).
+set_source_files_properties(core/bvh.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 add_library(vircam_engine STATIC ${_gpu_sources} $<TARGET_OBJECTS:vircam_shaders>)
 add_library(vircam::engine ALIAS vircam_engine)

@@ -13,6 +13,7 @@ VIRCAM_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
   libopengv-dev
+  libtinygltf-dev libassimp-dev libembree-dev
 )
 
 vircam_install_packages() {

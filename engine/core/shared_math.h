@@ -9,6 +9,7 @@ using real = float;
 using real2 = Vec2<float>;
 using real3 = Vec3<float>;
 #include "shaders/shared/camera_math.h"
+#include "shaders/shared/bvh_math.h"
 }  // namespace vircam::shared::f32
 
 namespace vircam::shared::f64 {

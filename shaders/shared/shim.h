@@ -55,6 +55,7 @@ using std::abs, std::acos, std::asin, std::cos, std::floor, std::max, std::min, 
 #define VC_INOUT(T) T&
 #define VC_CONST constexpr
 #define VC_INLINE inline
+#define VC_PRECISE  // g++ on x86-64 emits no FMA without -mfma; GLSL needs `precise`
 
 #else  // GLSL
 
@@ -62,6 +63,7 @@ using std::abs, std::acos, std::asin, std::cos, std::floor, std::max, std::min, 
 #define VC_INOUT(T) inout T
 #define VC_CONST const
 #define VC_INLINE
+#define VC_PRECISE precise  // no FMA contraction: bvh_math.h's edge functions rely on it
 // atan2 as branch-free arithmetic (Cephes' atanf: range reduction to |t| <= tan(pi/8) and a
 // degree-9 odd polynomial; max error ~2e-7 rad). GLSL's atan(y, x) is several times slower on
 // CPU drivers (lavapipe), where it was the remap kernel's largest cost.

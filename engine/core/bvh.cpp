@@ -1,0 +1,312 @@
+// Binned SAH build and the CPU reference traversal (engine/core/bvh.h).
+#include "engine/core/bvh.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+namespace vircam {
+namespace {
+
+constexpr int kSahDepthLimit = 30;  // then median splits: 30 + log2(2^32) < BVH_MAX_DEPTH
+constexpr uint32_t kParallelMin = 1 << 14;  // subtrees smaller than this stay on their thread
+
+struct Box {
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY);
+  Eigen::Vector3f hi = Eigen::Vector3f::Constant(-INFINITY);
+  void Grow(const Eigen::Vector3f& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); }
+  void Grow(const Box& b) { lo = lo.cwiseMin(b.lo), hi = hi.cwiseMax(b.hi); }
+  float HalfArea() const {
+    if (!(hi.array() >= lo.array()).all()) return 0.f;
+    const Eigen::Vector3f d = hi - lo;
+    return d.x() * d.y() + d.y() * d.z() + d.z() * d.x();
+  }
+};
+
+// The temporary binary tree; inner nodes have count == 0.
+struct BuildNode {
+  Box box;
+  uint32_t left = 0, right = 0;  // build-node indices (inner)
+  uint32_t first = 0, count = 0; // range of the index array (leaf)
+};
+
+struct Builder {
+  const BvhBuildOptions& opt;
+  std::vector<Box> tri_box;
+  std::vector<Eigen::Vector3f> centroid;
+  std::vector<uint32_t> index;
+  std::vector<BuildNode> nodes;      // preallocated: at most 2 N - 1
+  std::atomic<uint32_t> next_node{0};
+  std::atomic<int> free_threads{0};
+  std::atomic<int> max_depth{0};
+
+  uint32_t NewNode() { return next_node.fetch_add(1, std::memory_order_relaxed); }
+
+  // Builds the subtree over index[first, first + count) into node `at`.
+  void Build(uint32_t at, uint32_t first, uint32_t count, int depth) {
+    BuildNode& node = nodes[at];
+    Box box, cbox;
+    for (uint32_t i = first; i < first + count; ++i) {
+      box.Grow(tri_box[index[i]]);
+      cbox.Grow(centroid[index[i]]);
+    }
+    node.box = box;
+    int d = max_depth.load();
+    while (depth + 1 > d && !max_depth.compare_exchange_weak(d, depth + 1)) {
+    }
+    auto make_leaf = [&] {
+      node.first = first;
+      node.count = count;
+    };
+    if (count <= 1) return make_leaf();
+
+    // Best binned SAH split over the three axes.
+    const int nb = opt.bins;
+    float best_cost = INFINITY;
+    int best_axis = -1, best_bin = 0;
+    const Eigen::Vector3f extent = cbox.hi - cbox.lo;
+    if (depth < kSahDepthLimit) {
+      for (int axis = 0; axis < 3; ++axis) {
+        if (!(extent[axis] > 0)) continue;
+        const float scale = float(nb) / extent[axis];
+        thread_local std::vector<Box> bin_box(256);
+        uint32_t bin_count[256];
+        for (int k = 0; k < nb; ++k) bin_box[k] = Box(), bin_count[k] = 0;
+        for (uint32_t i = first; i < first + count; ++i) {
+          const uint32_t t = index[i];
+          const int b = std::min(nb - 1, int((centroid[t][axis] - cbox.lo[axis]) * scale));
+          bin_box[b].Grow(tri_box[t]);
+          ++bin_count[b];
+        }
+        // Sweep from the right, then from the left.
+        float right_area[256];
+        uint32_t right_count[256];
+        Box acc;
+        uint32_t n = 0;
+        for (int b = nb - 1; b > 0; --b) {
+          acc.Grow(bin_box[b]);
+          n += bin_count[b];
+          right_area[b] = acc.HalfArea();
+          right_count[b] = n;
+        }
+        acc = Box();
+        n = 0;
+        for (int b = 0; b < nb - 1; ++b) {
+          acc.Grow(bin_box[b]);
+          n += bin_count[b];
+          if (n == 0 || right_count[b + 1] == 0) continue;
+          const float cost = acc.HalfArea() * float(n) + right_area[b + 1] * float(right_count[b + 1]);
+          if (cost < best_cost) best_cost = cost, best_axis = axis, best_bin = b;
+        }
+      }
+    }
+    // Costs relative to one triangle test; a traversal step costs about as much as one.
+    const float leaf_cost = box.HalfArea() * float(count);
+    const float split_cost = box.HalfArea() + best_cost;
+    if (count <= uint32_t(opt.max_leaf_size) && (best_axis < 0 || leaf_cost <= split_cost)) return make_leaf();
+
+    uint32_t mid;
+    if (best_axis >= 0) {
+      const int axis = best_axis;
+      const float scale = float(nb) / extent[axis];
+      const float lo = cbox.lo[axis];
+      auto* m = std::partition(index.data() + first, index.data() + first + count, [&](uint32_t t) {
+        return std::min(nb - 1, int((centroid[t][axis] - lo) * scale)) <= best_bin;
+      });
+      mid = uint32_t(m - index.data());
+    } else {
+      // No SAH split (deep, or all centroids equal): the object median of the longest axis.
+      int axis = 0;
+      extent.maxCoeff(&axis);
+      mid = first + count / 2;
+      std::nth_element(index.data() + first, index.data() + mid, index.data() + first + count,
+                       [&](uint32_t a, uint32_t b) {
+                         return centroid[a][axis] < centroid[b][axis] || (centroid[a][axis] == centroid[b][axis] && a < b);
+                       });
+    }
+    const uint32_t left = NewNode(), right = NewNode();
+    node.left = left;
+    node.right = right;
+    const uint32_t nl = mid - first, nr = first + count - mid;
+    // The larger half goes to another thread when one is free.
+    if (std::min(nl, nr) >= kParallelMin && free_threads.fetch_sub(1) > 0) {
+      std::thread t([&, left, first, nl, depth] { Build(left, first, nl, depth + 1); });
+      Build(right, mid, nr, depth + 1);
+      t.join();
+      free_threads.fetch_add(1);
+    } else {
+      free_threads.fetch_add(std::min(nl, nr) >= kParallelMin ? 1 : 0);
+      Build(left, first, nl, depth + 1);
+      Build(right, mid, nr, depth + 1);
+    }
+  }
+};
+
+void SetBox(float lo[3], float hi[3], const Box& b) {
+  for (int k = 0; k < 3; ++k) lo[k] = b.lo[k], hi[k] = b.hi[k];
+}
+
+}  // namespace
+
+void BvhBuildOptions::Check() const {
+  if (max_leaf_size < 1 || max_leaf_size > 64) throw std::invalid_argument("bvh: max_leaf_size must be in 1..64");
+  if (bins < 2 || bins > 256) throw std::invalid_argument("bvh: bins must be in 2..256");
+  if (threads < 1) throw std::invalid_argument("bvh: threads must be >= 1");
+}
+
+Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
+  opt.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const size_t n = mesh.triangles.size();
+  if (n == 0) throw std::invalid_argument("bvh: the mesh has no triangles");
+  if (n >= (size_t(1) << 31)) throw std::invalid_argument("bvh: more than 2^31 triangles");
+  Builder b{opt, {}, {}, {}, {}};
+  b.tri_box.resize(n);
+  b.centroid.resize(n);
+  b.index.resize(n);
+  {
+    auto prep = [&](size_t lo, size_t hi) {
+      for (size_t t = lo; t < hi; ++t) {
+        Box box;
+        for (uint32_t v : mesh.triangles[t]) box.Grow(mesh.positions[v]);
+        b.tri_box[t] = box;
+        b.centroid[t] = 0.5f * (box.lo + box.hi);
+        b.index[t] = uint32_t(t);
+      }
+    };
+    std::vector<std::thread> pool;
+    const size_t per = (n + opt.threads - 1) / opt.threads;
+    for (int i = 1; i < opt.threads; ++i)
+      pool.emplace_back(prep, std::min(n, per * i), std::min(n, per * (i + 1)));
+    prep(0, std::min(n, per));
+    for (auto& t : pool) t.join();
+  }
+  b.nodes.resize(2 * n - 1);
+  b.free_threads = opt.threads - 1;
+  b.Build(b.NewNode(), 0, uint32_t(n), 0);
+
+  Bvh bvh;
+  bvh.depth = b.max_depth.load();
+  if (bvh.depth > BVH_MAX_DEPTH) throw std::logic_error("bvh: depth above BVH_MAX_DEPTH");
+  bvh.triangles.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t t = b.index[i];
+    shared::BvhTriangle& g = bvh.triangles[i];
+    const auto& tri = mesh.triangles[t];
+    for (int k = 0; k < 3; ++k) {
+      g.v0[k] = mesh.positions[tri[0]][k];
+      g.v1[k] = mesh.positions[tri[1]][k];
+      g.v2[k] = mesh.positions[tri[2]][k];
+    }
+    g.id = t;
+    g.pad1 = g.pad2 = 0;
+  }
+  // Flatten: one GPU node per inner build node, in depth-first order; leaves live in their parent.
+  const BuildNode& root = b.nodes[0];
+  if (root.count > 0) {
+    shared::BvhNode g{};
+    SetBox(g.lo0, g.hi0, root.box);
+    g.index0 = root.first, g.count0 = root.count;
+    // Both children are the leaf (a second, empty child would need an empty box, which the slab
+    // test's min/max cannot represent for axis-parallel rays); the repeat finds nothing closer.
+    SetBox(g.lo1, g.hi1, root.box);
+    g.index1 = root.first, g.count1 = root.count;
+    bvh.nodes.push_back(g);
+  } else {
+    std::vector<std::pair<uint32_t, uint32_t>> todo{{0u, 0u}};  // (build node, gpu node)
+    bvh.nodes.emplace_back();
+    while (!todo.empty()) {
+      auto [bi, gi] = todo.back();
+      todo.pop_back();
+      const BuildNode& bn = b.nodes[bi];
+      shared::BvhNode g{};
+      const uint32_t kids[2] = {bn.left, bn.right};
+      for (int c = 0; c < 2; ++c) {
+        const BuildNode& k = b.nodes[kids[c]];
+        uint32_t index, count;
+        if (k.count > 0) {
+          index = k.first, count = k.count;
+        } else {
+          index = uint32_t(bvh.nodes.size()), count = 0;
+          bvh.nodes.emplace_back();
+          todo.push_back({kids[c], index});
+        }
+        if (c == 0) SetBox(g.lo0, g.hi0, k.box), g.index0 = index, g.count0 = count;
+        else SetBox(g.lo1, g.hi1, k.box), g.index1 = index, g.count1 = count;
+      }
+      bvh.nodes[gi] = g;
+    }
+  }
+  bvh.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return bvh;
+}
+
+std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e,
+                                float t_min, float t_max) {
+  namespace s = shared::f32;
+  using V = s::real3;
+  const V org(org_e.x(), org_e.y(), org_e.z());
+  const V dir(dir_e.x(), dir_e.y(), dir_e.z());
+  const s::WoopRay ray = s::woop_setup(dir);
+  const V inv = s::safe_inverse(dir);
+  uint32_t stack[BVH_STACK_SIZE];
+  int sp = 0;
+  uint32_t node = 0;
+  float best = t_max;
+  bool hit = false;
+  RayHit h;
+  auto leaf = [&](uint32_t first, uint32_t count) {
+    for (uint32_t i = first; i < first + count; ++i) {
+      const shared::BvhTriangle& tr = bvh.triangles[i];
+      float t, u, v;
+      if (s::woop_intersect(ray, org, V(tr.v0[0], tr.v0[1], tr.v0[2]), V(tr.v1[0], tr.v1[1], tr.v1[2]),
+                            V(tr.v2[0], tr.v2[1], tr.v2[2]), t_min, best, t, u, v)) {
+        best = t, hit = true;
+        h = RayHit{t, tr.id, u, v};
+      }
+    }
+  };
+  for (;;) {
+    const shared::BvhNode& n = bvh.nodes[node];
+    float t0, t1;
+    bool h0 = s::box_hit(V(n.lo0[0], n.lo0[1], n.lo0[2]), V(n.hi0[0], n.hi0[1], n.hi0[2]), org, inv, best, t0);
+    bool h1 = s::box_hit(V(n.lo1[0], n.lo1[1], n.lo1[2]), V(n.hi1[0], n.hi1[1], n.hi1[2]), org, inv, best, t1);
+    if (h0 && n.count0 > 0) leaf(n.index0, n.count0), h0 = false;
+    if (h1 && n.count1 > 0) leaf(n.index1, n.count1), h1 = false;
+    if (h0 && h1) {
+      const bool first0 = t0 <= t1;
+      stack[sp++] = first0 ? n.index1 : n.index0;
+      node = first0 ? n.index0 : n.index1;
+    } else if (h0) {
+      node = n.index0;
+    } else if (h1) {
+      node = n.index1;
+    } else {
+      if (sp == 0) break;
+      node = stack[--sp];
+    }
+  }
+  if (!hit) return std::nullopt;
+  return h;
+}
+
+ChunkPlan PlanChunks(uint64_t count, uint64_t element_bytes, uint64_t max_binding_bytes, const std::string& what) {
+  if (element_bytes == 0 || element_bytes > max_binding_bytes)
+    throw std::runtime_error(what + ": one element (" + std::to_string(element_bytes) +
+                             " bytes) is larger than a binding may be (" + std::to_string(max_binding_bytes) + ")");
+  ChunkPlan p;
+  p.shift = 0;
+  while (p.shift < 31 && (element_bytes << (p.shift + 1)) <= max_binding_bytes) ++p.shift;
+  const uint64_t per = p.elements_per_chunk();
+  p.chunks = uint32_t(std::max<uint64_t>(1, (count + per - 1) / per));
+  if (p.chunks > BVH_MAX_CHUNKS)
+    throw std::runtime_error(what + ": " + std::to_string(count * element_bytes >> 20) + " MiB needs " +
+                             std::to_string(p.chunks) + " bindings of " + std::to_string((per * element_bytes) >> 20) +
+                             " MiB, more than the kernel's " + std::to_string(BVH_MAX_CHUNKS));
+  return p;
+}
+
+}  // namespace vircam

@@ -1,0 +1,77 @@
+#pragma once
+// Bounding volume hierarchy over a Mesh's triangles, ready to upload (madmann91/bvh's style: flat
+// POD arrays, the layout in shaders/shared/bvh_layout.h), and the CPU reference traversal that the
+// GPU kernel (engine/ops/raycast.h) is tested against.
+//
+// Build: top-down binned SAH (BvhBuildOptions::bins bins along each axis of the centroid bounds),
+// subtrees built in parallel on `threads` threads. A node becomes a leaf when SAH says a leaf is
+// cheaper and it holds at most max_leaf_size triangles. Below depth kSahDepthLimit splits are at
+// the object median, so the depth stays below BVH_MAX_DEPTH (the kernel's stack) for any mesh of
+// up to 2^32 triangles. The same mesh and options always give the same arrays, whatever the
+// thread count.
+//
+// Traversal (Intersect): closest hit, near child first, the watertight ray-triangle test and the
+// conservative slab test of shaders/shared/bvh_math.h, in float, exactly as the kernel runs them.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "engine/core/mesh.h"
+#include "engine/core/shared_math.h"
+
+namespace vircam {
+
+namespace shared {
+#include "shaders/shared/bvh_layout.h"
+}  // namespace shared
+static_assert(sizeof(shared::BvhNode) == 16 * BVH_NODE_TEXELS);
+static_assert(offsetof(shared::BvhNode, count0) == 28 && offsetof(shared::BvhNode, index1) == 44);
+static_assert(sizeof(shared::BvhTriangle) == 16 * BVH_TRIANGLE_TEXELS);
+static_assert(offsetof(shared::BvhTriangle, v1) == 16 && offsetof(shared::BvhTriangle, v2) == 32);
+
+struct BvhBuildOptions {
+  int max_leaf_size = 4;  // 1..64
+  int bins = 16;          // 2..256
+  int threads = 2;        // >= 1
+  // Throws std::invalid_argument saying what is out of range.
+  void Check() const;
+};
+
+struct Bvh {
+  std::vector<shared::BvhNode> nodes;          // node 0 is the root
+  std::vector<shared::BvhTriangle> triangles;  // in leaf order; .id is the mesh's triangle index
+  int depth = 0;                               // nodes on the longest root-to-leaf path
+  double build_seconds = 0;
+  size_t node_bytes() const { return nodes.size() * sizeof(shared::BvhNode); }
+  size_t triangle_bytes() const { return triangles.size() * sizeof(shared::BvhTriangle); }
+};
+
+// Throws std::invalid_argument for a mesh without triangles or bad options.
+Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& options = {});
+
+struct RayHit {
+  float t = 0;           // distance along the unit direction
+  uint32_t triangle = 0; // index in the mesh
+  float u = 0, v = 0;    // barycentrics of the triangle's vertices 1 and 2
+};
+
+// Closest hit of the ray org + t dir, t in (t_min, t_max); `dir` must be unit length for t to be
+// the range. std::nullopt when nothing is hit.
+std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir,
+                                float t_min = 0.f, float t_max = INFINITY);
+
+// How an array of `count` elements of `element_bytes` is split into bindings of at most
+// `max_binding_bytes`: chunks of 2^shift elements (a power of two, so the kernel splits an index
+// with a shift and a mask). Throws std::runtime_error naming `what` if one element does not fit or
+// more than BVH_MAX_CHUNKS chunks would be needed.
+struct ChunkPlan {
+  uint32_t shift = 0;   // log2 of the elements per chunk
+  uint32_t chunks = 1;  // >= 1
+  uint64_t elements_per_chunk() const { return uint64_t(1) << shift; }
+};
+ChunkPlan PlanChunks(uint64_t count, uint64_t element_bytes, uint64_t max_binding_bytes, const std::string& what);
+
+}  // namespace vircam

@@ -1,0 +1,318 @@
+// Mesh readers (engine/core/mesh_io.h): glTF through tinygltf, everything else through assimp.
+#include "engine/core/mesh_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Geometry>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <tiny_gltf.h>
+
+namespace vircam {
+namespace {
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+[[noreturn]] void Fail(const std::filesystem::path& path, const std::string& why) {
+  throw std::runtime_error(path.string() + ": " + why);
+}
+
+// ---- glTF ------------------------------------------------------------------------------------
+
+// Geometry only: images are not decoded (rendering reads textures itself).
+bool SkipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+  return true;
+}
+
+Eigen::Matrix4d NodeMatrix(const tinygltf::Node& n) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  if (n.matrix.size() == 16) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[size_t(c) * 4 + r];  // column-major
+    return m;
+  }
+  Eigen::Affine3d t = Eigen::Affine3d::Identity();
+  if (n.translation.size() == 3) t.translate(Eigen::Vector3d(n.translation[0], n.translation[1], n.translation[2]));
+  if (n.rotation.size() == 4)  // glTF stores (x, y, z, w)
+    t.rotate(Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]).normalized());
+  if (n.scale.size() == 3) t.scale(Eigen::Vector3d(n.scale[0], n.scale[1], n.scale[2]));
+  return t.matrix();
+}
+
+struct GltfReader {
+  const std::filesystem::path& path;
+  const tinygltf::Model& model;
+  MeshFileStats& stats;
+  Mesh out;
+
+  // Element `i` of an accessor as up to 4 doubles (normalized integers scaled to 0..1).
+  struct View {
+    const tinygltf::Accessor* acc = nullptr;
+    const unsigned char* base = nullptr;
+    size_t stride = 0;
+    int comps = 0;
+  };
+  View Open(int accessor, const char* what) const {
+    if (accessor < 0 || size_t(accessor) >= model.accessors.size()) Fail(path, std::string(what) + ": no such accessor");
+    const tinygltf::Accessor& a = model.accessors[size_t(accessor)];
+    if (a.sparse.isSparse) Fail(path, std::string(what) + ": sparse accessors are not supported");
+    if (a.bufferView < 0 || size_t(a.bufferView) >= model.bufferViews.size())
+      Fail(path, std::string(what) + ": accessor without a buffer view");
+    const tinygltf::BufferView& bv = model.bufferViews[size_t(a.bufferView)];
+    if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size()) Fail(path, std::string(what) + ": bad buffer");
+    const tinygltf::Buffer& buf = model.buffers[size_t(bv.buffer)];
+    const int comps = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+    const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
+    if (comps <= 0 || csize <= 0) Fail(path, std::string(what) + ": bad accessor type");
+    const size_t stride = size_t(a.ByteStride(bv));
+    const size_t begin = bv.byteOffset + a.byteOffset;
+    const size_t need = a.count == 0 ? 0 : begin + (a.count - 1) * stride + size_t(comps) * csize;
+    if (bv.byteOffset + bv.byteLength > buf.data.size() || need > buf.data.size() ||
+        (a.count > 0 && need > bv.byteOffset + bv.byteLength))
+      Fail(path, std::string(what) + ": accessor reads past the end of its buffer");
+    return {&a, buf.data.data() + begin, stride, comps};
+  }
+  double Component(const View& v, size_t i, int c) const {
+    const unsigned char* p = v.base + i * v.stride;
+    auto rd = [&](auto t) {
+      decltype(t) x;
+      std::memcpy(&x, p + size_t(c) * sizeof x, sizeof x);
+      return x;
+    };
+    const bool norm = v.acc->normalized;
+    switch (v.acc->componentType) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: return rd(float{});
+      case TINYGLTF_COMPONENT_TYPE_DOUBLE: return rd(double{});
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return norm ? rd(uint8_t{}) / 255.0 : rd(uint8_t{});
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return norm ? rd(uint16_t{}) / 65535.0 : rd(uint16_t{});
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return rd(uint32_t{});
+      case TINYGLTF_COMPONENT_TYPE_BYTE: return norm ? std::max(rd(int8_t{}) / 127.0, -1.0) : rd(int8_t{});
+      case TINYGLTF_COMPONENT_TYPE_SHORT: return norm ? std::max(rd(int16_t{}) / 32767.0, -1.0) : rd(int16_t{});
+    }
+    Fail(path, "unknown accessor component type " + std::to_string(v.acc->componentType));
+  }
+
+  void Primitive(const tinygltf::Primitive& prim, const Eigen::Matrix4d& world_from_node, size_t mesh_index) {
+    const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+    if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+      ++stats.skipped_primitives;
+      return;
+    }
+    const std::string where = "mesh " + std::to_string(mesh_index);
+    auto pos_it = prim.attributes.find("POSITION");
+    if (pos_it == prim.attributes.end()) Fail(path, where + ": a primitive without POSITION");
+    const View pos = Open(pos_it->second, "POSITION");
+    if (pos.comps != 3) Fail(path, where + ": POSITION is not VEC3");
+    Mesh m;
+    const size_t n = pos.acc->count;
+    m.positions.resize(n);
+    const Eigen::Matrix3d linear = world_from_node.topLeftCorner<3, 3>();
+    const Eigen::Vector3d shift = world_from_node.topRightCorner<3, 1>();
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d p(Component(pos, i, 0), Component(pos, i, 1), Component(pos, i, 2));
+      m.positions[i] = (linear * p + shift).cast<float>();
+    }
+    if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
+      const View v = Open(it->second, "NORMAL");
+      if (v.comps == 3 && v.acc->count == n) {
+        const Eigen::Matrix3d normal_from_node = linear.inverse().transpose();
+        m.normals.resize(n);
+        for (size_t i = 0; i < n; ++i)
+          m.normals[i] = (normal_from_node * Eigen::Vector3d(Component(v, i, 0), Component(v, i, 1), Component(v, i, 2)))
+                             .normalized()
+                             .cast<float>();
+      }
+    }
+    if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
+      const View v = Open(it->second, "TEXCOORD_0");
+      if (v.comps == 2 && v.acc->count == n) {
+        m.uvs.resize(n);
+        for (size_t i = 0; i < n; ++i) m.uvs[i] = Eigen::Vector2f(float(Component(v, i, 0)), float(Component(v, i, 1)));
+      }
+    }
+    if (auto it = prim.attributes.find("COLOR_0"); it != prim.attributes.end()) {
+      const View v = Open(it->second, "COLOR_0");
+      if ((v.comps == 3 || v.comps == 4) && v.acc->count == n) {
+        m.colors.resize(n);
+        for (size_t i = 0; i < n; ++i)
+          m.colors[i] = Eigen::Vector4f(float(Component(v, i, 0)), float(Component(v, i, 1)), float(Component(v, i, 2)),
+                                        v.comps == 4 ? float(Component(v, i, 3)) : 1.f);
+      }
+    }
+    std::vector<uint32_t> idx;
+    if (prim.indices >= 0) {
+      const View v = Open(prim.indices, "indices");
+      if (v.comps != 1) Fail(path, where + ": indices are not SCALAR");
+      idx.resize(v.acc->count);
+      for (size_t i = 0; i < idx.size(); ++i) {
+        const double x = Component(v, i, 0);
+        idx[i] = x >= 0 && x < 4294967296.0 ? uint32_t(x) : UINT32_MAX;
+      }
+    } else {
+      idx.resize(n);
+      for (size_t i = 0; i < n; ++i) idx[i] = uint32_t(i);
+    }
+    // A negative determinant mirrors the node: flip the winding so fronts stay fronts.
+    const bool flip = linear.determinant() < 0;
+    auto add = [&](uint32_t a, uint32_t b, uint32_t c) {
+      m.triangles.push_back(flip ? std::array<uint32_t, 3>{a, c, b} : std::array<uint32_t, 3>{a, b, c});
+    };
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+      for (size_t i = 0; i + 2 < idx.size(); i += 3) add(idx[i], idx[i + 1], idx[i + 2]);
+    } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+      for (size_t i = 0; i + 2 < idx.size(); ++i)
+        (i % 2 == 0) ? add(idx[i], idx[i + 1], idx[i + 2]) : add(idx[i + 1], idx[i], idx[i + 2]);
+    } else {
+      for (size_t i = 1; i + 1 < idx.size(); ++i) add(idx[0], idx[i], idx[i + 1]);
+    }
+    // Indices are checked per primitive, before they are shifted into the joined mesh.
+    for (size_t t = 0; t < m.triangles.size(); ++t)
+      for (uint32_t v : m.triangles[t])
+        if (v >= n)
+          Fail(path, where + ": triangle " + std::to_string(t) + " uses vertex " + std::to_string(v) + ", but there are " +
+                         std::to_string(n) + " vertices");
+    out.Append(m);
+  }
+
+  void Node(int index, const Eigen::Matrix4d& world_from_parent, int depth) {
+    if (index < 0 || size_t(index) >= model.nodes.size()) Fail(path, "node " + std::to_string(index) + " does not exist");
+    if (depth > 256) Fail(path, "the node hierarchy is deeper than 256 (a cycle?)");
+    const tinygltf::Node& n = model.nodes[size_t(index)];
+    const Eigen::Matrix4d world_from_node = world_from_parent * NodeMatrix(n);
+    if (n.mesh >= 0) {
+      if (size_t(n.mesh) >= model.meshes.size()) Fail(path, "node " + std::to_string(index) + " names a missing mesh");
+      for (const auto& prim : model.meshes[size_t(n.mesh)].primitives) Primitive(prim, world_from_node, size_t(n.mesh));
+    }
+    for (int child : n.children) Node(child, world_from_node, depth + 1);
+  }
+};
+
+Mesh ReadGltf(const std::filesystem::path& path, bool binary, MeshFileStats& stats) {
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(&SkipImage, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())
+                         : loader.LoadASCIIFromFile(&model, &err, &warn, path.string());
+  if (!ok) Fail(path, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
+  GltfReader r{path, model, stats, {}};
+  std::vector<int> roots;
+  if (!model.scenes.empty()) {
+    const size_t s = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size() ? size_t(model.defaultScene) : 0;
+    roots = model.scenes[s].nodes;
+  } else {  // no scene: every node that is nobody's child
+    std::vector<bool> child(model.nodes.size(), false);
+    for (const auto& n : model.nodes)
+      for (int c : n.children)
+        if (c >= 0 && size_t(c) < child.size()) child[size_t(c)] = true;
+    for (size_t i = 0; i < child.size(); ++i)
+      if (!child[i]) roots.push_back(int(i));
+  }
+  for (int root : roots) r.Node(root, Eigen::Matrix4d::Identity(), 0);
+  return std::move(r.out);
+}
+
+// ---- assimp ----------------------------------------------------------------------------------
+
+void AddAssimpNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& world_from_parent, Mesh& out,
+                   const std::filesystem::path& path) {
+  const aiMatrix4x4 world_from_node = world_from_parent * node->mTransformation;
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = world_from_node[r][c];
+  const Eigen::Matrix3d linear = m.topLeftCorner<3, 3>();
+  const Eigen::Matrix3d normal_from_node = linear.inverse().transpose();
+  const bool flip = linear.determinant() < 0;
+  for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+    const aiMesh* am = scene->mMeshes[node->mMeshes[k]];
+    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    Mesh mesh;
+    mesh.positions.resize(am->mNumVertices);
+    for (unsigned i = 0; i < am->mNumVertices; ++i) {
+      const aiVector3D& p = am->mVertices[i];
+      mesh.positions[i] = (linear * Eigen::Vector3d(p.x, p.y, p.z) + m.topRightCorner<3, 1>()).cast<float>();
+    }
+    if (am->HasNormals()) {
+      mesh.normals.resize(am->mNumVertices);
+      for (unsigned i = 0; i < am->mNumVertices; ++i) {
+        const aiVector3D& p = am->mNormals[i];
+        mesh.normals[i] = (normal_from_node * Eigen::Vector3d(p.x, p.y, p.z)).normalized().cast<float>();
+      }
+    }
+    if (am->HasTextureCoords(0)) {
+      mesh.uvs.resize(am->mNumVertices);
+      for (unsigned i = 0; i < am->mNumVertices; ++i)
+        mesh.uvs[i] = Eigen::Vector2f(am->mTextureCoords[0][i].x, am->mTextureCoords[0][i].y);
+    }
+    if (am->HasVertexColors(0)) {
+      mesh.colors.resize(am->mNumVertices);
+      for (unsigned i = 0; i < am->mNumVertices; ++i) {
+        const aiColor4D& c = am->mColors[0][i];
+        mesh.colors[i] = Eigen::Vector4f(c.r, c.g, c.b, c.a);
+      }
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines of a mixed mesh
+      for (unsigned j = 0; j < 3; ++j)
+        if (face.mIndices[j] >= am->mNumVertices)
+          Fail(path, "face " + std::to_string(f) + " uses vertex " + std::to_string(face.mIndices[j]) +
+                         ", but there are " + std::to_string(am->mNumVertices) + " vertices");
+      const auto* ix = face.mIndices;
+      mesh.triangles.push_back(flip ? std::array<uint32_t, 3>{ix[0], ix[2], ix[1]}
+                                    : std::array<uint32_t, 3>{ix[0], ix[1], ix[2]});
+    }
+    out.Append(mesh);
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) AddAssimpNode(scene, node->mChildren[c], world_from_node, out, path);
+}
+
+Mesh ReadAssimp(const std::filesystem::path& path) {
+  Assimp::Importer importer;
+  // Only triangulation: ValidateMesh gives vircam's own errors, and aiProcess_JoinIdenticalVertices
+  // silently drops NaN vertices (remapping the faces that used them). PLY keeps its indexed
+  // vertices; OBJ faces get their own vertices (equal positions, so still watertight).
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
+  if (scene == nullptr || scene->mRootNode == nullptr)
+    Fail(path, std::string("cannot read mesh: ") + importer.GetErrorString());
+  Mesh out;
+  AddAssimpNode(scene, scene->mRootNode, aiMatrix4x4(), out, path);
+  return out;
+}
+
+}  // namespace
+
+bool IsMeshFile(const std::filesystem::path& path) {
+  const std::string ext = Lower(path.extension().string());
+  return ext == ".gltf" || ext == ".glb" || ext == ".ply" || ext == ".obj" || ext == ".stl" || ext == ".off";
+}
+
+Mesh ReadMesh(const std::filesystem::path& path, MeshFileStats* stats_out) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "cannot read mesh: no such file");
+  if (std::filesystem::file_size(path, ec) == 0) Fail(path, "cannot read mesh: the file is empty");
+  const std::string ext = Lower(path.extension().string());
+  MeshFileStats stats;
+  Mesh mesh;
+  if (ext == ".gltf" || ext == ".glb") {
+    mesh = ReadGltf(path, ext == ".glb", stats);
+  } else if (IsMeshFile(path)) {
+    mesh = ReadAssimp(path);
+  } else {
+    Fail(path, "unknown mesh extension \"" + path.extension().string() + "\" (.gltf .glb .ply .obj .stl .off)");
+  }
+  static_cast<MeshStats&>(stats) = ValidateMesh(mesh, path.string());
+  if (mesh.triangles.empty()) Fail(path, "the mesh has no (non-degenerate) triangles");
+  if (stats_out) *stats_out = stats;
+  return mesh;
+}
+
+}  // namespace vircam

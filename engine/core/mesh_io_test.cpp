@@ -1,0 +1,226 @@
+#include "engine/core/mesh_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+
+#include <Eigen/Geometry>
+#include <tiny_gltf.h>
+
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+using testing::TempDir;
+using testing::WriteTextFile;
+
+// A tetrahedron: 4 vertices, 4 triangles.
+Mesh Tetra() {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 3}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  return m;
+}
+
+void WritePly(const std::filesystem::path& path, const Mesh& m, bool binary) {
+  std::ofstream f(path, std::ios::binary);
+  f << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\ncomment written by a vircam test\n"
+    << "element vertex " << m.positions.size() << "\nproperty float x\nproperty float y\nproperty float z\n"
+    << "element face " << m.triangles.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto& p : m.positions) {
+    if (binary) {
+      f.write(reinterpret_cast<const char*>(p.data()), 12);
+    } else {
+      f.precision(9);
+      f << p.x() << " " << p.y() << " " << p.z() << "\n";
+    }
+  }
+  for (const auto& t : m.triangles) {
+    if (binary) {
+      const unsigned char three = 3;
+      f.write(reinterpret_cast<const char*>(&three), 1);
+      for (uint32_t v : t) {
+        const int32_t i = int32_t(v);
+        f.write(reinterpret_cast<const char*>(&i), 4);
+      }
+    } else {
+      f << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+    }
+  }
+}
+
+// The set of triangles as sorted vertex-position triples: readers may renumber vertices.
+std::vector<std::array<float, 9>> Soup(const Mesh& m) {
+  std::vector<std::array<float, 9>> s;
+  for (const auto& t : m.triangles) {
+    std::array<std::array<float, 3>, 3> v;
+    for (int k = 0; k < 3; ++k) v[k] = {m.positions[t[k]].x(), m.positions[t[k]].y(), m.positions[t[k]].z()};
+    // Rotate so the smallest vertex comes first (keeps the winding).
+    int lo = int(std::min_element(v.begin(), v.end()) - v.begin());
+    std::array<float, 9> e;
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) e[k * 3 + c] = v[(lo + k) % 3][c];
+    s.push_back(e);
+  }
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+TEST(MeshIo, PlyAsciiAndBinaryReadTheSame) {
+  TempDir dir;
+  const Mesh ref = Tetra();
+  WritePly(dir / "a.ply", ref, false);
+  WritePly(dir / "b.ply", ref, true);
+  MeshFileStats sa, sb;
+  const Mesh a = ReadMesh(dir / "a.ply", &sa);
+  const Mesh b = ReadMesh(dir / "b.ply", &sb);
+  EXPECT_EQ(Soup(a), Soup(ref));
+  EXPECT_EQ(Soup(b), Soup(ref));
+  EXPECT_EQ(sa.triangles, 4u);
+  EXPECT_EQ(sb.vertices, 4u);  // PLY's indexed vertices kept
+  EXPECT_FLOAT_EQ(sb.bounds_max.z(), 3.f);
+}
+
+TEST(MeshIo, ObjQuadsAreTriangulated) {
+  TempDir dir;
+  WriteTextFile(dir / "q.obj", "# unit quad and a triangle\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\n"
+                               "f 1 2 3 4\nf 1 2 5\n");
+  const Mesh m = ReadMesh(dir / "q.obj");
+  ASSERT_EQ(m.triangle_count(), 3u);
+  double area = 0;
+  for (const auto& t : m.triangles)
+    area += 0.5 * (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]).norm();
+  EXPECT_NEAR(area, 1.0 + 0.5, 1e-6);
+}
+
+// A glTF with a parent node (translation) and a child (rotation + scale) holding a triangle,
+// written by tinygltf itself; .gltf (buffer embedded) and .glb.
+void WriteGltf(const std::filesystem::path& path, bool glb) {
+  tinygltf::Model model;
+  const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const uint16_t idx[3] = {0, 1, 2};
+  tinygltf::Buffer buf;
+  buf.data.resize(sizeof pos + sizeof idx + 2);
+  std::memcpy(buf.data.data(), pos, sizeof pos);
+  std::memcpy(buf.data.data() + sizeof pos, idx, sizeof idx);
+  model.buffers.push_back(buf);
+  tinygltf::BufferView vp, vi;
+  vp.buffer = 0, vp.byteOffset = 0, vp.byteLength = sizeof pos, vp.target = TINYGLTF_TARGET_ARRAY_BUFFER;
+  vi.buffer = 0, vi.byteOffset = sizeof pos, vi.byteLength = sizeof idx, vi.target = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;
+  model.bufferViews = {vp, vi};
+  tinygltf::Accessor ap, ai;
+  ap.bufferView = 0, ap.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT, ap.count = 3, ap.type = TINYGLTF_TYPE_VEC3;
+  ap.minValues = {0, 0, 0}, ap.maxValues = {1, 1, 0};
+  ai.bufferView = 1, ai.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, ai.count = 3, ai.type = TINYGLTF_TYPE_SCALAR;
+  model.accessors = {ap, ai};
+  tinygltf::Primitive prim;
+  prim.attributes["POSITION"] = 0;
+  prim.indices = 1;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  tinygltf::Mesh mesh;
+  mesh.primitives.push_back(prim);
+  model.meshes.push_back(mesh);
+  tinygltf::Node parent, child;
+  parent.translation = {10, 20, 30};
+  parent.children = {1};
+  child.mesh = 0;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.5, Eigen::Vector3d(0, 0, 1)));
+  child.rotation = {q.x(), q.y(), q.z(), q.w()};
+  child.scale = {2, 2, 2};
+  model.nodes = {parent, child};
+  tinygltf::Scene scene;
+  scene.nodes = {0};
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  model.asset.version = "2.0";
+  tinygltf::TinyGLTF writer;
+  ASSERT_TRUE(writer.WriteGltfSceneToFile(&model, path.string(), true, true, false, glb));
+}
+
+TEST(MeshIo, GltfNodeTransformsApplied) {
+  TempDir dir;
+  for (const char* name : {"t.gltf", "t.glb"}) {
+    WriteGltf(dir / name, std::string(name).ends_with(".glb"));
+    const Mesh m = ReadMesh(dir / name);
+    ASSERT_EQ(m.triangle_count(), 1u) << name;
+    // world_from_child = T(10,20,30) * R(z, 0.5) * S(2), computed here independently.
+    const Eigen::Affine3d w = Eigen::Translation3d(10, 20, 30) * Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()) *
+                              Eigen::Scaling(2.0);
+    const Eigen::Vector3d src[3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d want = w * src[k];
+      EXPECT_LT((m.positions[m.triangles[0][k]].cast<double>() - want).norm(), 1e-5) << name << " vertex " << k;
+    }
+  }
+}
+
+TEST(MeshIo, NonFiniteVertexIsAnErrorNamingTheFile) {
+  TempDir dir;
+  Mesh m = Tetra();
+  m.positions[2].y() = std::numeric_limits<float>::quiet_NaN();
+  WritePly(dir / "nan.ply", m, true);
+  try {
+    ReadMesh(dir / "nan.ply");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nan.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshIo, BadFilesAreClearErrors) {
+  TempDir dir;
+  WriteTextFile(dir / "junk.ply", "this is not a ply file\n");
+  WriteTextFile(dir / "empty.obj", "");
+  WriteTextFile(dir / "m.xyz", "1 2 3\n");
+  WriteTextFile(dir / "bad.glb", "glTF garbage");
+  for (const char* name : {"junk.ply", "empty.obj", "m.xyz", "bad.glb", "missing.gltf"}) {
+    try {
+      ReadMesh(dir / name);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
+  Mesh m = Tetra();
+  m.triangles.push_back({0, 0, 1});  // repeated index
+  m.positions.push_back({2, 0, 0});
+  m.triangles.push_back({0, 1, 4});  // collinear: zero area
+  const MeshStats s = ValidateMesh(m, "test");
+  EXPECT_EQ(s.degenerate_removed, 2u);
+  EXPECT_EQ(s.triangles, 4u);
+  EXPECT_EQ(m.triangle_count(), 4u);
+  m.triangles.push_back({0, 1, 99});
+  try {
+    ValidateMesh(m, "where.ply");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("where.ply: triangle 4 uses vertex 99"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Mesh, ProceduralShapesAreClosed) {
+  // Closed and consistently oriented: every directed edge appears once, and its reverse once.
+  for (const Mesh& m : {MakeUvSphere({0, 0, 0}, 1, 6, 9), MakeBox({0, 0, 0}, {1, 2, 3}, 3)}) {
+    std::map<std::pair<uint32_t, uint32_t>, int> edges;
+    for (const auto& t : m.triangles)
+      for (int k = 0; k < 3; ++k) ++edges[{t[k], t[(k + 1) % 3]}];
+    for (const auto& [e, n] : edges) {
+      EXPECT_EQ(n, 1);
+      EXPECT_EQ(edges.count({e.second, e.first}), 1u);
+    }
+  }
+  const Mesh s = MakeUvSphere({1, 2, 3}, 2, 8, 16);
+  for (const auto& p : s.positions) EXPECT_NEAR((p - Eigen::Vector3f(1, 2, 3)).norm(), 2.f, 1e-5f);
+}
+
+}  // namespace
+}  // namespace vircam
