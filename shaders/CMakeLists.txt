@@ -7,6 +7,7 @@ set(_shaders
   "remap_u16        remap.comp          PIXEL_U16"
   "remap_f32        remap.comp          PIXEL_F32"
   "camera_eval      camera_eval.comp    -"
+  "raycast          raycast.comp        -"
   "test_fill        test_fill.comp      -"
 )
 set(_includes "")

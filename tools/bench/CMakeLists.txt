@@ -41,3 +41,17 @@ if(VIRCAM_BUILD_TESTS)
   add_test(NAME bench_pose_smoke COMMAND vircam_bench_pose --quick)
   set_tests_properties(bench_pose_smoke PROPERTIES LABELS "unit;bench" TIMEOUT 120)
 endif()
+
+# Ray-mesh depth against Embree (Debian's libembree-dev; the benchmark is the only user).
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  add_executable(vircam_bench_depth depth_bench.cpp)
+  target_link_libraries(vircam_bench_depth PRIVATE vircam_engine embree Threads::Threads vircam_warnings)
+  if(VIRCAM_BUILD_TESTS)
+    # Smoke test: a small scene and image; fails if vircam and Embree see different depth.
+    add_test(NAME bench_depth_smoke COMMAND vircam_bench_depth --quick)
+    set_tests_properties(bench_depth_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
+  endif()
+else()
+  message(STATUS "Embree 3 not found: vircam_bench_depth is not built (apt-get install libembree-dev)")
+endif()

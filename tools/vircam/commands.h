@@ -21,6 +21,7 @@ Runner AddDemoCommand(CLI::App& app);
 Runner AddCropCommand(CLI::App& app);
 Runner AddVc1Command(CLI::App& app);
 Runner AddVc2Command(CLI::App& app);
+Runner AddDepthCommand(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
 Runner AddLocalizeCommand(CLI::App& app);
 

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   add(AddCropCommand);
   add(AddVc1Command);
   add(AddVc2Command);
+  add(AddDepthCommand);
   add(AddEvalCommand);
   add(AddLocalizeCommand);
   try {

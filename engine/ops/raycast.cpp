@@ -1,0 +1,294 @@
+// Ray casting (engine/ops/raycast.h): the CPU reference and the GPU Raycaster. The BVH's node and
+// triangle arrays are RGBA32_UINT texel buffers, split into chunks where one binding cannot hold
+// them; one RaycastParams and one dispatch per job, all jobs in one submission.
+#include "engine/ops/raycast.h"
+
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/context.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/gpu/shaders.h"
+
+namespace vircam {
+
+namespace shared::f32 {
+#include "shaders/shared/raycast_layout.h"
+}  // namespace shared::f32
+using GpuRaycastParams = shared::f32::RaycastParams;
+static_assert(sizeof(GpuRaycastParams) == 128);
+static_assert(offsetof(GpuRaycastParams, r00) == 64);
+static_assert(offsetof(GpuRaycastParams, t_min) == 112);
+static_assert(offsetof(GpuRaycastParams, tri_shift) == 124);
+
+std::string_view DepthKindName(DepthKind k) { return k == DepthKind::Z ? "z" : "range"; }
+std::optional<DepthKind> DepthKindFromName(std::string_view s) {
+  if (s == "range") return DepthKind::Range;
+  if (s == "z") return DepthKind::Z;
+  return std::nullopt;
+}
+
+void RaycastOptions::Check() const {
+  if (!(t_min >= 0.f)) throw std::invalid_argument("raycast: t_min must be >= 0");
+  if (!(t_max > t_min)) throw std::invalid_argument("raycast: t_max must be > t_min");
+}
+
+namespace {
+
+struct Frame {
+  Eigen::Matrix3f world_from_cam;
+  Eigen::Vector3f center;
+};
+Frame FrameOf(const RaycastJob& job) {
+  const Eigen::Isometry3d w = job.cam_from_world.inverse();
+  return {w.linear().cast<float>(), w.translation().cast<float>()};
+}
+
+RaycastResult MakeResult(int w, int h, const RaycastOptions& o) {
+  RaycastResult r;
+  r.depth = Image(w, h, 1, PixelType::F32);
+  r.mask = Image(w, h, 1, PixelType::U8);
+  r.triangle.assign(size_t(w) * h, kNoHit);
+  if (o.want_barycentrics) r.barycentrics = Image(w, h, 2, PixelType::F32);
+  if (o.want_normals) r.normals = Image(w, h, 3, PixelType::F32);
+  return r;
+}
+
+GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o, uint32_t node_shift, uint32_t tri_shift) {
+  GpuRaycastParams p{};
+  p.cam = job.camera.gpu_params();
+  const Frame f = FrameOf(job);
+  const Eigen::Matrix3f& r = f.world_from_cam;
+  p.r00 = r(0, 0), p.r01 = r(0, 1), p.r02 = r(0, 2), p.cx = f.center.x();
+  p.r10 = r(1, 0), p.r11 = r(1, 1), p.r12 = r(1, 2), p.cy = f.center.y();
+  p.r20 = r(2, 0), p.r21 = r(2, 1), p.r22 = r(2, 2), p.cz = f.center.z();
+  p.t_min = o.t_min;
+  p.t_max = o.t_max;
+  p.node_shift = node_shift;
+  p.tri_shift = tri_shift;
+  return p;
+}
+
+}  // namespace
+
+RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOptions& o) {
+  o.Check();
+  const Camera& cam = job.camera;
+  RaycastResult r = MakeResult(cam.width(), cam.height(), o);
+  const Frame f = FrameOf(job);
+  // The float camera math the kernel runs, with the same ray rotation (row . ray, in float).
+  const shared::f32::CameraParams cp = cam.gpu_params();
+  const GpuRaycastParams p = MakeParams(job, o, 0, 0);
+  std::vector<uint32_t> leaf_of;  // mesh triangle -> its place in the BVH's array
+  if (o.want_normals) {
+    leaf_of.resize(bvh.triangles.size());
+    for (size_t i = 0; i < bvh.triangles.size(); ++i) leaf_of[bvh.triangles[i].id] = uint32_t(i);
+  }
+  for (int y = 0; y < cam.height(); ++y) {
+    for (int x = 0; x < cam.width(); ++x) {
+      shared::f32::real3 ray;
+      if (!shared::f32::cam_unproject(cam.model_id(), cp, {float(x) + 0.5f, float(y) + 0.5f}, ray)) continue;
+      const Eigen::Vector3f dir(p.r00 * ray.x + p.r01 * ray.y + p.r02 * ray.z, p.r10 * ray.x + p.r11 * ray.y + p.r12 * ray.z,
+                                p.r20 * ray.x + p.r21 * ray.y + p.r22 * ray.z);
+      const std::optional<RayHit> h = Intersect(bvh, f.center, dir, o.t_min, o.t_max);
+      if (!h) continue;
+      const size_t i = size_t(y) * cam.width() + x;
+      r.depth.at<float>(x, y, 0) = o.kind == DepthKind::Z ? h->t * ray.z : h->t;
+      r.mask.at<uint8_t>(x, y, 0) = 255;
+      r.triangle[i] = h->triangle;
+      if (o.want_barycentrics) r.barycentrics.at<float>(x, y, 0) = h->u, r.barycentrics.at<float>(x, y, 1) = h->v;
+      if (o.want_normals) {
+        // The triangle as the BVH stores it (its vertex order), like the kernel.
+        const shared::BvhTriangle& tr = bvh.triangles[leaf_of[h->triangle]];
+        const Eigen::Vector3f a(tr.v0), b(tr.v1), c(tr.v2);
+        Eigen::Vector3f n = (b - a).cross(c - a).normalized();
+        if (n.dot(dir) > 0) n = -n;
+        for (int k = 0; k < 3; ++k) r.normals.at<float>(x, y, k) = n[k];
+      }
+    }
+  }
+  return r;
+}
+
+// ---- GPU ---------------------------------------------------------------------------------------
+
+struct Raycaster::Scene::State {
+  ChunkPlan node_plan, tri_plan;
+  std::vector<gpu::Buffer> buffers;  // node chunks, then triangle chunks
+  std::vector<gpu::BufferView> node_views, tri_views;
+  uint64_t bytes = 0;
+};
+
+Raycaster::Scene::Scene() = default;
+Raycaster::Scene::~Scene() = default;
+Raycaster::Scene::Scene(Scene&&) noexcept = default;
+Raycaster::Scene& Raycaster::Scene::operator=(Scene&&) noexcept = default;
+uint32_t Raycaster::Scene::node_chunks() const { return state_ ? state_->node_plan.chunks : 0; }
+uint32_t Raycaster::Scene::triangle_chunks() const { return state_ ? state_->tri_plan.chunks : 0; }
+uint64_t Raycaster::Scene::device_bytes() const { return state_ ? state_->bytes : 0; }
+
+struct Raycaster::Impl {
+  gpu::Context& ctx;
+  struct Key {
+    int model, fov, kind, node_chunks, tri_chunks, bary, normal;
+    auto operator<=>(const Key&) const = default;
+  };
+  std::map<Key, gpu::ComputePipeline> pipelines;
+
+  const gpu::ComputePipeline& Pipeline(const Key& key) {
+    auto it = pipelines.find(key);
+    if (it != pipelines.end()) return it->second;
+    gpu::ComputePipelineDesc desc{
+        .spirv = gpu::FindShader("raycast"),
+        .uniform_buffers = 1,                    // 0: RaycastParams
+        .texel_buffers = 2 * BVH_MAX_CHUNKS,     // 1..8 node chunks, 9..16 triangle chunks
+        .storage_texel_buffers = 4,              // 17 depth, 18 triangle id, 19 barycentrics, 20 normal
+        .push_constant_bytes = 0,
+        .specialization = {{0, uint32_t(key.model)},
+                           {1, uint32_t(key.fov)},
+                           {2, uint32_t(key.kind)},
+                           {3, uint32_t(key.node_chunks)},
+                           {4, uint32_t(key.tri_chunks)},
+                           {5, uint32_t(key.bary)},
+                           {6, uint32_t(key.normal)}},
+        .name = "raycast",
+    };
+    return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
+  }
+};
+
+Raycaster::Raycaster(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Raycaster::~Raycaster() = default;
+Raycaster::Raycaster(Raycaster&&) noexcept = default;
+Raycaster& Raycaster::operator=(Raycaster&&) noexcept = default;
+
+Raycaster::Scene Raycaster::Upload(const Bvh& bvh, const RaycastSceneOptions& options) {
+  gpu::Context& ctx = impl_->ctx;
+  if (bvh.nodes.empty() || bvh.triangles.empty()) throw std::invalid_argument("raycast: empty BVH");
+  uint64_t limit = std::min<uint64_t>(ctx.info().max_storage_buffer_range, ctx.info().max_texel_buffer_elements * 16);
+  if (options.max_binding_bytes > 0) limit = std::min(limit, options.max_binding_bytes);
+  auto state = std::make_unique<Scene::State>();
+  state->node_plan = PlanChunks(bvh.nodes.size(), sizeof(shared::BvhNode), limit, "BVH nodes");
+  state->tri_plan = PlanChunks(bvh.triangles.size(), sizeof(shared::BvhTriangle), limit, "BVH triangles");
+  auto upload = [&](const auto& array, const ChunkPlan& plan, std::vector<gpu::BufferView>& views, const char* what) {
+    using T = typename std::decay_t<decltype(array)>::value_type;
+    for (uint32_t c = 0; c < plan.chunks; ++c) {
+      const size_t first = size_t(c) * plan.elements_per_chunk();
+      const size_t count = std::min<size_t>(plan.elements_per_chunk(), array.size() - first);
+      const std::span<const std::byte> bytes = std::as_bytes(std::span(array.data() + first, count));
+      state->buffers.emplace_back(ctx, gpu::BufferDesc{.size = bytes.size(),
+                                                       .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                                                       .memory = gpu::MemoryUsage::DeviceLocal,
+                                                       .name = std::string(what) + " " + std::to_string(c)});
+      gpu::UploadToBuffer(ctx, state->buffers.back(), bytes);
+      views.emplace_back(ctx, state->buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
+      state->bytes += bytes.size();
+      static_assert(sizeof(T) % 16 == 0);
+    }
+  };
+  state->buffers.reserve(state->node_plan.chunks + state->tri_plan.chunks);
+  upload(bvh.nodes, state->node_plan, state->node_views, "bvh nodes");
+  upload(bvh.triangles, state->tri_plan, state->tri_views, "bvh triangles");
+  Scene s;
+  s.state_ = std::move(state);
+  return s;
+}
+
+std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const RaycastJob> jobs,
+                                          const RaycastOptions& o) {
+  o.Check();
+  if (!scene.state_) throw std::invalid_argument("raycast: the scene was not uploaded");
+  gpu::Context& ctx = impl_->ctx;
+  const Scene::State& st = *scene.state_;
+  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
+  const uint64_t stride = (sizeof(GpuRaycastParams) + align - 1) / align * align;
+  for (const RaycastJob& j : jobs) {
+    const uint64_t px = uint64_t(j.camera.width()) * j.camera.height();
+    gpu::RequireTexelBufferElements(ctx, px * 3, "depth output " + std::to_string(j.camera.width()) + "x" +
+                                                     std::to_string(j.camera.height()));
+  }
+  gpu::Buffer params(ctx, {.size = std::max<uint64_t>(stride * jobs.size(), stride),
+                           .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                           .memory = gpu::MemoryUsage::DeviceLocal,
+                           .name = "raycast params"});
+  {
+    std::vector<std::byte> bytes(params.size());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const GpuRaycastParams p = MakeParams(jobs[j], o, st.node_plan.shift, st.tri_plan.shift);
+      std::memcpy(bytes.data() + j * stride, &p, sizeof p);
+    }
+    gpu::UploadToBuffer(ctx, params, bytes);
+  }
+  gpu::Buffer dummy(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                          .memory = gpu::MemoryUsage::DeviceLocal, .name = "raycast unused output"});
+  gpu::BufferView dummy_view(ctx, dummy, VK_FORMAT_R32_UINT, 4);
+
+  // Per job: depth, triangle id, then optional barycentrics and normals.
+  struct Out {
+    gpu::Buffer depth, id, bary, normal;
+    gpu::BufferView depth_v, id_v, bary_v, normal_v;
+  };
+  std::vector<Out> outs(jobs.size());
+  gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
+  std::vector<gpu::DescriptorSet> sets;
+  std::vector<const gpu::ComputePipeline*> pipes;
+  auto make = [&](gpu::Buffer& b, gpu::BufferView& v, uint64_t words, const std::string& name) {
+    b = gpu::Buffer(ctx, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                          .memory = gpu::MemoryUsage::DeviceLocal, .name = name});
+    v = gpu::BufferView(ctx, b, VK_FORMAT_R32_UINT, 4);
+  };
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Camera& cam = jobs[j].camera;
+    const uint64_t px = uint64_t(cam.width()) * cam.height();
+    Out& out = outs[j];
+    const std::string n = std::to_string(j);
+    make(out.depth, out.depth_v, px, "raycast depth " + n);
+    make(out.id, out.id_v, px, "raycast triangle " + n);
+    if (o.want_barycentrics) make(out.bary, out.bary_v, 2 * px, "raycast barycentrics " + n);
+    if (o.want_normals) make(out.normal, out.normal_v, 3 * px, "raycast normals " + n);
+    pipes.push_back(&impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
+                                      int(st.node_plan.chunks), int(st.tri_plan.chunks), int(o.want_barycentrics),
+                                      int(o.want_normals)}));
+    gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+    set.Bind(0, params, j * stride, sizeof(GpuRaycastParams));
+    for (uint32_t c = 0; c < BVH_MAX_CHUNKS; ++c) {
+      set.Bind(1 + c, st.node_views[std::min<size_t>(c, st.node_views.size() - 1)]);
+      set.Bind(1 + BVH_MAX_CHUNKS + c, st.tri_views[std::min<size_t>(c, st.tri_views.size() - 1)]);
+    }
+    set.Bind(17, out.depth_v);
+    set.Bind(18, out.id_v);
+    set.Bind(19, o.want_barycentrics ? out.bary_v : dummy_view);
+    set.Bind(20, o.want_normals ? out.normal_v : dummy_view);
+    sets.push_back(set);
+  }
+  ctx.Submit([&](VkCommandBuffer cmd) {
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const Camera& cam = jobs[j].camera;
+      gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RAYCAST_TILE_X),
+                    gpu::DivUp(cam.height(), RAYCAST_TILE_Y), 1);
+    }
+    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+  });
+
+  std::vector<RaycastResult> results;
+  results.reserve(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Camera& cam = jobs[j].camera;
+    RaycastResult r = MakeResult(cam.width(), cam.height(), o);
+    gpu::DownloadFromBuffer(ctx, outs[j].depth, r.depth.data);
+    gpu::DownloadFromBuffer(ctx, outs[j].id, std::as_writable_bytes(std::span(r.triangle)));
+    for (size_t i = 0; i < r.triangle.size(); ++i) r.mask.ptr<uint8_t>()[i] = r.triangle[i] == kNoHit ? 0 : 255;
+    if (o.want_barycentrics) gpu::DownloadFromBuffer(ctx, outs[j].bary, r.barycentrics.data);
+    if (o.want_normals) gpu::DownloadFromBuffer(ctx, outs[j].normal, r.normals.data);
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
+}  // namespace vircam

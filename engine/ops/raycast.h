@@ -1,0 +1,107 @@
+#pragma once
+// Ray-mesh depth: for every pixel of a camera at a pose, the closest hit of its ray against a
+// triangle mesh's BVH (engine/core/bvh.h).
+//
+// Conventions (docs/depth.md): the pixel's ray is the camera model's unproject of the pixel centre
+// (i + 0.5, j + 0.5), a unit vector in the camera frame (x right, y down, z forward), taken to the
+// world by the pose: origin = the camera centre, direction = world_from_cam's rotation times the
+// ray. Depth is the range, the distance along the unit ray to the hit (DepthKind::Range), or its
+// z in the camera frame (DepthKind::Z, = range * ray.z; negative behind the camera, for fisheyes
+// beyond 180 degrees); 0 where nothing is hit or the camera has no ray (outside a fisheye's
+// circle). The mask says which: 255 hit, 0 not.
+//
+// RaycastCpu is the reference (one pixel at a time, float, the very tests the kernel runs);
+// Raycaster runs the kernel (shaders/raycast.comp) on batches of poses, one submission each.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "engine/core/bvh.h"
+#include "engine/core/camera.h"
+#include "engine/core/image.h"
+
+namespace vircam {
+
+namespace gpu {
+class Context;
+}
+
+enum class DepthKind { Range = 0, Z = 1 };
+std::string_view DepthKindName(DepthKind);
+std::optional<DepthKind> DepthKindFromName(std::string_view);  // "range", "z"
+
+struct RaycastOptions {
+  DepthKind kind = DepthKind::Range;
+  bool want_barycentrics = false;
+  bool want_normals = false;
+  float t_min = 0.f;       // hits at range <= t_min are ignored (metres)
+  float t_max = INFINITY;  // and at range >= t_max
+  void Check() const;      // throws std::invalid_argument
+};
+
+struct RaycastJob {
+  Camera camera;
+  Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
+};
+
+constexpr uint32_t kNoHit = 0xffffffffu;
+
+struct RaycastResult {
+  Image depth;                     // F32, 1 channel, metres
+  Image mask;                      // U8, 1 channel: 255 where the ray hit
+  std::vector<uint32_t> triangle;  // per pixel (row-major): the mesh triangle hit, or kNoHit
+  Image barycentrics;              // F32, 2 channels (u, v of vertices 1, 2), if asked; 0 on a miss
+  Image normals;                   // F32, 3 channels, world frame, facing the camera, if asked
+};
+
+RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOptions& options = {});
+
+struct RaycastSceneOptions {
+  // The most bytes one binding of the node or triangle array may hold; 0: the device's
+  // maxStorageBufferRange (128 MiB on lavapipe), or its texel-buffer limit if smaller. Larger
+  // arrays are split across up to BVH_MAX_CHUNKS buffers. Tests set it small.
+  uint64_t max_binding_bytes = 0;
+};
+
+// GPU ray casting on a vircam::gpu::Context. Not thread-safe: one Raycaster per thread.
+class Raycaster {
+ public:
+  explicit Raycaster(gpu::Context& context);
+  ~Raycaster();
+  Raycaster(Raycaster&&) noexcept;
+  Raycaster& operator=(Raycaster&&) noexcept;
+
+  // A BVH on the device, uploaded once for many Run calls. Move-only; destroy it before the
+  // Context.
+  class Scene {
+   public:
+    Scene();
+    ~Scene();
+    Scene(Scene&&) noexcept;
+    Scene& operator=(Scene&&) noexcept;
+    uint32_t node_chunks() const;
+    uint32_t triangle_chunks() const;
+    uint64_t device_bytes() const;
+
+   private:
+    friend class Raycaster;
+    struct State;
+    std::unique_ptr<State> state_;
+  };
+  // Throws std::runtime_error if the BVH needs more than BVH_MAX_CHUNKS bindings per array.
+  Scene Upload(const Bvh& bvh, const RaycastSceneOptions& options = {});
+
+  // Every job in one submission; results in job order. Throws std::invalid_argument for bad options.
+  std::vector<RaycastResult> Run(const Scene& scene, std::span<const RaycastJob> jobs, const RaycastOptions& options = {});
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vircam

@@ -1,0 +1,30 @@
+// GPU layout of one ray-casting job (shaders/raycast.comp, engine/ops/raycast.cpp): one camera at
+// one pose. 16-byte groups of scalars only, so std140 and C++ agree; pinned by static_assert in
+// engine/ops/raycast.cpp.
+#ifndef VIRCAM_RAYCAST_LAYOUT_GLSL_GUARD
+#ifndef __cplusplus
+#define VIRCAM_RAYCAST_LAYOUT_GLSL_GUARD
+#endif
+
+#define RAYCAST_RANGE 0  // depth = distance along the unit ray
+#define RAYCAST_Z 1      // depth = z in the camera frame
+
+// One 8 x 8 tile of pixels per workgroup: neighbouring rays take nearly the same path through the
+// BVH, so the lanes of a SIMD group (8 on lavapipe with AVX2, one tile row) stay together.
+#define RAYCAST_TILE_X 8
+#define RAYCAST_TILE_Y 8
+
+struct RaycastParams {
+  CameraParams cam;
+  // world_from_cam: rotation rows (padded with the camera centre in the world), so a pixel's ray
+  // is (r0 . ray, r1 . ray, r2 . ray) from (cx, cy, cz).
+  real r00, r01, r02, cx;
+  real r10, r11, r12, cy;
+  real r20, r21, r22, cz;
+  real t_min;          // hits nearer than this are ignored (metres along the ray)
+  real t_max;          // and farther than this
+  uint32_t node_shift; // log2 of the nodes per chunk (bvh_layout.h)
+  uint32_t tri_shift;  // log2 of the triangles per chunk
+};
+
+#endif

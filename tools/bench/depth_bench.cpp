@@ -1,0 +1,283 @@
+// vircam_bench_depth: ray-mesh depth, vircam's BVH + compute kernel (on whatever Vulkan device is
+// chosen; lavapipe here) against Embree 3 (Debian's libembree-dev, on 2 threads, coherent
+// 16-ray packets), in one process on one scene: BVH build times, Mrays/s and their ratio, and a
+// check that both see the same depth. docs/performance.md has the results and the command.
+//
+// Scene (procedural, seeded): a box room tessellated into a grid plus spheres of random radii
+// standing in it; >= 1 M triangles by default. Rays: 2048 x 1024 equirect from several interior
+// poses (random yaw). Embree: rtcIntersect16 on 4 x 4 pixel tiles with
+// RTC_INTERSECT_CONTEXT_FLAG_COHERENT and mask = 0xFFFFFFFF (Debian builds Embree with ray masks:
+// a mask of 0 misses everything), rows of tiles split between 2 std::threads. vircam: one
+// Raycaster::Run for all poses (one submission), the scene uploaded before timing.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/core/bvh.h"
+#include "engine/core/mesh.h"
+#include "engine/core/rotation.h"
+#include "engine/gpu/context.h"
+#include "engine/ops/raycast.h"
+
+using namespace vircam;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+std::string LoadAvg() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  f >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+struct Config {
+  int width = 2048, height = 1024, poses = 4, spheres = 200, rings = 40, segments = 64, room_grid = 100, reps = 3;
+  int threads = 2;
+  std::string device;
+};
+
+Mesh MakeScene(const Config& c, std::vector<Eigen::Vector3d>& centers) {
+  const Eigen::Vector3f lo(-20, -4, -20), hi(20, 4, 20);
+  Mesh m = MakeBox(lo, hi, c.room_grid);
+  std::mt19937_64 rng(1234);
+  std::uniform_real_distribution<float> ux(-18, 18), uy(-2.5f, 2.5f), ur(0.3f, 1.5f);
+  std::vector<std::pair<Eigen::Vector3f, float>> balls;
+  for (int i = 0; i < c.spheres; ++i) {
+    const Eigen::Vector3f p(ux(rng), uy(rng), ux(rng));
+    const float r = ur(rng);
+    balls.push_back({p, r});
+    m.Append(MakeUvSphere(p, r, c.rings, c.segments));
+  }
+  // Interior poses: free points (outside every sphere), fixed seed.
+  std::uniform_real_distribution<double> px(-15, 15), py(-2, 2);
+  while (int(centers.size()) < c.poses) {
+    const Eigen::Vector3f p(float(px(rng)), float(py(rng)), float(px(rng)));
+    bool free = true;
+    for (const auto& [q, r] : balls) free = free && (p - q).norm() > r + 0.3f;
+    if (free) centers.push_back(p.cast<double>());
+  }
+  return m;
+}
+
+// The pixel rays as vircam's kernel computes them (float camera math, float rotation).
+struct Rays {
+  std::vector<float> dx, dy, dz;
+};
+Rays EquirectRays(const Camera& cam, const Eigen::Matrix3f& world_from_cam) {
+  Rays r;
+  const size_t n = size_t(cam.width()) * cam.height();
+  r.dx.resize(n), r.dy.resize(n), r.dz.resize(n);
+  const auto cp = cam.gpu_params();
+  for (int y = 0; y < cam.height(); ++y)
+    for (int x = 0; x < cam.width(); ++x) {
+      shared::f32::real3 v;
+      shared::f32::equirect_unproject(cp, {x + 0.5f, y + 0.5f}, v);
+      const Eigen::Vector3f d = world_from_cam * Eigen::Vector3f(v.x, v.y, v.z);
+      const size_t i = size_t(y) * cam.width() + x;
+      r.dx[i] = d.x(), r.dy[i] = d.y(), r.dz[i] = d.z();
+    }
+  return r;
+}
+
+// Embree: 4x4 tiles, rtcIntersect16, coherent; rows of tiles interleaved over the threads.
+void EmbreeTrace(RTCScene scene, const Rays& rays, const Eigen::Vector3f& org, int w, int h, int threads,
+                 std::vector<float>& depth) {
+  depth.assign(size_t(w) * h, 0.f);
+  std::atomic<int> next_row{0};
+  auto work = [&] {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    for (int ty; (ty = next_row.fetch_add(1)) < (h + 3) / 4;) {
+      for (int tx = 0; tx < (w + 3) / 4; ++tx) {
+        for (int k = 0; k < 16; ++k) {
+          const int x = tx * 4 + (k & 3), y = ty * 4 + (k >> 2);
+          valid[k] = (x < w && y < h) ? -1 : 0;
+          const size_t i = valid[k] ? size_t(y) * w + x : 0;
+          rh.ray.org_x[k] = org.x(), rh.ray.org_y[k] = org.y(), rh.ray.org_z[k] = org.z();
+          rh.ray.dir_x[k] = rays.dx[i], rh.ray.dir_y[k] = rays.dy[i], rh.ray.dir_z[k] = rays.dz[i];
+          rh.ray.tnear[k] = 0.f;
+          rh.ray.tfar[k] = INFINITY;
+          rh.ray.time[k] = 0.f;
+          rh.ray.mask[k] = 0xFFFFFFFFu;
+          rh.ray.id[k] = unsigned(k);
+          rh.ray.flags[k] = 0;
+          rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, scene, &ctx, &rh);
+        for (int k = 0; k < 16; ++k) {
+          if (!valid[k]) continue;
+          const int x = tx * 4 + (k & 3), y = ty * 4 + (k >> 2);
+          depth[size_t(y) * w + x] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[k] : 0.f;
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config c;
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&] {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return std::string(argv[++i]);
+    };
+    if (a == "--quick") {
+      quick = true;
+      c.width = 256, c.height = 128, c.poses = 2, c.spheres = 20, c.room_grid = 20, c.reps = 1;
+    } else if (a == "--width") {
+      c.width = std::stoi(next());
+    } else if (a == "--height") {
+      c.height = std::stoi(next());
+    } else if (a == "--poses") {
+      c.poses = std::stoi(next());
+    } else if (a == "--spheres") {
+      c.spheres = std::stoi(next());
+    } else if (a == "--reps") {
+      c.reps = std::stoi(next());
+    } else if (a == "--device") {
+      c.device = next();
+    } else {
+      std::fprintf(stderr,
+                   "usage: vircam_bench_depth [--quick] [--width W] [--height H] [--poses N] [--spheres N] [--reps N] "
+                   "[--device D]\n");
+      return 2;
+    }
+  }
+  std::printf("vircam_bench_depth%s: load average %s at start\n", quick ? " --quick" : "", LoadAvg().c_str());
+  std::vector<Eigen::Vector3d> centers;
+  const Mesh mesh = MakeScene(c, centers);
+  std::printf("scene:   box room (grid %d) + %d spheres (%dx%d): %zu triangles, %zu vertices\n", c.room_grid, c.spheres,
+              c.rings, c.segments, mesh.triangle_count(), mesh.vertex_count());
+  std::printf("rays:    %dx%d equirect x %d interior poses = %.2f Mrays per repetition, best of %d\n", c.width, c.height,
+              c.poses, double(c.width) * c.height * c.poses / 1e6, c.reps);
+
+  // ---- Embree ----
+  const std::string cfg = "threads=" + std::to_string(c.threads);
+  RTCDevice dev = rtcNewDevice(cfg.c_str());
+  if (!dev) {
+    std::fprintf(stderr, "rtcNewDevice failed\n");
+    return 1;
+  }
+  auto te0 = Clock::now();
+  RTCScene escene = rtcNewScene(dev);
+  rtcSetSceneBuildQuality(escene, RTC_BUILD_QUALITY_MEDIUM);
+  RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  float* vb = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertex_count()));
+  for (size_t i = 0; i < mesh.vertex_count(); ++i) std::memcpy(vb + 3 * i, mesh.positions[i].data(), 12);
+  unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                3 * sizeof(unsigned), mesh.triangle_count()));
+  std::memcpy(ib, mesh.triangles.data(), mesh.triangle_count() * 12);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(escene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(escene);
+  const double embree_build = Seconds(te0, Clock::now());
+
+  // ---- vircam ----
+  auto tv0 = Clock::now();
+  const Bvh bvh = BuildBvh(mesh, {.threads = c.threads});
+  const double vircam_build = Seconds(tv0, Clock::now());
+  gpu::Context ctx({.device = c.device});
+  Raycaster rc(ctx);
+  auto tu0 = Clock::now();
+  const Raycaster::Scene scene = rc.Upload(bvh);
+  const double upload = Seconds(tu0, Clock::now());
+
+  const Camera cam = Camera::Equirect(c.width, c.height);
+  std::vector<RaycastJob> jobs;
+  std::vector<Rays> rays;
+  std::vector<Eigen::Matrix3f> rots;
+  for (int p = 0; p < c.poses; ++p) {
+    const Mat3 world_from_cam = RotationFromYawPitchRoll(37.0 * p, 0, 0);
+    Eigen::Isometry3d w = Eigen::Isometry3d::Identity();
+    w.linear() = world_from_cam;
+    w.translation() = centers[size_t(p)];
+    jobs.push_back({cam, w.inverse()});
+    rots.push_back(world_from_cam.cast<float>());
+    rays.push_back(EquirectRays(cam, rots.back()));
+  }
+
+  rc.Run(scene, std::span(jobs.data(), 1));  // warm-up: the pipeline is compiled on first use
+  // Best of reps; the two run alternately so a change in the machine's load hits both.
+  double embree_best = INFINITY, vircam_best = INFINITY;
+  std::vector<std::vector<float>> edepth(size_t(c.poses));
+  std::vector<RaycastResult> vres;
+  for (int r = 0; r < c.reps; ++r) {
+    auto a = Clock::now();
+    for (int p = 0; p < c.poses; ++p)
+      EmbreeTrace(escene, rays[size_t(p)], centers[size_t(p)].cast<float>(), c.width, c.height, c.threads, edepth[size_t(p)]);
+    embree_best = std::min(embree_best, Seconds(a, Clock::now()));
+    a = Clock::now();
+    vres = rc.Run(scene, jobs);
+    vircam_best = std::min(vircam_best, Seconds(a, Clock::now()));
+  }
+  const double mrays = double(c.width) * c.height * c.poses / 1e6;
+
+  // Check: the same hits, the same depth.
+  size_t disagree = 0, hits = 0, far = 0;
+  for (int p = 0; p < c.poses; ++p)
+    for (size_t i = 0; i < edepth[size_t(p)].size(); ++i) {
+      const float e = edepth[size_t(p)][i], v = vres[size_t(p)].depth.ptr<float>()[i];
+      if ((e > 0) != (v > 0)) {
+        ++disagree;
+        continue;
+      }
+      if (e > 0) {
+        ++hits;
+        if (std::abs(e - v) > 1e-4f * e) ++far;
+      }
+    }
+  const double total = double(c.width) * c.height * c.poses;
+
+  std::printf("vulkan:  %s (%s)\n", ctx.info().name.c_str(), ctx.info().driver.c_str());
+  std::printf("embree:  %d.%d.%d, %s, rtcIntersect16 coherent, %d threads\n", RTC_VERSION_MAJOR, RTC_VERSION_MINOR,
+              RTC_VERSION_PATCH, cfg.c_str(), c.threads);
+  std::printf("\n%-34s %12s %12s\n", "", "Embree", "vircam");
+  std::printf("%-34s %12.3f %12.3f   (vircam: BuildBvh on %d threads; upload %.3f s more)\n", "BVH build s", embree_build,
+              vircam_build, c.threads, upload);
+  std::printf("%-34s %12.3f %12.3f\n", "trace s (all poses)", embree_best, vircam_best);
+  std::printf("%-34s %12.2f %12.2f\n", "Mrays/s", mrays / embree_best, mrays / vircam_best);
+  std::printf("%-34s %25.3fx\n", "vircam / Embree (Mrays/s)", embree_best / vircam_best);
+  std::printf("\ncheck: %zu of %.0f rays hit in one and not the other (%.4f%%), %zu of %zu common hits differ by > 1e-4 "
+              "relative\n",
+              disagree, total, 100.0 * disagree / total, far, hits);
+  std::printf("load average %s at the end\n", LoadAvg().c_str());
+  rtcReleaseScene(escene);
+  rtcReleaseDevice(dev);
+  const bool ok = double(disagree) <= 1e-4 * total && double(far) <= 1e-4 * double(hits) && hits > total / 2;
+  if (!ok) {
+    std::printf("-> FAILED: vircam and Embree disagree\n");
+    return 2;
+  }
+  std::printf("-> ok\n");
+  return 0;
+}

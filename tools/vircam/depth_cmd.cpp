@@ -1,0 +1,167 @@
+// vircam depth: depth maps of a mesh for a camera at many poses (docs/cli.md, docs/depth.md).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "engine/core/bvh.h"
+#include "engine/core/camera_file.h"
+#include "engine/core/mesh_io.h"
+#include "engine/gpu/context.h"
+#include "engine/ops/raycast.h"
+#include "host/atomic_file.h"
+#include "host/dataset/pose.h"
+#include "host/image_io.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The pose file's format from --format: 360loc (json or txt by the file's extension, the two
+// forms 360Loc ships), or any PoseFormatName.
+PoseFormat FormatFor(const std::string& name, const fs::path& poses) {
+  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
+  return PoseFormatFromName(name);
+}
+
+// "seq/00012.jpg" -> DIR/seq/00012<suffix>. Names that would leave DIR are refused.
+fs::path OutputPath(const fs::path& dir, const std::string& name, const std::string& suffix) {
+  fs::path rel = fs::path(name).lexically_normal();
+  if (rel.empty() || rel.is_absolute() || *rel.begin() == "..")
+    throw std::runtime_error("pose name \"" + name + "\" is not a relative path inside the output folder");
+  rel.replace_extension();
+  return dir / (rel.string() + suffix);
+}
+
+// A .npy file (NumPy's format: np.load reads it): uint32, shape (height, width).
+void WriteNpyU32(const fs::path& path, const std::vector<uint32_t>& v, int width, int height) {
+  std::string header = "{'descr': '<u4', 'fortran_order': False, 'shape': (" + std::to_string(height) + ", " +
+                       std::to_string(width) + "), }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8);
+  bytes += char(header.size() & 0xff);
+  bytes += char(header.size() >> 8);
+  bytes += header;
+  const size_t at = bytes.size();
+  bytes.resize(at + v.size() * 4);
+  std::memcpy(bytes.data() + at, v.data(), v.size() * 4);
+  WriteFileAtomic(path, std::as_bytes(std::span(bytes)));
+}
+
+Image MillimetrePng(const Image& depth) {
+  Image png(depth.width, depth.height, 1, PixelType::U16);
+  for (size_t i = 0; i < size_t(depth.width) * depth.height; ++i) {
+    const float m = depth.ptr<float>()[i];
+    png.ptr<uint16_t>()[i] = uint16_t(std::clamp(std::lround(double(m) * 1000.0), 0l, 65535l));
+  }
+  return png;
+}
+
+}  // namespace
+
+Runner AddDepthCommand(CLI::App& app) {
+  struct Options {
+    std::string mesh, camera, poses, format = "360loc", out, kind = "range", device;
+    bool png_mm = false, normals = false, ids = false, force = false;
+    int batch = 4;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("depth", "Depth maps of a mesh (glTF, PLY, OBJ) for a camera at every pose of a pose file");
+  cmd->add_option("--mesh", o->mesh, "the scene's mesh: .gltf .glb .ply .obj (world frame of the poses)")->required();
+  cmd->add_option("--camera", o->camera, "camera: preset name, camera file, or equirect:WxH")->required();
+  cmd->add_option("--poses", o->poses, "pose file: 360Loc camera_pose.json / pose txt, or hloc")->required();
+  cmd->add_option("--format", o->format, "pose format: 360loc (json or txt by extension), 360loc-json, 360loc-txt, hloc")
+      ->check(CLI::IsMember({"360loc", "360loc-json", "360loc-txt", "hloc"}));
+  cmd->add_option("--out", o->out, "output folder: <name>.exr per pose (float32 metres, 0 = no hit)")->required();
+  cmd->add_option("--kind", o->kind, "range (distance along the ray, default) or z (camera-frame z)")
+      ->check(CLI::IsMember({"range", "z"}));
+  cmd->add_flag("--png-mm", o->png_mm, "also <name>.png: 16-bit millimetres (0 = no hit, saturates at 65.535 m)");
+  cmd->add_flag("--normals", o->normals, "also <name>_normal.exr: world-frame normals facing the camera (RGB)");
+  cmd->add_flag("--ids", o->ids, "also <name>_ids.npy: uint32 triangle index per pixel (0xffffffff = no hit)");
+  cmd->add_flag("--force", o->force, "re-render poses whose outputs exist (default: skip them, so a rerun resumes)");
+  cmd->add_option("--batch", o->batch, "poses per GPU submission (default 4)")->check(CLI::Range(1, 256));
+  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  return [o]() -> int {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
+    const PoseList poses = ReadPoses(o->poses, FormatFor(o->format, o->poses));
+    MeshFileStats ms;
+    const Mesh mesh = ReadMesh(o->mesh, &ms);
+    std::printf("%s: %zu vertices, %zu triangles", o->mesh.c_str(), ms.vertices, ms.triangles);
+    if (ms.degenerate_removed) std::printf(" (warning: %zu degenerate triangles removed)", ms.degenerate_removed);
+    if (ms.skipped_primitives) std::printf(" (%zu point/line primitives skipped)", ms.skipped_primitives);
+    std::printf("\n");
+    const Bvh bvh = BuildBvh(mesh);
+    std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
+    RaycastOptions opt;
+    opt.kind = *DepthKindFromName(o->kind);
+    opt.want_normals = o->normals;
+
+    const fs::path out_dir = o->out;
+    struct Todo {
+      const NamedPose* pose;
+      fs::path exr, png, normal, ids;
+    };
+    std::vector<Todo> todo;
+    size_t skipped = 0, failed = 0, written = 0;
+    for (const NamedPose& p : poses) {
+      Todo t{&p, {}, {}, {}, {}};
+      try {
+        t.exr = OutputPath(out_dir, p.name, ".exr");
+        if (o->png_mm) t.png = OutputPath(out_dir, p.name, ".png");
+        if (o->normals) t.normal = OutputPath(out_dir, p.name, "_normal.exr");
+        if (o->ids) t.ids = OutputPath(out_dir, p.name, "_ids.npy");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "vircam depth: error: %s: %s\n", o->poses.c_str(), e.what());
+        ++failed;
+        continue;
+      }
+      bool done = !o->force;
+      for (const fs::path& f : {t.exr, t.png, t.normal, t.ids})
+        if (!f.empty() && !fs::exists(f)) done = false;
+      if (done) {
+        ++skipped;
+        continue;
+      }
+      todo.push_back(std::move(t));
+    }
+
+    gpu::Context ctx({.device = o->device});
+    Raycaster rc(ctx);
+    const Raycaster::Scene scene = rc.Upload(bvh);
+    for (size_t b = 0; b < todo.size(); b += size_t(o->batch)) {
+      const size_t e = std::min(todo.size(), b + size_t(o->batch));
+      std::vector<RaycastJob> jobs;
+      for (size_t i = b; i < e; ++i) jobs.push_back({camera, todo[i].pose->pose.cam_from_world()});
+      const std::vector<RaycastResult> results = rc.Run(scene, jobs, opt);
+      for (size_t i = b; i < e; ++i) {
+        const RaycastResult& r = results[i - b];
+        try {
+          WriteImage(todo[i].exr, r.depth);
+          if (!todo[i].png.empty()) WriteImage(todo[i].png, MillimetrePng(r.depth));
+          if (!todo[i].normal.empty()) WriteImage(todo[i].normal, r.normals);
+          if (!todo[i].ids.empty()) WriteNpyU32(todo[i].ids, r.triangle, camera.width(), camera.height());
+          ++written;
+        } catch (const std::exception& ex) {
+          std::fprintf(stderr, "vircam depth: error: pose \"%s\": %s\n", todo[i].pose->name.c_str(), ex.what());
+          ++failed;
+        }
+      }
+      std::printf("%zu/%zu poses\n", e, todo.size());
+      std::fflush(stdout);
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("%s: %zu poses: %zu written, %zu skipped, %zu failed in %.1f s on %s\n", o->poses.c_str(), poses.size(),
+                written, skipped, failed, s, ctx.info().name.c_str());
+    return failed == 0 ? kExitOk : kExitFailure;
+  };
+}
+
+}  // namespace vircam::cli
