@@ -10,6 +10,7 @@
 #include "shared/shim.h"
 #include "shared/camera_math.h"
 #include "shared/remap_layout.h"
+#include "shared/aa_filter.h"
 
 layout(local_size_x = REMAP_WORKGROUP_SIZE) in;
 layout(constant_id = 0) const int SRC_MODEL = 0;
@@ -36,51 +37,15 @@ layout(set = 0, binding = 2, r32ui) uniform writeonly uimageBuffer out_img;
 layout(set = 0, binding = 3, r32ui) uniform writeonly uimageBuffer mask_img;
 void out_word(uint i, uint v) { imageStore(out_img, int(i), uvec4(v)); }
 
-// One input pixel (channels in x, y, z, w) with as few 32-bit loads as its layout allows: the
-// loads are gathers, the main cost of sampling. 8-bit RGB is uploaded as RGBx (one word per
-// pixel, engine/ops/remap.cpp); 16-bit RGB has a spare word past the image, so the second word
-// of the last pixel can be read.
-#if defined(PIXEL_U8)
-const float kMaxValue = 255.0;
-vec4 load_pixel(uint i) {
-  if (CHANNELS == 1) return vec4(float((in_words(i >> 2) >> ((i & 3u) * 8u)) & 0xffu), 0.0, 0.0, 0.0);
-  if (CHANNELS == 4) return unpackUnorm4x8(in_words(i)) * 255.0;
-  if (CHANNELS == 2) return vec4(unpackUnorm4x8(in_words(i >> 1) >> ((i & 1u) * 16u)).xy * 255.0, 0.0, 0.0);
-  return vec4(unpackUnorm4x8(in_words(i)).xyz * 255.0, 0.0);  // RGB is stored as RGBx: one word
-}
-#elif defined(PIXEL_U16)
-const float kMaxValue = 65535.0;
-vec2 u16x2(uint w) { return vec2(float(w & 0xffffu), float(w >> 16)); }
-vec4 load_pixel(uint i) {
-  if (CHANNELS == 1) return vec4(float((in_words(i >> 1) >> ((i & 1u) * 16u)) & 0xffffu), 0.0, 0.0, 0.0);
-  if (CHANNELS == 2) return vec4(u16x2(in_words(i)), 0.0, 0.0);
-  if (CHANNELS == 4) return vec4(u16x2(in_words(2u * i)), u16x2(in_words(2u * i + 1u)));
-  uint h = 3u * i;  // RGB: 3 half-words from half-word h
-  uint w0 = in_words(h >> 1);
-  uint w1 = in_words((h >> 1) + 1u);
-  return (h & 1u) == 0u ? vec4(u16x2(w0), float(w1 & 0xffffu), 0.0) : vec4(float(w0 >> 16), u16x2(w1), 0.0);
-}
-#elif defined(PIXEL_F32)
-vec4 load_pixel(uint i) {
-  uint b = i * uint(CHANNELS);
-  vec4 v = vec4(uintBitsToFloat(in_words(b)), 0.0, 0.0, 0.0);
-  if (CHANNELS > 1) v.y = uintBitsToFloat(in_words(b + 1u));
-  if (CHANNELS > 2) v.z = uintBitsToFloat(in_words(b + 2u));
-  if (CHANNELS > 3) v.w = uintBitsToFloat(in_words(b + 3u));
-  return v;
-}
-#else
-#error "define PIXEL_U8, PIXEL_U16 or PIXEL_F32"
-#endif
+#include "pixel_io.glsl"
 
-// One input pixel, with the input's border rule: an equirect wraps in longitude, and a row
-// beyond a pole is the row on the other side shifted by half a turn; other cameras clamp.
-vec4 fetch(int x, int y) {
-  int w = job.src.width;
-  int h = job.src.height;
+// One input pixel of a w x h image (or mip level) starting at pixel `first`, with the input's
+// border rule: an equirect wraps in longitude, and a row beyond a pole is the row on the other
+// side shifted by half a turn; other cameras clamp.
+vec4 fetch_in(int x, int y, int w, int h, uint first) {
   if (SRC_MODEL == CAM_EQUIRECT) {
     // Selects, not branches or an integer modulo: on CPU drivers (lavapipe) per-lane branches and
-    // modulos here made the whole kernel 5x slower. x is in [-2, w + 1] (bicubic taps).
+    // modulos here made the whole kernel 5x slower. x is in [-3, w + 2] (Lanczos-3 taps).
     bool flip = y < 0 || y >= h;
     y = y < 0 ? -1 - y : (y >= h ? 2 * h - 1 - y : y);
     x += flip ? w / 2 : 0;
@@ -91,8 +56,10 @@ vec4 fetch(int x, int y) {
     x = clamp(x, 0, w - 1);
     y = clamp(y, 0, h - 1);
   }
-  return load_pixel(uint(y) * uint(w) + uint(x));
+  return load_pixel(first + uint(y) * uint(w) + uint(x));
 }
+
+vec4 fetch(int x, int y) { return fetch_in(x, y, job.src.width, job.src.height, 0u); }
 
 // Catmull-Rom weights (Keys' cubic with a = -0.5) for the four taps around t in [0, 1).
 vec4 cubic_weights(float t) {
@@ -129,6 +96,77 @@ vec4 sample_bicubic(vec2 px) {
   return acc;
 }
 
+// Lanczos-3: 6 x 6 taps, weights normalized per axis (CPU reference: the same).
+float lanczos3(float x) {
+  float ax = max(abs(x), 1e-6);
+  float px = 3.14159265358979 * ax;
+  return ax < 3.0 ? 3.0 * sin(px) * sin(px / 3.0) / (px * px) : 0.0;
+}
+
+vec4 sample_lanczos3(vec2 px) {
+  vec2 q = px - vec2(0.5);
+  vec2 f = floor(q);
+  vec2 t = q - f;
+  int x0 = int(f.x);
+  int y0 = int(f.y);
+  float wx[6];
+  float wy[6];
+  float sx = 0.0;
+  float sy = 0.0;
+  for (int i = 0; i < 6; ++i) {
+    wx[i] = lanczos3(t.x - float(i - 2));
+    wy[i] = lanczos3(t.y - float(i - 2));
+    sx += wx[i];
+    sy += wy[i];
+  }
+  vec4 acc = vec4(0.0);
+  for (int j = 0; j < 6; ++j) {
+    vec4 row = vec4(0.0);
+    for (int i = 0; i < 6; ++i) row += wx[i] * fetch(x0 + i - 2, y0 + j - 2);
+    acc += wy[j] * row;
+  }
+  return acc / (sx * sy);
+}
+
+// "aa": bilinear on mip level l at a level-0 position (already folded into the image).
+vec4 sample_level(vec2 p, int l) {
+  int w = job.src.width >> l;
+  int h = job.src.height >> l;
+  uint first = job.level_offset4[l >> 2][l & 3];
+  vec2 q = p * (1.0 / float(1 << l)) - vec2(0.5);
+  vec2 f = floor(q);
+  vec2 t = q - f;
+  int x0 = int(f.x);
+  int y0 = int(f.y);
+  vec4 a = mix(fetch_in(x0, y0, w, h, first), fetch_in(x0 + 1, y0, w, h, first), t.x);
+  vec4 b = mix(fetch_in(x0, y0 + 1, w, h, first), fetch_in(x0 + 1, y0 + 1, w, h, first), t.x);
+  return mix(a, b, t.y);
+}
+
+// "aa": the probe grid of shaders/shared/aa_filter.h over the footprint (a, b) at p.
+vec4 sample_aa(vec2 p, vec2 a, vec2 b) {
+  int na;
+  int nb;
+  vec2 sa;
+  vec2 sb;
+  float lod;
+  aa_plan(a, b, job.src_levels, na, nb, sa, sb, lod);
+  int l0 = int(floor(lod));
+  int l1 = min(l0 + 1, job.src_levels - 1);
+  float t = lod - float(l0);
+  float w = float(job.src.width);
+  float h = float(job.src.height);
+  vec4 acc = vec4(0.0);
+  for (int j = 0; j < nb; ++j) {
+    for (int i = 0; i < na; ++i) {
+      vec2 q = p + sa * (float(i) - 0.5 * float(na - 1)) + sb * (float(j) - 0.5 * float(nb - 1));
+      q = aa_fold(q, w, h, SRC_MODEL == CAM_EQUIRECT);
+      acc += mix(sample_level(q, l0), sample_level(q, l1), t);
+    }
+  }
+  return acc / float(na * nb);
+}
+
 // On CPU drivers every instruction of a shader runs, masked, unless the compiler folds its
 // branch away; so the interpolation is chosen by if/else on the specialization constant, each
 // branch its own function, and nothing else.
@@ -138,6 +176,8 @@ vec4 sample_input(vec2 px) {
     v = fetch(int(floor(px.x)), int(floor(px.y)));
   } else if (INTERP == REMAP_BILINEAR) {
     v = sample_bilinear(px);
+  } else if (INTERP == REMAP_LANCZOS3) {
+    v = sample_lanczos3(px);
   } else {
     v = sample_bicubic(px);
   }
@@ -177,87 +217,49 @@ bool dst_unproject(vec2 px, out vec3 ray) {
 // Output pixel (flat index) -> value and validity.
 // Output pixel -> value and validity. Branch-free on purpose: on CPU drivers an early return
 // under a per-pixel condition costs more than the work it skips (docs/performance.md).
-bool remap_pixel(uint x, uint y, out vec4 value) {
-  vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
+// Output pixel position -> input pixel position and validity (of both cameras).
+bool map_position(vec2 px_out, out vec2 px_in) {
   vec3 ray_out;
   bool ok_out = dst_unproject(px_out, ray_out);
   vec3 ray_in = vec3(job.r00 * ray_out.x + job.r01 * ray_out.y + job.r02 * ray_out.z,
                      job.r10 * ray_out.x + job.r11 * ray_out.y + job.r12 * ray_out.z,
                      job.r20 * ray_out.x + job.r21 * ray_out.y + job.r22 * ray_out.z);
-  vec2 px_in;
   bool ok_in = src_project(ray_in, px_in);
-  bool inside = SRC_MODEL == CAM_EQUIRECT || cam_in_image(job.src, px_in);
-  bool ok = all(bvec3(ok_out, ok_in, inside));
-  value = sample_input(ok ? px_in : vec2(0.5));  // an invalid position may be NaN or far away
-  value = ok ? value : vec4(0.0);
-  return ok;
+  return ok_out && ok_in;
 }
 
-#if defined(PIXEL_U8)
-uint q(float v) { return uint(clamp(round(v), 0.0, kMaxValue)); }
-uint pack4(float a, float b, float c, float d) { return q(a) | (q(b) << 8u) | (q(c) << 16u) | (q(d) << 24u); }
-#elif defined(PIXEL_U16)
-uint q(float v) { return uint(clamp(round(v), 0.0, kMaxValue)); }
-uint pack2(float a, float b) { return q(a) | (q(b) << 16u); }
-#endif
+// "aa": d px_in / d px_out along one axis, by a forward difference REMAP_AA_STEP long; 0 where
+// the neighbour is not seen; an equirect's across the seam the short way round.
+vec2 derivative(vec2 p, bool ok, vec2 q) {
+  const float h = float(REMAP_AA_STEP);
+  vec2 d = (q - p) * (1.0 / h);
+  if (SRC_MODEL == CAM_EQUIRECT) {
+    float w = float(job.src.width);
+    d.x -= w / h * round(d.x * h / w);
+  }
+  return ok ? d : vec2(0.0);
+}
 
-// Writes the CHANNELS values of 4 consecutive pixels, starting at the word of pixel `first`
-// (first is a multiple of 4, so that word boundary is exact for every channel count and type).
-void store4(uint first, vec4 v0, vec4 v1, vec4 v2, vec4 v3) {
-#if defined(PIXEL_U8)
-  uint b = first * uint(CHANNELS) / 4u;
-  if (CHANNELS == 1) {
-    out_word(b, pack4(v0.x, v1.x, v2.x, v3.x));
-  } else if (CHANNELS == 2) {
-    out_word(b, pack4(v0.x, v0.y, v1.x, v1.y));
-    out_word(b + 1u, pack4(v2.x, v2.y, v3.x, v3.y));
-  } else if (CHANNELS == 3) {
-    out_word(b, pack4(v0.x, v0.y, v0.z, v1.x));
-    out_word(b + 1u, pack4(v1.y, v1.z, v2.x, v2.y));
-    out_word(b + 2u, pack4(v2.z, v3.x, v3.y, v3.z));
+bool remap_pixel(uint x, uint y, out vec4 value) {
+  vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
+  vec2 px_in;
+  bool ok_map = map_position(px_out, px_in);
+  bool inside = SRC_MODEL == CAM_EQUIRECT || cam_in_image(job.src, px_in);
+  bool ok = ok_map && inside;
+  vec2 p = ok ? px_in : vec2(0.5);  // an invalid position may be NaN or far away
+  if (INTERP == REMAP_AA) {
+    vec2 pa;
+    vec2 pb;
+    bool ok_a = map_position(px_out + vec2(float(REMAP_AA_STEP), 0.0), pa);
+    bool ok_b = map_position(px_out + vec2(0.0, float(REMAP_AA_STEP)), pb);
+    vec2 a = derivative(p, ok && ok_a, pa);
+    vec2 b = derivative(p, ok && ok_b, pb);
+    value = sample_aa(p, a, b);
   } else {
-    out_word(b, pack4(v0.x, v0.y, v0.z, v0.w));
-    out_word(b + 1u, pack4(v1.x, v1.y, v1.z, v1.w));
-    out_word(b + 2u, pack4(v2.x, v2.y, v2.z, v2.w));
-    out_word(b + 3u, pack4(v3.x, v3.y, v3.z, v3.w));
+    value = sample_input(p);
   }
-#elif defined(PIXEL_U16)
-  uint b = first * uint(CHANNELS) / 2u;
-  if (CHANNELS == 1) {
-    out_word(b, pack2(v0.x, v1.x));
-    out_word(b + 1u, pack2(v2.x, v3.x));
-  } else if (CHANNELS == 2) {
-    out_word(b, pack2(v0.x, v0.y));
-    out_word(b + 1u, pack2(v1.x, v1.y));
-    out_word(b + 2u, pack2(v2.x, v2.y));
-    out_word(b + 3u, pack2(v3.x, v3.y));
-  } else if (CHANNELS == 3) {
-    out_word(b, pack2(v0.x, v0.y));
-    out_word(b + 1u, pack2(v0.z, v1.x));
-    out_word(b + 2u, pack2(v1.y, v1.z));
-    out_word(b + 3u, pack2(v2.x, v2.y));
-    out_word(b + 4u, pack2(v2.z, v3.x));
-    out_word(b + 5u, pack2(v3.y, v3.z));
-  } else {
-    out_word(b, pack2(v0.x, v0.y));
-    out_word(b + 1u, pack2(v0.z, v0.w));
-    out_word(b + 2u, pack2(v1.x, v1.y));
-    out_word(b + 3u, pack2(v1.z, v1.w));
-    out_word(b + 4u, pack2(v2.x, v2.y));
-    out_word(b + 5u, pack2(v2.z, v2.w));
-    out_word(b + 6u, pack2(v3.x, v3.y));
-    out_word(b + 7u, pack2(v3.z, v3.w));
-  }
-#else
-  uint b = first * uint(CHANNELS);
-  uint c = uint(CHANNELS);
-  for (uint k = 0u; k < c; ++k) {
-    out_word(b + k, floatBitsToUint(v0[k]));
-    out_word(b + c + k, floatBitsToUint(v1[k]));
-    out_word(b + 2u * c + k, floatBitsToUint(v2[k]));
-    out_word(b + 3u * c + k, floatBitsToUint(v3[k]));
-  }
-#endif
+  value = ok ? value : vec4(0.0);
+  return ok;
 }
 
 void main() {

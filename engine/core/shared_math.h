@@ -10,6 +10,7 @@ using real2 = Vec2<float>;
 using real3 = Vec3<float>;
 #include "shaders/shared/camera_math.h"
 #include "shaders/shared/bvh_math.h"
+#include "shaders/shared/aa_filter.h"
 }  // namespace vircam::shared::f32
 
 namespace vircam::shared::f64 {
@@ -17,6 +18,7 @@ using real = double;
 using real2 = Vec2<double>;
 using real3 = Vec3<double>;
 #include "shaders/shared/camera_math.h"
+#include "shaders/shared/aa_filter.h"
 }  // namespace vircam::shared::f64
 
 namespace vircam::shared {

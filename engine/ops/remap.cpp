@@ -2,7 +2,10 @@
 // dispatch per job, all jobs in one submission.
 #include "engine/ops/remap.h"
 
+#include <algorithm>
+#include <array>
 #include <cstring>
+#include <optional>
 #include <map>
 #include <thread>
 #include <stdexcept>
@@ -20,7 +23,9 @@ namespace shared::f32 {
 #include "shaders/shared/remap_layout.h"
 }  // namespace shared::f32
 using GpuRemapParams = shared::f32::RemapParams;
-static_assert(sizeof(GpuRemapParams) == 176);
+static_assert(sizeof(GpuRemapParams) == 256);
+static_assert(offsetof(GpuRemapParams, src_levels) == 176);
+static_assert(offsetof(GpuRemapParams, level_offset) == 192);
 static_assert(offsetof(GpuRemapParams, dst) == 64);
 static_assert(offsetof(GpuRemapParams, r00) == 128);
 static_assert(offsetof(GpuRemapParams, r20) == 160);
@@ -93,8 +98,36 @@ void UploadInput(gpu::Context& ctx, const gpu::Buffer& buffer, const ImageView& 
   }
 }
 
-GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out) {
+// Where each mip level starts in the pyramid's buffer, in pixels: multiples of 4, so that every
+// level begins on a word for every format (a kernel invocation writes 4 whole pixels).
+struct MipLayout {
+  int levels = 1;
+  std::array<uint32_t, REMAP_MAX_LEVELS> offset{};
+  uint64_t pixels = 0;  // in all levels, with the padding
+};
+MipLayout MipLayoutFor(int width, int height) {
+  MipLayout m;
+  m.levels = MipLevelCount(width, height);
+  for (int l = 0; l < m.levels; ++l) {
+    m.offset[l] = uint32_t(m.pixels);
+    m.pixels += RoundUp(uint64_t(width >> l) * uint64_t(height >> l), 4);
+  }
+  return m;
+}
+
+const char* MipShaderFor(PixelType t) {
+  switch (t) {
+    case PixelType::U8: return "mip_u8";
+    case PixelType::U16: return "mip_u16";
+    case PixelType::F32: return "mip_f32";
+  }
+  return "";
+}
+
+GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out, const MipLayout* mips) {
   GpuRemapParams p{};
+  p.src_levels = mips ? mips->levels : 1;
+  if (mips) std::copy(mips->offset.begin(), mips->offset.end(), p.level_offset);
   p.src = src.gpu_params();
   p.dst = out.camera.gpu_params();
   const Mat3& r = out.input_from_output;
@@ -111,6 +144,14 @@ struct Remapper::ResidentImage::State {
   PixelType type;
   gpu::Buffer buffer;
   gpu::BufferView view;
+  // The mip pyramid ("aa"), level 0 included: built on the device the first time an "aa" job
+  // reads this input, then kept with it.
+  struct Pyramid {
+    MipLayout layout;
+    gpu::Buffer buffer;
+    gpu::BufferView view;
+  };
+  std::optional<Pyramid> pyramid = std::nullopt;
 };
 
 Remapper::ResidentImage::ResidentImage() = default;
@@ -130,6 +171,65 @@ struct Remapper::Impl {
     auto operator<=>(const Key&) const = default;
   };
   std::map<Key, gpu::ComputePipeline> pipelines;
+  std::map<std::pair<int, int>, gpu::ComputePipeline> mip_pipelines;  // (channels, type)
+
+  // Builds `im`'s mip pyramid on the device if it has none: a copy of level 0, then one
+  // dispatch per level, each reading the level before it.
+  void EnsurePyramid(ResidentImage::State& im) {
+    if (im.pyramid) return;
+    const MipLayout layout = MipLayoutFor(im.width, im.height);
+    const uint64_t words = InputWords(layout.pixels, 1, im.channels, im.type);
+    gpu::RequireTexelBufferElements(ctx, words,
+                                    "the mip pyramid of input image " + ImageDesc(im.width, im.height, im.channels, im.type) +
+                                        " (interp aa: 4/3 of the image)");
+    ResidentImage::State::Pyramid pyr{layout,
+                                      gpu::Buffer(ctx, gpu::BufferDesc{.size = 4 * words,
+                                                                       .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                                                                                VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                                                                       .memory = gpu::MemoryUsage::DeviceLocal,
+                                                                       .name = "remap mip pyramid " + ImageDesc(im.width, im.height, im.channels, im.type)}),
+                                      {}};
+    pyr.view = gpu::BufferView(ctx, pyr.buffer, VK_FORMAT_R32_UINT, 4);
+    if (layout.levels > 1) {
+      auto key = std::make_pair(im.channels, int(im.type));
+      auto it = mip_pipelines.find(key);
+      if (it == mip_pipelines.end()) {
+        gpu::ComputePipelineDesc desc{.spirv = gpu::FindShader(MipShaderFor(im.type)),
+                                      .texel_buffers = 1,
+                                      .storage_texel_buffers = 1,
+                                      .push_constant_bytes = 16,
+                                      .specialization = {{0, uint32_t(im.channels)}},
+                                      .name = std::string(MipShaderFor(im.type))};
+        it = mip_pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first;
+      }
+      const gpu::ComputePipeline& pipe = it->second;
+      gpu::DescriptorArena arena(ctx, 1);
+      gpu::DescriptorSet set = arena.Allocate(pipe);
+      set.Bind(0, pyr.view);
+      set.Bind(1, pyr.view);
+      ctx.Submit([&](VkCommandBuffer cmd) {
+        VkBufferCopy region{0, 0, im.buffer.size()};
+        vkCmdCopyBuffer(cmd, im.buffer.handle(), pyr.buffer.handle(), 1, &region);
+        gpu::TransferToComputeBarrier(cmd);
+        for (int l = 1; l < layout.levels; ++l) {
+          struct { uint32_t src_first, dst_first; int32_t src_width, src_height; } push{
+              layout.offset[l - 1], layout.offset[l], im.width >> (l - 1), im.height >> (l - 1)};
+          const uint32_t groups = gpu::DivUp(uint64_t(im.width >> l) * uint64_t(im.height >> l), 256);
+          const uint32_t gx = std::min<uint32_t>(groups, 32768);
+          gpu::Dispatch(cmd, pipe, set, push, gx, gpu::DivUp(groups, gx), 1);
+          gpu::ComputeToComputeBarrier(cmd);
+        }
+      });
+    } else {
+      ctx.Submit([&](VkCommandBuffer cmd) {
+        VkBufferCopy region{0, 0, im.buffer.size()};
+        vkCmdCopyBuffer(cmd, im.buffer.handle(), pyr.buffer.handle(), 1, &region);
+        gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                             VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+      });
+    }
+    im.pyramid = std::move(pyr);
+  }
 
   const gpu::ComputePipeline& Pipeline(const Camera& src, const Camera& dst, Interp interp, int channels,
                                        PixelType type, bool mask) {
@@ -156,7 +256,7 @@ struct Remapper::Impl {
   }
 };
 
-Remapper::Remapper(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Remapper::Remapper(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}, {}})) {}
 Remapper::~Remapper() = default;
 Remapper::Remapper(Remapper&&) noexcept = default;
 Remapper& Remapper::operator=(Remapper&&) noexcept = default;
@@ -235,16 +335,19 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
 
   // Inputs not already on the device are uploaded for this call only.
   std::vector<ResidentImage> uploaded;
-  std::vector<const gpu::BufferView*> in_views;
+  std::vector<ResidentImage::State*> in_states;
   uploaded.reserve(inputs.size());
   for (const Input& in : inputs) {
     if (in.image) {
       uploaded.push_back(Upload(*in.image));
-      in_views.push_back(&uploaded.back().state_->view);
+      in_states.push_back(uploaded.back().state_.get());
     } else {
-      in_views.push_back(&in.resident->state_->view);
+      in_states.push_back(in.resident->state_.get());
     }
   }
+  // "aa" jobs read their input's mip pyramid, built here if it is not already on the device.
+  for (const Job& job : jobs)
+    if (job.output.interp == Interp::Aa) impl_->EnsurePyramid(*in_states[job.input]);
 
   const uint64_t params_stride = RoundUp(sizeof(GpuRemapParams), align);
   gpu::Buffer params_buf(ctx, {.size = std::max<uint64_t>(params_stride * jobs.size(), params_stride),
@@ -254,7 +357,9 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   {
     std::vector<std::byte> bytes(params_buf.size());
     for (size_t j = 0; j < jobs.size(); ++j) {
-      GpuRemapParams p = MakeParams(inputs[jobs[j].input].camera, jobs[j].output);
+      const bool aa = jobs[j].output.interp == Interp::Aa;
+      GpuRemapParams p = MakeParams(inputs[jobs[j].input].camera, jobs[j].output,
+                                    aa ? &in_states[jobs[j].input]->pyramid->layout : nullptr);
       std::memcpy(bytes.data() + j * params_stride, &p, sizeof p);
     }
     gpu::UploadToBuffer(ctx, params_buf, bytes);
@@ -290,7 +395,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
                                      job.want_mask));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params_buf, j * params_stride, sizeof(GpuRemapParams));
-    set.Bind(1, *in_views[job.input]);
+    set.Bind(1, job.output.interp == Interp::Aa ? in_states[job.input]->pyramid->view : in_states[job.input]->view);
     set.Bind(2, out_views.back());
     set.Bind(3, job.want_mask ? mask_views.back() : dummy_mask_view);
     sets.push_back(set);

@@ -5,9 +5,19 @@
 // (the orientation of the output camera in the input camera's frame), project with the input
 // camera, sample the input image. Pixels whose ray the input camera does not see (outside its
 // model's domain, its fov limit or its image) are 0 and 0 in the mask (255 elsewhere).
-// Sampling: nearest, bilinear or bicubic (Catmull-Rom) around pixel centres (i + 0.5, j + 0.5);
-// an equirect input wraps across the +-180 degree seam and across the poles (the row above row 0
-// is row 0 shifted by half a turn); other inputs clamp to their edge.
+// Sampling: nearest, bilinear, bicubic (Catmull-Rom) or Lanczos-3 around pixel centres
+// (i + 0.5, j + 0.5), or "aa", footprint-adaptive antialiasing: from the Jacobian of the output ->
+// input mapping at each pixel (finite differences of the camera math, a quarter pixel apart), a
+// grid of trilinear probes of the input's mip pyramid that covers the pixel's footprint
+// (shaders/shared/aa_filter.h has the rule), so minified regions are low-passed and magnified
+// ones stay bilinear-sharp. An equirect input wraps across the +-180 degree seam and across the
+// poles (the row above row 0 is row 0 shifted by half a turn), on every mip level; other inputs
+// clamp to their edge.
+//
+// Mip pyramid: level l + 1 is the 2x2 box average of level l (rounded to the nearest integer for
+// 8- and 16-bit images), made while both sides of level l are even (MipLevelCount), so an
+// equirect level is again an exact equirect and its wrap and poles stay right. The GPU builds it
+// on the device, once per uploaded input, the first time an "aa" job reads that input.
 //
 // RemapCpu is the reference implementation (double precision, one pixel at a time); Remapper
 // runs the same operation on the GPU, on batches of images and output cameras in one submission.
@@ -27,9 +37,18 @@ namespace gpu {
 class Context;
 }
 
-enum class Interp { Nearest = 0, Bilinear = 1, Bicubic = 2 };
+enum class Interp { Nearest = 0, Bilinear = 1, Bicubic = 2, Aa = 3, Lanczos3 = 4 };
 std::string_view InterpName(Interp);
-std::optional<Interp> InterpFromName(std::string_view);  // "nearest", "bilinear", "bicubic"
+// "nearest", "bilinear", "bicubic", "aa", "lanczos3"
+std::optional<Interp> InterpFromName(std::string_view);
+// The names above, in enum order (for help texts and error messages).
+std::vector<std::string_view> InterpNames();
+
+// Mip levels (level 0 included) that "aa" uses for a width x height input: halving while both
+// sides are even, at most 16.
+int MipLevelCount(int width, int height);
+// The mip pyramid (level 0 is a copy of the image), as the GPU builds it: the CPU reference.
+std::vector<Image> MipLevels(const Image& image);
 
 struct RemapOutput {
   Camera camera;

@@ -2,7 +2,7 @@
 // shaders/shared/ compile as both (pbrt-v4's approach). Shared headers use only:
 //   real, real2, real3, ints, bool; real2(x, y) / real3(x, y, z) constructors; .x .y .z (no
 //   swizzles); + - * / on vectors and scalars; dot, length, normalize, sqrt, abs, min, max, clamp,
-//   sin, cos, asin, acos, floor, fract_ (not fract), atan2_(y, x) (not atan), epsilon_(real(0))
+//   sin, cos, asin, acos, floor, log2, fract_ (not fract), atan2_(y, x) (not atan), epsilon_(real(0))
 //   (the machine epsilon of real: float's in GLSL), VC_OUT(T) for out parameters, VC_CONST for
 //   shared constants.
 // C++ includes each shared math header twice, once with real = float (what the GPU runs) and once
@@ -48,7 +48,7 @@ template <class T> T fract_(T x) { return x - std::floor(x); }
 template <class T> T clamp(T x, T lo, T hi) { return x < lo ? lo : (x > hi ? hi : x); }
 template <class T> constexpr T epsilon_(T) { return std::numeric_limits<T>::epsilon(); }
 // clang-format on
-using std::abs, std::acos, std::asin, std::cos, std::floor, std::max, std::min, std::sin, std::sqrt;
+using std::abs, std::acos, std::asin, std::cos, std::floor, std::log2, std::max, std::min, std::sin, std::sqrt;
 }  // namespace vircam::shared
 
 #define VC_OUT(T) T&

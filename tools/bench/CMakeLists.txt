@@ -55,3 +55,8 @@ if(embree_FOUND)
 else()
   message(STATUS "Embree 3 not found: vircam_bench_depth is not built (apt-get install libembree-dev)")
 endif()
+
+# The antialiasing quality table (docs/performance.md, "Antialiasing"): PSNR of each filter against
+# an analytic ground truth, temporal stability, and the figures of docs/images/aa_*.png.
+add_executable(vircam_quality_aa aa_quality.cpp)
+target_link_libraries(vircam_quality_aa PRIVATE vircam_host Threads::Threads vircam_warnings)

@@ -29,8 +29,12 @@ Runner AddCropCommand(CLI::App& app) {
       "crop", "Render a 360Loc scene's query_<camera> crops from its query_360 frames (360Loc's process.py)");
   cmd->add_option("SCENE", o->scene, "the scene folder (camera_config/, query_360/, query_<camera>/)");
   cmd->add_option("--cameras", o->cameras, "comma-separated cameras, e.g. pinhole,fisheye1 (default: all found)");
-  cmd->add_option("--interp", o->interp, "nearest | bilinear | bicubic")
-      ->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
+  cmd->add_option("--interp", o->interp,
+                  "nearest | bilinear | bicubic | lanczos3 | aa (default bilinear: 360Loc's own crops)")
+      ->check(CLI::IsMember([] {
+        auto names = InterpNames();
+        return std::vector<std::string>(names.begin(), names.end());
+      }()));
   cmd->add_option("--quality", o->quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
   cmd->add_option("--ext", o->ext, "output extension: jpg (default, 360Loc's), png, tif")
       ->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));

@@ -49,7 +49,7 @@ Mat3 RotationFromCli(const std::string& rotate, const std::string& quat) {
 
 Runner AddRemapCommand(CLI::App& app) {
   struct Options {
-    std::string input, to, from, rotate, quat, interp = "bilinear", out, mask, device;
+    std::string input, to, from, rotate, quat, interp = "aa", out, mask, device;
     bool invert = false;
   };
   auto o = std::make_shared<Options>();
@@ -63,8 +63,14 @@ Runner AddRemapCommand(CLI::App& app) {
   cmd->add_option("--quat", o->quat, "W,X,Y,Z: the same rotation as a unit quaternion")->excludes(rot);
   cmd->add_flag("--invert-rotation", o->invert,
                 "use the inverse rotation: paints back (--from CAM --to equirect) a crop made with the same --rotate");
-  cmd->add_option("--interp", o->interp, "nearest | bilinear | bicubic")
-      ->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
+  // aa by default: a virtual camera usually minifies the panorama, where bilinear aliases; where it
+  // does not minify, aa is exactly bilinear (docs/cli.md).
+  cmd->add_option("--interp", o->interp,
+                  "nearest | bilinear | bicubic | lanczos3 | aa (default: footprint-adaptive antialiasing)")
+      ->check(CLI::IsMember([] {
+        auto names = InterpNames();
+        return std::vector<std::string>(names.begin(), names.end());
+      }()));
   cmd->add_option("--out", o->out, "output image")->required();
   cmd->add_option("--mask", o->mask, "also write the validity mask (8-bit, 255 valid, 0 not)");
   cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
