@@ -12,6 +12,9 @@ target_compile_definitions(vircam_bench_remap PRIVATE VIRCAM_SOURCE_DIR="${PROJE
 if(VIRCAM_BUILD_TESTS)
   add_test(NAME bench_remap_smoke COMMAND vircam_bench_remap --frames 1 --warmup 0)
   set_tests_properties(bench_remap_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
+  # The --aa section on a 1024-wide panorama, 3 frames.
+  add_test(NAME bench_remap_aa_smoke COMMAND vircam_bench_remap --aa --quick)
+  set_tests_properties(bench_remap_aa_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
 endif()
 
 # The C++ side of python_remap_bench.py (Python vs the C++ API on one batch, docs/performance.md).

@@ -18,7 +18,7 @@
 // frame; beside it this process's CPU time and the share of the machine other processes took.
 //
 // Usage: vircam_bench_remap [--quick] [--frames N] [--warmup N] [--input PATH] [--device NAME]
-//                           [--map-precision f32|f64] [--profile]
+//                           [--map-precision f32|f64] [--profile] [--aa]
 //   --quick          3 frames after 1 warm-up (default: 20 after 2)
 //   --input          an equirect image (default: assets/panoramas/apollo17_equirect.png), made
 //                    8-bit RGB with cv::cvtColor and 4096x2048 with cv::resize (INTER_CUBIC);
@@ -26,6 +26,8 @@
 //                    default panorama)
 //   --map-precision  the float type of OpenCV's map builder (default f32, the faster)
 //   --profile        vircam only: Run's phases (upload, compute, download) and its variants
+//   --aa             instead: what --interp aa costs next to bilinear and next to pre-blurring the
+//                    panorama with OpenCV, and the PSNR each reaches (with --quick: 1024 wide)
 // Exit status: 0, or 1 for a usage or runtime error, 2 if vircam's output disagrees with OpenCV's
 // (PSNR below 35 dB away from the seam and the poles).
 #include <algorithm>
@@ -60,6 +62,7 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
+#include "engine/ops/remap_quality.h"
 #include "host/image_io.h"
 
 namespace vircam {
@@ -79,12 +82,14 @@ struct Options {
   std::string device;  // ContextOptions::device
   bool map_double = false;
   bool profile = false;  // vircam only: Run's phases and variants, instead of the comparison
+  bool aa = false;       // the antialiasing cost and quality section, instead of the comparison
+  bool quick = false;
 };
 
 [[noreturn]] void Usage(const std::string& error) {
   std::fprintf(stderr,
                "%s%susage: vircam_bench_remap [--quick] [--frames N] [--warmup N] [--input PATH]\n"
-               "                          [--device NAME] [--map-precision f32|f64] [--profile]\n",
+               "                          [--device NAME] [--map-precision f32|f64] [--profile] [--aa]\n",
                error.c_str(), error.empty() ? "" : "\n");
   std::exit(error.empty() ? 0 : 1);
 }
@@ -105,7 +110,8 @@ Options ParseOptions(int argc, char** argv) {
   };
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--quick") o.frames = 3, o.warmup = 1;
+    if (a == "--quick") o.frames = 3, o.warmup = 1, o.quick = true;
+    else if (a == "--aa") o.aa = true;
     else if (a == "--frames") o.frames = count(i, 1);
     else if (a == "--warmup") o.warmup = count(i, 0);
     else if (a == "--input") o.input = value(i);
@@ -471,6 +477,106 @@ void Profile(const Options& o, gpu::Context& context, Remapper& remapper, const 
   }
 }
 
+
+// ---- --aa: what antialiasing costs, and what it buys ----
+// On a panorama of the analytic pattern of engine/ops/remap_quality.h (4096x2048, 8-bit RGB, the
+// pattern in every channel), at a fixed rotation: vircam bilinear and aa (input resident; the
+// pyramid is built by the first aa Run, timed apart), and a user's cheapest alternative with
+// OpenCV: pre-blur the panorama (cv::GaussianBlur, once per panorama) then cv::remap bilinear
+// with a prebuilt CV_16SC2 map. Each one's PSNR against the pattern integrated over each output
+// pixel (16x16 rays). OpenCV's blur gets its best sigma from a few (by PSNR), to give it its best.
+int AaSection(const Options& o, gpu::Context& context, Remapper& remapper) {
+  const int width = o.quick ? 1024 : kInputWidth;
+  const Camera in_cam = Camera::Equirect(width, width / 2);
+  const Image pattern = quality::RenderPatternPanorama(width, o.quick ? 2 : 4);
+  Image input(width, width / 2, 3, PixelType::U8);
+  for (size_t i = 0; i < size_t(width) * (width / 2); ++i)
+    for (int c = 0; c < 3; ++c)
+      input.ptr<uint8_t>()[3 * i + c] = uint8_t(std::lround(std::clamp(pattern.ptr<float>()[i] * 255.0f, 0.0f, 255.0f)));
+  const cv::Mat input_mat = AsMat(input);
+  std::printf("vircam_bench_remap --aa: median of %d frame(s) per case, after %d warm-up; variants interleaved\n",
+              o.frames, o.warmup);
+  std::printf("input:   %dx%d RGB8 equirect of the analytic pattern (engine/ops/remap_quality.h)\n", width, width / 2);
+  std::printf("vulkan:  %s (%s; %s)\n", context.info().name.c_str(), context.info().type_name.c_str(),
+              context.info().driver.c_str());
+  std::printf("opencv:  %s, cv::getNumThreads()=%d\ncpu:     load average %s at start\n\n", CV_VERSION,
+              cv::getNumThreads(), LoadAverage().c_str());
+
+  std::vector<std::pair<std::string, Camera>> cases;
+  if (!o.quick) {
+    const Camera preset = *CameraPreset("fisheye3");
+    cases.push_back({"fisheye3 1280x1024 (preset)", preset});
+  }
+  for (const char* name : {"fisheye3", "pinhole"}) {
+    const Camera c = *quality::EvaluationCamera(name, 4, width);
+    cases.push_back({std::string(name) + " " + std::to_string(c.width()) + "x" + std::to_string(c.height()) + " at 4x", c});
+  }
+  const Mat3 rot = RotationFromYawPitchRoll(30, 40, 0);
+  Remapper::ResidentImage resident = remapper.Upload(input);
+  const Remapper::Input vin{nullptr, in_cam, &resident};
+  auto run = [&](const Camera& cam, Interp interp) {
+    Remapper::Job job{0, {cam, rot, interp}, true};
+    return std::move(remapper.Run(std::span(&vin, 1), std::span(&job, 1)).front());
+  };
+  auto psnr = [](const cv::Mat& rgb, const Image& mask, const quality::Truth& truth) {
+    Image gray(rgb.cols, rgb.rows, 1, PixelType::U8);
+    for (int y = 0; y < rgb.rows; ++y)
+      for (int x = 0; x < rgb.cols; ++x) gray.at<uint8_t>(x, y, 0) = rgb.at<cv::Vec3b>(y, x)[0];
+    return quality::Psnr(gray, mask, truth);
+  };
+
+  // The pyramid: built once per resident input, by the first aa job that reads it.
+  const auto t0 = Clock::now();
+  run(cases.front().second, Interp::Aa);
+  const double first_aa_ms = Ms(Clock::now() - t0);
+
+  std::printf("%-30s | %9s %9s %7s | %9s %9s %9s | %7s %7s %7s %7s %5s %6s\n", "case (fixed rotation 30,40,0)",
+              "bilinear", "aa", "aa/bil", "cv remap", "cv blur", "blur+map", "bil dB", "aa dB", "cv dB", "blur dB",
+              "sigma", "others");
+  std::printf("%-30s | %9s %9s %7s | %9s %9s %9s |\n", "", "ms", "ms", "", "ms", "ms", "ms");
+  for (const auto& [name, cam] : cases) {
+    const double m_centre = 2 * 3.14159265358979323846 / width;  // radians per input pixel at the equator
+    const Vec3 r0 = *cam.unproject({cam.width() / 2.0, cam.height() / 2.0});
+    const Vec3 r1 = *cam.unproject({cam.width() / 2.0 + 1, cam.height() / 2.0});
+    const double m = std::acos(std::clamp(r0.dot(r1), -1.0, 1.0)) / m_centre;
+    const quality::Truth truth = quality::RenderPatternTruth(cam, rot, width, 16);
+    cv::Mat map, map16, map16_frac, dst(cam.height(), cam.width(), CV_8UC3), blurred;
+    BuildMap(in_cam, {cam, rot, Interp::Bilinear}, false, map);
+    cv::convertMaps(map, cv::noArray(), map16, map16_frac, CV_16SC2);
+    const RemapResult bil = run(cam, Interp::Bilinear), aa = run(cam, Interp::Aa);
+    const double bil_db = quality::Psnr(ConvertChannels(bil.image, 1), bil.mask, truth);
+    const double aa_db = quality::Psnr(ConvertChannels(aa.image, 1), aa.mask, truth);
+    cv::remap(input_mat, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    const double cv_db = psnr(dst, bil.mask, truth);
+    double best_db = -1, best_sigma = 0;
+    for (double k : {0.1, 0.2, 0.3, 0.45, 0.6}) {
+      cv::GaussianBlur(input_mat, blurred, cv::Size(0, 0), k * m);
+      cv::remap(blurred, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      const double db = psnr(dst, bil.mask, truth);
+      if (db > best_db) best_db = db, best_sigma = k * m;
+    }
+    double others = 0;
+    const std::vector<Timing> t = TimeInterleaved(o, {
+        [&](int) { run(cam, Interp::Bilinear); },
+        [&](int) { run(cam, Interp::Aa); },
+        [&](int) { cv::remap(input_mat, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
+        [&](int) { cv::GaussianBlur(input_mat, blurred, cv::Size(0, 0), best_sigma); },
+    }, &others);
+    std::printf("%-30s | %9.2f %9.2f %6.2fx | %9.2f %9.2f %9.2f | %7.2f %7.2f %7.2f %7.2f %5.2f %5.0f%%\n", name.c_str(),
+                t[0].wall_ms, t[1].wall_ms, t[1].wall_ms / t[0].wall_ms, t[2].wall_ms, t[3].wall_ms,
+                t[2].wall_ms + t[3].wall_ms, bil_db, aa_db, cv_db, best_db, best_sigma, others);
+    std::printf("%-30s   (m = %.2f at the centre; cpu ms: bilinear %.1f, aa %.1f, cv remap %.1f, cv blur %.1f)\n", "",
+                m, t[0].cpu_ms, t[1].cpu_ms, t[2].cpu_ms, t[3].cpu_ms);
+  }
+  std::printf("\nfirst aa Run on the resident input (creates the mip and aa pipelines, builds the pyramid once, crops): %.2f ms\n", first_aa_ms);
+  std::printf("bilinear, aa: vircam, input resident, with the mask. cv remap: cv::remap INTER_LINEAR, prebuilt\n"
+              "CV_16SC2 map, the panorama as is. cv blur: cv::GaussianBlur of the whole panorama at the sigma (input\n"
+              "pixels) that gave OpenCV its best PSNR, paid once per panorama; blur+map: both, a new panorama per crop.\n"
+              "dB: PSNR against the pattern integrated over each output pixel (16x16 rays), valid pixels.\n");
+  std::printf("load average %s at the end\n", LoadAverage().c_str());
+  return 0;
+}
+
 int Run(const Options& o) {
   cv::setNumThreads(2);
   auto [input_mat, input_source] = LoadInput(o);
@@ -495,6 +601,7 @@ int Run(const Options& o) {
               LoadAverage().c_str());
 
   const std::vector<OutputCase> outputs = {Preset("pinhole"), Preset("fisheye3")};
+  if (o.aa) return AaSection(o, context, remapper);
   if (o.profile) {
     Profile(o, context, remapper, input, in_cam, outputs);
     std::printf("load average %s at the end\n", LoadAverage().c_str());
