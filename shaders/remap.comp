@@ -42,8 +42,25 @@ void out_word(uint i, uint v) { imageStore(out_img, int(i), uvec4(v)); }
 // One input pixel of a w x h image (or mip level) starting at pixel `first`, with the input's
 // border rule: an equirect wraps in longitude, and a row beyond a pole is the row on the other
 // side shifted by half a turn; other cameras clamp.
-vec4 fetch_in(int x, int y, int w, int h, uint first) {
-  if (SRC_MODEL == CAM_EQUIRECT) {
+// A cube input's taps stay in the face tile of the position being sampled (level-0 pixels), not
+// in its neighbour in the layout, which is another part of the sphere: set per sample.
+int g_tile_x0 = 0;
+int g_tile_y0 = 0;
+void set_tile(vec2 px) {
+  if (SRC_MODEL == CAM_CUBE) {
+    g_tile_x0 = cube_tile_x0(job.src, px);
+    g_tile_y0 = cube_tile_y0(job.src, px);
+  }
+}
+
+vec4 fetch_in(int x, int y, int w, int h, uint first, int l) {
+  if (SRC_MODEL == CAM_CUBE) {
+    int s = cube_face_size(job.src) >> l;
+    int x0 = g_tile_x0 >> l;
+    int y0 = g_tile_y0 >> l;
+    x = clamp(x, x0, x0 + s - 1);
+    y = clamp(y, y0, y0 + s - 1);
+  } else if (SRC_MODEL == CAM_EQUIRECT) {
     // Selects, not branches or an integer modulo: on CPU drivers (lavapipe) per-lane branches and
     // modulos here made the whole kernel 5x slower. x is in [-3, w + 2] (Lanczos-3 taps).
     bool flip = y < 0 || y >= h;
@@ -59,7 +76,7 @@ vec4 fetch_in(int x, int y, int w, int h, uint first) {
   return load_pixel(first + uint(y) * uint(w) + uint(x));
 }
 
-vec4 fetch(int x, int y) { return fetch_in(x, y, job.src.width, job.src.height, 0u); }
+vec4 fetch(int x, int y) { return fetch_in(x, y, job.src.width, job.src.height, 0u, 0); }
 
 // Catmull-Rom weights (Keys' cubic with a = -0.5) for the four taps around t in [0, 1).
 vec4 cubic_weights(float t) {
@@ -133,13 +150,14 @@ vec4 sample_level(vec2 p, int l) {
   int w = job.src.width >> l;
   int h = job.src.height >> l;
   uint first = job.level_offset4[l >> 2][l & 3];
+  set_tile(p);
   vec2 q = p * (1.0 / float(1 << l)) - vec2(0.5);
   vec2 f = floor(q);
   vec2 t = q - f;
   int x0 = int(f.x);
   int y0 = int(f.y);
-  vec4 a = mix(fetch_in(x0, y0, w, h, first), fetch_in(x0 + 1, y0, w, h, first), t.x);
-  vec4 b = mix(fetch_in(x0, y0 + 1, w, h, first), fetch_in(x0 + 1, y0 + 1, w, h, first), t.x);
+  vec4 a = mix(fetch_in(x0, y0, w, h, first, l), fetch_in(x0 + 1, y0, w, h, first, l), t.x);
+  vec4 b = mix(fetch_in(x0, y0 + 1, w, h, first, l), fetch_in(x0 + 1, y0 + 1, w, h, first, l), t.x);
   return mix(a, b, t.y);
 }
 
@@ -171,6 +189,7 @@ vec4 sample_aa(vec2 p, vec2 a, vec2 b) {
 // branch away; so the interpolation is chosen by if/else on the specialization constant, each
 // branch its own function, and nothing else.
 vec4 sample_input(vec2 px) {
+  set_tile(px);
   vec4 v;
   if (INTERP == REMAP_NEAREST) {
     v = fetch(int(floor(px.x)), int(floor(px.y)));
@@ -198,6 +217,7 @@ bool src_project(vec3 p, out vec2 px) {
   if (SRC_MODEL == CAM_UNIFIED) return ucm_project(c, p, px);
   if (SRC_MODEL == CAM_EXT_UNIFIED) return eucm_project(c, p, px);
   if (SRC_MODEL == CAM_RADTAN) return rt_project(c, p, px);
+  if (SRC_MODEL == CAM_CUBE) return cube_project(c, p, px);
   return fov_project(c, p, px);
 }
 
@@ -211,6 +231,7 @@ bool dst_unproject(vec2 px, out vec3 ray) {
   if (DST_MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
   if (DST_MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
   if (DST_MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
+  if (DST_MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
   return fov_unproject(c, px, ray);
 }
 

@@ -146,6 +146,14 @@ shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& m
                    p.k0 = m.k1, p.k1 = m.k2, p.k2 = m.p1, p.k3 = m.p2, p.theta_max = m.k3;
                    p.r_max = RtRadiusMax(p);
                  },
+                 [&](const CubeModel& m) {
+                   p.model = CAM_CUBE;
+                   p.k0 = m.layout == CubeLayout::Dice ? 1 : 0;
+                   const double face = m.layout == CubeLayout::Dice ? height / 3 : height;
+                   p.fx = p.fy = face / 2;  // each face's focal length, for reference only
+                   p.cx = width / 2.0;
+                   p.cy = height / 2.0;
+                 },
                  [&](const FovModel& m) {
                    p.model = CAM_FOV;
                    p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.w;
@@ -159,10 +167,27 @@ shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& m
 
 }  // namespace
 
+std::optional<CubeLayout> CubeLayoutOf(int width, int height) {
+  if (width > 0 && height > 0 && width == 6 * height) return CubeLayout::Horizon;
+  if (width > 0 && height > 0 && height % 3 == 0 && width == 4 * (height / 3)) return CubeLayout::Dice;
+  return std::nullopt;
+}
+
+std::pair<int, int> CubeFaceTile(CubeLayout layout, int face) {
+  if (layout == CubeLayout::Horizon) return {face, 0};
+  static constexpr std::pair<int, int> kDice[6] = {{2, 1}, {0, 1}, {1, 0}, {1, 2}, {1, 1}, {3, 1}};
+  return kDice[std::clamp(face, 0, 5)];
+}
+
+std::string_view CubeFaceName(int face) {
+  static constexpr std::string_view kNames[6] = {"r", "l", "u", "d", "f", "b"};
+  return kNames[std::clamp(face, 0, 5)];
+}
+
 std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames() {
   return {EquirectModel::kName,      PinholeModel::kName, DoubleSphereModel::kName,
           KannalaBrandtModel::kName, UnifiedModel::kName, ExtUnifiedModel::kName,
-          RadTanModel::kName,        FovModel::kName};
+          RadTanModel::kName,        FovModel::kName,     CubeModel::kName};
 }
 
 std::string CheckCamera(int width, int height, const CameraModel& model, std::optional<double> fov_deg) {
@@ -206,6 +231,16 @@ std::string CheckCamera(int width, int height, const CameraModel& model, std::op
             for (double k : {m.k1, m.k2, m.p1, m.p2, m.k3})
               if (e.empty() && !Finite(k)) e = "distortion coefficients k1, k2, p1, p2, k3 must be finite";
             return e;
+          },
+          [&](const CubeModel& m) -> std::string {
+            auto layout = CubeLayoutOf(width, height);
+            if (!layout) return "a cube map image must be 6 x 1 (horizon) or 4 x 3 (dice) square faces (got " +
+                                std::to_string(width) + "x" + std::to_string(height) + ")";
+            if (*layout != m.layout)
+              return std::string("a ") + (m.layout == CubeLayout::Dice ? "dice" : "horizon") + " cube map must be " +
+                     (m.layout == CubeLayout::Dice ? "4 x 3" : "6 x 1") + " faces (got " + std::to_string(width) +
+                     "x" + std::to_string(height) + ")";
+            return "";
           },
           [&](const FovModel& m) {
             std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
@@ -290,6 +325,10 @@ std::string Camera::Describe() const {
                  [&](const RadTanModel& m) {
                    s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " k1=" << m.k1
                      << " k2=" << m.k2 << " p1=" << m.p1 << " p2=" << m.p2 << " k3=" << m.k3;
+                 },
+ [&](const CubeModel& m) {
+                   s << (m.layout == CubeLayout::Dice ? " dice" : " horizon") << " faces "
+                     << (m.layout == CubeLayout::Dice ? height_ / 3 : height_) << "px";
                  },
                  [&](const FovModel& m) {
                    s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " w=" << m.w;

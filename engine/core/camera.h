@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 
 #include <Eigen/Core>
@@ -94,9 +95,27 @@ struct FovModel {
   bool operator==(const FovModel&) const = default;
 };
 
+// A cube map: six 90-degree pinhole faces of s x s pixels in one image, in FFmpeg v360's order
+// r l u d f b (+x, -x, -y, +y, +z, -z); the layout follows from the image size: horizon 6 x 1
+// faces (W = 6 s, H = s) or dice 4 x 3 (W = 4 s, H = 3 s; u above f, then l f r b, d below f).
+// Face orientations: shaders/shared/camera_math.h (cube_project); docs/cameras.md.
+enum class CubeLayout { Horizon = 0, Dice = 1 };
+struct CubeModel {
+  static constexpr int kId = CAM_CUBE;
+  static constexpr std::string_view kName = "cube";
+  CubeLayout layout = CubeLayout::Horizon;
+  bool operator==(const CubeModel&) const = default;
+};
+// The cube layout an image size has, or nullopt (not 6:1 or 4:3 with square faces).
+std::optional<CubeLayout> CubeLayoutOf(int width, int height);
+// Face f (0..5, order r l u d f b)'s tile in the layout: (column, row) in faces.
+std::pair<int, int> CubeFaceTile(CubeLayout layout, int face);
+// "r", "l", "u", "d", "f", "b" (FFmpeg v360's letters: right, left, up, down, front, back).
+std::string_view CubeFaceName(int face);
+
 // The list of models, written once; std::visit expands it wherever code switches on a model.
 using CameraModel = std::variant<EquirectModel, PinholeModel, DoubleSphereModel, KannalaBrandtModel,
-                                 UnifiedModel, ExtUnifiedModel, RadTanModel, FovModel>;
+                                 UnifiedModel, ExtUnifiedModel, RadTanModel, FovModel, CubeModel>;
 
 // The model names, in variant order ("equirect", "pinhole", ...).
 std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames();

@@ -86,6 +86,7 @@ struct Keys {
     if (model == UnifiedModel::kName) return "imgw, imgh, fx, fy, cx, cy, alpha";
     if (model == RadTanModel::kName) return "imgw, imgh, fx, fy, cx, cy, k1, k2, p1, p2, k3";
     if (model == FovModel::kName) return "imgw, imgh, fx, fy, cx, cy, w";
+    if (model == CubeModel::kName) return "imgw, imgh (6:1 horizon or 4:3 dice faces)";
     return "imgw, imgh, fx, fy, cx, cy, alpha, beta";
   }
 };
@@ -115,6 +116,8 @@ Camera CameraFromKeys(std::string_view origin, std::string model, const std::fun
   CameraModel m;
   if (model == EquirectModel::kName) {
     m = EquirectModel{};
+  } else if (model == CubeModel::kName) {
+    m = CubeModel{CubeLayoutOf(w, h).value_or(CubeLayout::Horizon)};  // a bad size fails in Camera()
   } else {
     double fx = k.Need("fx"), fy = k.Need("fy"), cx = k.Need("cx"), cy = k.Need("cy");
     if (model == PinholeModel::kName) m = PinholeModel{fx, fy, cx, cy};
@@ -174,6 +177,7 @@ std::vector<KeyValue> KeysOf(const Camera& c) {
                    focal(m);
                    kv.push_back({"w", m.w});
                  },
+                 [&](const CubeModel&) {},  // the layout follows from imgw x imgh
              },
              c.model());
   if (auto fov = c.fov_limit_deg()) kv.push_back({"fov", *fov});
@@ -366,6 +370,19 @@ Camera ResolveCamera(std::string_view spec, std::optional<std::pair<int, int>> d
       Fail(quoted, "bad equirect size '" + std::string(size) + "': use equirect:WxH, e.g. equirect:4096x2048");
     return equirect(w, h);
   }
+  if (spec.rfind("cube:", 0) == 0) {
+    // cube:S (horizon, 6S x S) or cube:S:dice (4S x 3S) or cube:S:horizon.
+    std::string_view rest = spec.substr(5);
+    const size_t colon = rest.find(':');
+    const std::string_view size = rest.substr(0, colon);
+    const std::string_view layout = colon == std::string_view::npos ? "horizon" : rest.substr(colon + 1);
+    int s = 0;
+    auto [end, ec] = std::from_chars(size.data(), size.data() + size.size(), s);
+    if (size.empty() || ec != std::errc() || end != size.data() + size.size() || s < 1 || s > 10922 ||
+        (layout != "horizon" && layout != "dice"))
+      Fail(quoted, "bad cube spec: use cube:S (six SxS faces side by side) or cube:S:dice (4 x 3 faces)");
+    return layout == "dice" ? Camera(4 * s, 3 * s, CubeModel{CubeLayout::Dice}) : Camera(6 * s, s, CubeModel{});
+  }
   std::error_code ec;
   const std::filesystem::path path{std::string(spec)};
   if (!spec.empty() && std::filesystem::exists(path, ec)) return ReadCameraFile(path);
@@ -373,7 +390,7 @@ Camera ResolveCamera(std::string_view spec, std::optional<std::pair<int, int>> d
   std::string presets;
   for (const std::string& n : CameraPresetNames()) presets += (presets.empty() ? "" : ", ") + n;
   throw std::runtime_error("unknown " + quoted + ": not a preset (" + presets +
-                           "), not equirect[:WxH], and no such file");
+                           "), not equirect[:WxH] or cube:S[:dice], and no such file");
 }
 
 }  // namespace vircam

@@ -169,7 +169,7 @@ TEST(CameraFile, ErrorsNameTheFileAndTheReason) {
        "'fx' must be a number, got \"abc\""},
       {"model.yaml", "model: fisheye\nimgw: 10\nimgh: 10\n",
        "unknown camera model 'fisheye' (known: equirect, pinhole, double_sphere, kannala_brandt, unified, "
-       "extended_unified, pinhole_radtan, fov)"},
+       "extended_unified, pinhole_radtan, fov, cube)"},
       {"model.json", R"({"model": "ds", "imgw": 10, "imgh": 10})", "unknown camera model 'ds' (known: equirect,"},
       {"size.yaml", "model: equirect\nimgw: 100.5\nimgh: 50\n", "'imgw' must be a positive whole number"},
       {"equi.yaml", "model: equirect\nimgw: 100\nimgh: 100\n",
@@ -359,8 +359,8 @@ TEST(CameraResolve, EverySpecForm) {
             "camera 'equirect:4096': bad equirect size '4096': use equirect:WxH, e.g. equirect:4096x2048");
   EXPECT_NE(ResolveError("equirect:100x100").find("twice as wide as high"), std::string::npos);
   EXPECT_EQ(ResolveError("foo"),
-            "unknown camera 'foo': not a preset (360, pinhole, fisheye1, fisheye2, fisheye3), not equirect[:WxH], "
-            "and no such file");
+            "unknown camera 'foo': not a preset (360, pinhole, fisheye1, fisheye2, fisheye3), not equirect[:WxH] "
+            "or cube:S[:dice], and no such file");
   EXPECT_TRUE(StartsWith(ResolveError((dir / "missing.yaml").string()), "unknown camera '"));
   // A file that exists but is bad reports the file's error.
   testing::WriteTextFile(dir / "bad.yaml", "model: pinhole\nimgw: 10\nimgh: 10\nfx: 5\ncx: 5\ncy: 5\n");

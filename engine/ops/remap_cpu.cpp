@@ -16,10 +16,19 @@ namespace vircam::shared::f64 {
 namespace vircam {
 namespace {
 
-// One mip level with the input's border rule: equirect wraps (and crosses the poles), others clamp.
-std::array<double, 4> Fetch(const Image& img, bool equirect, long x, long y) {
+// A cube input's face tile, in pixels of one level: taps stay in it (s = 0: not a cube).
+struct Tile {
+  long x0 = 0, y0 = 0, s = 0;
+};
+
+// One mip level with the input's border rule: equirect wraps (and crosses the poles), a cube's
+// taps stay in their face, others clamp.
+std::array<double, 4> Fetch(const Image& img, bool equirect, long x, long y, const Tile& tile = {}) {
   const long w = img.width, h = img.height;
-  if (equirect) {
+  if (tile.s > 0) {
+    x = std::clamp(x, tile.x0, tile.x0 + tile.s - 1);
+    y = std::clamp(y, tile.y0, tile.y0 + tile.s - 1);
+  } else if (equirect) {
     if (y < 0) y = -1 - y, x += w / 2;
     else if (y >= h) y = 2 * h - 1 - y, x += w / 2;
     x = ((x % w) + w) % w;
@@ -36,8 +45,19 @@ struct Sampler {
   const Image& img;
   bool equirect;
   std::vector<Image> levels = {};  // "aa" only: the mip pyramid (level 0 is a copy of img)
+  const Camera* cube = nullptr;    // the input camera if it is a cube map
+  Tile tile = {};                  // level 0: the face tile of the sample being taken
 
-  std::array<double, 4> Fetch(long x, long y) const { return vircam::Fetch(img, equirect, x, y); }
+  // The face tile of level-0 position (u, v) at level l.
+  Tile TileAt(double u, double v, int l) const {
+    if (!cube) return {};
+    const auto& p = cube->params();
+    const shared::f64::real2 q(u, v);
+    return {shared::f64::cube_tile_x0(p, q) >> l, shared::f64::cube_tile_y0(p, q) >> l,
+            long(shared::f64::cube_face_size(p)) >> l};
+  }
+
+  std::array<double, 4> Fetch(long x, long y) const { return vircam::Fetch(img, equirect, x, y, tile); }
 
   static double Cubic(double t, int i) {  // Catmull-Rom weight of tap i (-1..2) at offset t
     double x = std::abs(t - i);
@@ -60,11 +80,12 @@ struct Sampler {
     const double qx = u * s - 0.5, qy = v * s - 0.5;
     const long x0 = long(std::floor(qx)), y0 = long(std::floor(qy));
     const double tx = qx - x0, ty = qy - y0;
+    const Tile t = TileAt(u, v, l);
     std::array<double, 4> acc{};
     for (int j = 0; j <= 1; ++j)
       for (int i = 0; i <= 1; ++i) {
         const double wgt = (i ? tx : 1 - tx) * (j ? ty : 1 - ty);
-        auto p = vircam::Fetch(im, equirect, x0 + i, y0 + j);
+        auto p = vircam::Fetch(im, equirect, x0 + i, y0 + j, t);
         for (int c = 0; c < 4; ++c) acc[c] += wgt * p[c];
       }
     return acc;
@@ -92,7 +113,8 @@ struct Sampler {
     return acc;
   }
 
-  std::array<double, 4> Sample(double u, double v, Interp interp) const {
+  std::array<double, 4> Sample(double u, double v, Interp interp) {
+    tile = TileAt(u, v, 0);
     if (interp == Interp::Nearest) return Fetch(long(std::floor(u)), long(std::floor(v)));
     const double qx = u - 0.5, qy = v - 0.5;
     const long x0 = long(std::floor(qx)), y0 = long(std::floor(qy));
@@ -198,6 +220,7 @@ RemapResult RemapCpu(const Image& input, const Camera& input_camera, const Remap
   RemapResult r{Image(out_cam.width(), out_cam.height(), input.channels, input.type),
                 Image(out_cam.width(), out_cam.height(), 1, PixelType::U8)};
   Sampler sampler{input, input_camera.is_equirect()};
+  if (std::holds_alternative<CubeModel>(input_camera.model())) sampler.cube = &input_camera;
   const bool aa = output.interp == Interp::Aa;
   if (aa) sampler.levels = MipLevels(input);
   auto position = [&](double u, double v) -> std::optional<Vec2> {

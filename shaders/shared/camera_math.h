@@ -67,6 +67,11 @@
 //                  over [0, pi): valid everywhere but the -z axis, for every w.
 //                  Unproject: phi = |m| w, valid iff phi < pi (|m| < r_max);
 //                  theta = atan2(sin phi, 2 tan(w/2) cos phi), ray = (sin theta m/|m|, cos theta).
+//   CUBE           six 90-degree pinhole faces of s x s pixels in one image; k0 = layout (0: horizon
+//                  6 x 1, W = 6 s, H = s; 1: dice 4 x 3, W = 4 s, H = 3 s). Faces and their
+//                  orientations: cube_project below. Project: the face of the largest |component|
+//                  (ties: x, then y, then z), valid for every ray but 0; unproject: valid on the
+//                  face tiles (the dice's six empty tiles see nothing).
 #ifndef VIRCAM_CAMERA_MATH_GLSL_GUARD
 #ifndef __cplusplus
 #define VIRCAM_CAMERA_MATH_GLSL_GUARD
@@ -81,7 +86,8 @@
 #define CAM_EXT_UNIFIED 5
 #define CAM_RADTAN 6
 #define CAM_FOV 7
-#define CAM_MODEL_COUNT 8
+#define CAM_CUBE 8
+#define CAM_MODEL_COUNT 9
 
 // GPU layout: 16 four-byte scalars (64 bytes), no vectors, so std430 / scalar / C++ agree.
 struct CameraParams {
@@ -366,6 +372,78 @@ VC_INLINE bool fov_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) {
   return rd < c.r_max && cam_fov_ok(c, ray);
 }
 
+// ---- cube map (six 90-degree pinhole faces in one image) ----
+// k0 = layout: 0 horizon (6 x 1 faces, W = 6 s, H = s), 1 dice (4 x 3, W = 4 s, H = 3 s).
+// Faces in FFmpeg v360's default order r l u d f b: right (+x), left (-x), up (-y), down (+y),
+// front (+z), back (-z). Face f's pixel (u, v) in [0, s]^2 has m = (2 u / s - 1, 2 v / s - 1)
+// and ray R_f (m.x, m.y, 1): front (mx, my, 1), right (1, my, -mx), back (-mx, my, -1),
+// left (-1, my, mx), up (mx, -1, my), down (mx, 1, -my): the ring l f r b and the dice's
+// up-above-front and down-below-front meet edge to edge. Dice tiles (column, row):
+// u (1, 0); l (0, 1), f (1, 1), r (2, 1), b (3, 1); d (1, 2); the other six tiles see nothing.
+VC_INLINE int cube_face_size(CameraParams c) { return c.k0 > real(0.5) ? c.height / 3 : c.height; }
+
+VC_INLINE bool cube_project(CameraParams c, real3 p, VC_OUT(real2) px) {
+  real ax = abs(p.x);
+  real ay = abs(p.y);
+  real az = abs(p.z);
+  int f;
+  real mx;
+  real my;
+  if (ax >= ay && ax >= az) {
+    f = p.x > real(0) ? 0 : 1;
+    mx = (p.x > real(0) ? -p.z : p.z) / ax;
+    my = p.y / ax;
+  } else if (ay >= az) {
+    f = p.y < real(0) ? 2 : 3;
+    mx = p.x / ay;
+    my = (p.y < real(0) ? p.z : -p.z) / ay;
+  } else {
+    f = p.z > real(0) ? 4 : 5;
+    mx = (p.z > real(0) ? p.x : -p.x) / az;
+    my = p.y / az;
+  }
+  real s = real(cube_face_size(c));
+  bool dice = c.k0 > real(0.5);
+  int col = dice ? (f == 0 ? 2 : (f == 1 ? 0 : (f == 5 ? 3 : 1))) : f;
+  int row = dice ? (f == 2 ? 0 : (f == 3 ? 2 : 1)) : 0;
+  px = real2((real(col) + real(0.5) * (clamp(mx, real(-1), real(1)) + real(1))) * s,
+             (real(row) + real(0.5) * (clamp(my, real(-1), real(1)) + real(1))) * s);
+  return ax + ay + az > real(0) && cam_fov_ok(c, p);
+}
+
+VC_INLINE bool cube_unproject(CameraParams c, real2 px, VC_OUT(real3) ray) {
+  real s = real(cube_face_size(c));
+  bool dice = c.k0 > real(0.5);
+  int col = clamp(int(floor(px.x / s)), 0, dice ? 3 : 5);
+  int row = clamp(int(floor(px.y / s)), 0, dice ? 2 : 0);
+  real mx = real(2) * (px.x / s - real(col)) - real(1);
+  real my = real(2) * (px.y / s - real(row)) - real(1);
+  int f = col;
+  if (dice) {
+    f = row == 0 ? (col == 1 ? 2 : -1) : (row == 2 ? (col == 1 ? 3 : -1) : (col == 0 ? 1 : (col == 1 ? 4 : (col == 2 ? 0 : 5))));
+  }
+  real3 r = real3(mx, my, real(1));
+  if (f == 0) r = real3(real(1), my, -mx);
+  if (f == 1) r = real3(real(-1), my, mx);
+  if (f == 2) r = real3(mx, real(-1), my);
+  if (f == 3) r = real3(mx, real(1), -my);
+  if (f == 5) r = real3(-mx, my, real(-1));
+  ray = normalize(r);
+  bool inside = px.x >= real(0) && px.y >= real(0) && px.x <= real(c.width) && px.y <= real(c.height);
+  return f >= 0 && inside && cam_fov_ok(c, ray);
+}
+
+// The face tile (in pixels: x0, y0 and the size s) that a position in a cube image lies in, for
+// sampling within one face (taps clamp to its edge instead of reading the neighbouring tile).
+VC_INLINE int cube_tile_x0(CameraParams c, real2 px) {
+  int s = cube_face_size(c);
+  return clamp(int(floor(px.x / real(s))), 0, c.k0 > real(0.5) ? 3 : 5) * s;
+}
+VC_INLINE int cube_tile_y0(CameraParams c, real2 px) {
+  int s = cube_face_size(c);
+  return clamp(int(floor(px.y / real(s))), 0, c.k0 > real(0.5) ? 2 : 0) * s;
+}
+
 // ---- dispatch on a model id. Kernels pass a specialization constant, so the switch folds away;
 // C++ hot loops dispatch once per image (engine/core/camera.h), not per pixel. ----
 VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px) {
@@ -378,6 +456,7 @@ VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px)
     case CAM_EXT_UNIFIED: return eucm_project(c, p, px);
     case CAM_RADTAN: return rt_project(c, p, px);
     case CAM_FOV: return fov_project(c, p, px);
+    case CAM_CUBE: return cube_project(c, p, px);
   }
   px = real2(real(0), real(0));
   return false;
@@ -393,6 +472,7 @@ VC_INLINE bool cam_unproject(int model, CameraParams c, real2 px, VC_OUT(real3) 
     case CAM_EXT_UNIFIED: return eucm_unproject(c, px, ray);
     case CAM_RADTAN: return rt_unproject(c, px, ray);
     case CAM_FOV: return fov_unproject(c, px, ray);
+    case CAM_CUBE: return cube_unproject(c, px, ray);
   }
   ray = real3(real(0), real(0), real(1));
   return false;

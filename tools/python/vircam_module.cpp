@@ -65,7 +65,7 @@ py::dict CameraParams(const Camera& camera) {
   std::visit(
       [&](const auto& m) {
         using M = std::decay_t<decltype(m)>;
-        if constexpr (!std::is_same_v<M, EquirectModel>) {
+        if constexpr (!std::is_same_v<M, EquirectModel> && !std::is_same_v<M, CubeModel>) {
           d["fx"] = m.fx, d["fy"] = m.fy, d["cx"] = m.cx, d["cy"] = m.cy;
         }
         if constexpr (std::is_same_v<M, DoubleSphereModel>) d["xi"] = m.xi, d["alpha"] = m.alpha;

@@ -1,5 +1,7 @@
 // vircam remap: one image of one camera -> another camera (docs/cli.md).
+#include <array>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -8,6 +10,7 @@
 #include "engine/core/rotation.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
+#include "host/cube_faces.h"
 #include "host/image_io.h"
 #include "tools/vircam/commands.h"
 
@@ -55,8 +58,8 @@ Runner AddRemapCommand(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "remap", "Render camera --to from an image of camera --from (a virtual camera, or painting one back)");
-  cmd->add_option("INPUT", o->input, "input image (png, jpg, exr, tif, ...)")->required();
-  cmd->add_option("--to", o->to, "output camera: preset name, camera file, equirect or equirect:WxH")->required();
+  cmd->add_option("INPUT", o->input, "input image (png, jpg, exr, tif, ...; six cube faces: a path with {face})")->required();
+  cmd->add_option("--to", o->to, "output camera: preset name, camera file, equirect[:WxH] or cube:S[:dice]")->required();
   cmd->add_option("--from", o->from, "input camera (default: an equirect of the input's size)");
   auto* rot = cmd->add_option("--rotate", o->rotate,
                               "YAW,PITCH,ROLL degrees: the output camera's orientation in the input camera's frame");
@@ -71,7 +74,7 @@ Runner AddRemapCommand(CLI::App& app) {
         auto names = InterpNames();
         return std::vector<std::string>(names.begin(), names.end());
       }()));
-  cmd->add_option("--out", o->out, "output image")->required();
+  cmd->add_option("--out", o->out, "output image (a cube map's six faces: a path with {face})")->required();
   cmd->add_option("--mask", o->mask, "also write the validity mask (8-bit, 255 valid, 0 not)");
   cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
   return [o]() -> int {
@@ -79,13 +82,29 @@ Runner AddRemapCommand(CLI::App& app) {
     if (o->invert) input_from_output.transposeInPlace();
     // Everything that can be checked from the header and the camera files is, before the pixels
     // are decoded and before the GPU is touched.
-    const ImageInfo info = ProbeImage(o->input);
+    // A cube map may come as six face files: INPUT and --out / --mask with "{face}" (r l u d f b).
+    const bool faces_in = IsCubeFacePattern(o->input);
+    if (faces_in && o->from.empty())
+      throw std::runtime_error(o->input + ": six cube face files need --from cube:S or cube:S:dice (or a cube camera file)");
+    ImageInfo info = ProbeImage(faces_in ? CubeFacePath(o->input, 0) : std::filesystem::path(o->input));
     Camera from = o->from.empty() ? Camera::Equirect(info.width, info.height)
                                   : ResolveCamera(o->from, std::make_pair(info.width, info.height));
+    if (faces_in) {
+      const auto* cube = std::get_if<CubeModel>(&from.model());
+      const int s = !cube ? 0 : cube->layout == CubeLayout::Dice ? from.height() / 3 : from.height();
+      if (!cube || info.width != s || info.height != s)
+        throw std::runtime_error(CubeFacePath(o->input, 0).string() + ": face is " + std::to_string(info.width) + "x" +
+                                 std::to_string(info.height) + " but camera --from is " + from.Describe());
+      info.width = from.width(), info.height = from.height();
+    }
     if (from.width() != info.width || from.height() != info.height)
       throw std::runtime_error(o->input + ": image is " + std::to_string(info.width) + "x" +
                                std::to_string(info.height) + " but camera --from is " + from.Describe());
     Camera to = ResolveCamera(o->to, std::make_pair(from.width(), from.height()));
+    const bool to_cube = std::holds_alternative<CubeModel>(to.model());
+    for (const std::string* path : {&o->out, &o->mask})
+      if (IsCubeFacePattern(*path) && !to_cube)
+        throw std::runtime_error(*path + ": \"{face}\" writes a cube map's six faces, but --to is " + to.Describe());
     gpu::Context ctx({.device = o->device});
     Remapper remapper(ctx);
     try {
@@ -93,10 +112,26 @@ Runner AddRemapCommand(CLI::App& app) {
     } catch (const std::runtime_error& e) {
       throw std::runtime_error(o->input + ": " + e.what());
     }
-    Image input = ReadImage(o->input);
+    Image input;
+    if (faces_in) {
+      std::array<Image, 6> faces;
+      for (int f = 0; f < 6; ++f) faces[f] = ReadImage(CubeFacePath(o->input, f));
+      try {
+        input = JoinCubeFaces(faces, std::get<CubeModel>(from.model()).layout);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(o->input + ": " + e.what());
+      }
+    } else {
+      input = ReadImage(o->input);
+    }
     RemapResult r = remapper.Run(input, from, {to, input_from_output, *InterpFromName(o->interp)});
-    WriteImage(o->out, r.image);
-    if (!o->mask.empty()) WriteImage(o->mask, r.mask);
+    auto write = [&](const std::string& path, const Image& image) {
+      if (!IsCubeFacePattern(path)) return WriteImage(path, image);
+      const std::array<Image, 6> faces = SplitCubeFaces(image, to);
+      for (int f = 0; f < 6; ++f) WriteImage(CubeFacePath(path, f), faces[f]);
+    };
+    write(o->out, r.image);
+    if (!o->mask.empty()) write(o->mask, r.mask);
     std::printf("%s -> %s (%s) on %s\n", o->input.c_str(), o->out.c_str(), to.Describe().c_str(),
                 ctx.info().name.c_str());
     return kExitOk;
