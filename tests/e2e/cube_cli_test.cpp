@@ -49,7 +49,10 @@ TEST(CubeCli, SixFacesOutAndBackIn) {
                         ShellQuote(dir / "back.png")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Image back = ReadImage(dir / "back.png"), orig = ReadImage(pano);
-  EXPECT_GE(testing::Psnr(back, orig, 255.0), 40.0);  // three resamplings of a smooth image
+  // Three resamplings of a smooth image, the last (32-pixel faces to a 256-wide panorama, ~4x
+  // minification) low-passed by the default aa, against the point-sampled original: 38.3 dB
+  // measured; a face in the wrong place or orientation gives under 20.
+  EXPECT_GE(testing::Psnr(back, orig, 255.0), 35.0);
 }
 
 TEST(CubeCli, FacePatternsNeedACube) {
