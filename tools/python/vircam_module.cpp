@@ -299,7 +299,7 @@ struct PyResident {
 
 Interp InterpArg(const std::string& name) {
   auto i = InterpFromName(name);
-  if (!i) throw py::value_error("interp '" + name + "': use nearest, bilinear or bicubic");
+  if (!i) throw py::value_error("interp '" + name + "': use nearest, bilinear, bicubic, aa or lanczos3");
   return *i;
 }
 
@@ -471,7 +471,7 @@ The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
              Default identity. Each may be a stack (Kx3x3, Kx3, Kx4): K views per image.
   invert_rotation  use the inverse rotation: paints back (from_=CAM, to="equirect:WxH") a crop
              made with the same rotation (--invert-rotation).
-  interp     "nearest", "bilinear" (default) or "bicubic".
+  interp     "nearest", "bilinear" (default), "bicubic", "aa" (antialiased, docs/cli.md) or "lanczos3".
   mask       also return the validity mask: uint8, 255 where the input camera sees the output
              pixel's ray, else 0 (--mask).
 

@@ -61,7 +61,7 @@ def test_bad_remap_arguments():
         vircam.remap(PANO, PIN, rotation=np.diag([1.0, 1.0, -1.0]))
     with pytest.raises(ValueError, match="quaternion"):
         vircam.remap(PANO, PIN, quat=(0, 0, 0, 0))
-    with pytest.raises(ValueError, match="interp 'cubic': use nearest, bilinear or bicubic"):
+    with pytest.raises(ValueError, match="interp 'cubic': use nearest, bilinear, bicubic, aa or lanczos3"):
         vircam.remap(PANO, PIN, interp="cubic")
     with pytest.raises(TypeError):
         vircam.remap(PANO, PIN, (0, 0, 0))  # options are keyword-only
