@@ -19,7 +19,7 @@ using testing::ListFiles;
 using testing::RunCommand;
 using testing::ShellQuote;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 class Cli : public ::testing::Test {
  protected:

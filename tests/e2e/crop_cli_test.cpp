@@ -22,7 +22,7 @@ using testing::ListFiles;
 using testing::RunCommand;
 using testing::ShellQuote;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 nlohmann::ordered_json Matrix(const Mat3& r) {
   nlohmann::ordered_json m = nlohmann::ordered_json::array();

@@ -21,7 +21,7 @@ using testing::ListFiles;
 using testing::RunCommand;
 using testing::ShellQuote;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 const Eigen::Vector3d kLo(-2, -1, -3), kHi(3, 1.5, 2);
 

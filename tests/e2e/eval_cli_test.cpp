@@ -14,7 +14,7 @@ using testing::ListFiles;
 using testing::RunCommand;
 using testing::ShellQuote;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 Pose At(double x, double yaw_deg) {
   return Pose::FromWorldFromCam(Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ())),

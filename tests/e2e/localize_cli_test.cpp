@@ -24,7 +24,7 @@ using testing::RunCommand;
 using testing::ShellQuote;
 using Vec3 = Eigen::Vector3d;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 const Vec3 kHalf(4, 2.5, 5);  // the room: |x| <= 4, |y| <= 2.5, |z| <= 5
 

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 using testing::RunCommand;
 using testing::ShellQuote;
 
-std::string Vircam(const std::string& args) { return ShellQuote(testing::VircamBinary().string()) + " " + args; }
+std::string Vircam(const std::string& args) { return testing::VircamCommand(args); }
 
 TEST(VcCli, Vc1AndVc2WriteTheirSetsAndResume) {
   testing::TempDir dir;

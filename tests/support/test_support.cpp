@@ -123,4 +123,6 @@ std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir) {
   return files;
 }
 
+std::string VircamCommand(const std::string& args) { return ShellQuote(VircamBinary().string()) + " " + args; }
+
 }  // namespace vircam::testing

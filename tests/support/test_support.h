@@ -49,6 +49,9 @@ RunResult RunCommand(const std::string& cmd);
 // Single-quotes `s` for the shell, so paths with spaces or quotes survive RunCommand.
 std::string ShellQuote(const std::string& s);
 
+// The shell command that runs the built `vircam` with `args` (already quoted as needed).
+std::string VircamCommand(const std::string& args);
+
 // Image comparisons on Image::get() values (each type's natural scale: U8 0..255, U16 0..65535,
 // F32 as stored), over all pixels and channels. Both images must have the same width, height and
 // channel count (std::invalid_argument otherwise); pixel types may differ.
