@@ -12,6 +12,7 @@ set(_shaders
   "camera_eval      camera_eval.comp    -"
   "raycast          raycast.comp        -"
   "test_fill        test_fill.comp      -"
+  "bvh_query_test   bvh_query_test.comp -"
 )
 set(_includes "")
 set(_table "")

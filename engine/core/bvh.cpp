@@ -244,8 +244,12 @@ Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
   return bvh;
 }
 
-std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e,
-                                float t_min, float t_max) {
+namespace {
+
+// The traversal of shaders/bvh_traverse.glsl (bvh_trace_), step for step: closest hit, or with
+// `any` the first hit found.
+std::optional<RayHit> Traverse(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e, float t_min,
+                               float t_max, bool any) {
   namespace s = shared::f32;
   using V = s::real3;
   const V org(org_e.x(), org_e.y(), org_e.z());
@@ -258,24 +262,34 @@ std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org_e, co
   float best = t_max;
   bool hit = false;
   RayHit h;
+  // True if a triangle of the leaf was hit.
   auto leaf = [&](uint32_t first, uint32_t count) {
+    bool found = false;
     for (uint32_t i = first; i < first + count; ++i) {
       const shared::BvhTriangle& tr = bvh.triangles[i];
       float t, u, v;
       if (s::woop_intersect(ray, org, V(tr.v0[0], tr.v0[1], tr.v0[2]), V(tr.v1[0], tr.v1[1], tr.v1[2]),
                             V(tr.v2[0], tr.v2[1], tr.v2[2]), t_min, best, t, u, v)) {
-        best = t, hit = true;
+        best = t, hit = found = true;
         h = RayHit{t, tr.id, u, v};
+        if (any) break;
       }
     }
+    return found;
   };
   for (;;) {
     const shared::BvhNode& n = bvh.nodes[node];
     float t0, t1;
     bool h0 = s::box_hit(V(n.lo0[0], n.lo0[1], n.lo0[2]), V(n.hi0[0], n.hi0[1], n.hi0[2]), org, inv, best, t0);
     bool h1 = s::box_hit(V(n.lo1[0], n.lo1[1], n.lo1[2]), V(n.hi1[0], n.hi1[1], n.hi1[2]), org, inv, best, t1);
-    if (h0 && n.count0 > 0) leaf(n.index0, n.count0), h0 = false;
-    if (h1 && n.count1 > 0) leaf(n.index1, n.count1), h1 = false;
+    if (h0 && n.count0 > 0) {
+      if (leaf(n.index0, n.count0) && any) return h;
+      h0 = false;
+    }
+    if (h1 && n.count1 > 0) {
+      if (leaf(n.index1, n.count1) && any) return h;
+      h1 = false;
+    }
     if (h0 && h1) {
       const bool first0 = t0 <= t1;
       stack[sp++] = first0 ? n.index1 : n.index0;
@@ -291,6 +305,17 @@ std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org_e, co
   }
   if (!hit) return std::nullopt;
   return h;
+}
+
+}  // namespace
+
+std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_min,
+                                float t_max) {
+  return Traverse(bvh, org, dir, t_min, t_max, false);
+}
+
+bool AnyHit(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_min, float t_max) {
+  return Traverse(bvh, org, dir, t_min, t_max, true).has_value();
 }
 
 ChunkPlan PlanChunks(uint64_t count, uint64_t element_bytes, uint64_t max_binding_bytes, const std::string& what) {

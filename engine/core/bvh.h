@@ -10,8 +10,9 @@
 // up to 2^32 triangles. The same mesh and options always give the same arrays, whatever the
 // thread count.
 //
-// Traversal (Intersect): closest hit, near child first, the watertight ray-triangle test and the
-// conservative slab test of shaders/shared/bvh_math.h, in float, exactly as the kernel runs them.
+// Traversal (Intersect: closest hit; AnyHit: stop at the first), near child first, the watertight
+// ray-triangle test and the conservative slab test of shaders/shared/bvh_math.h, in float,
+// exactly as the kernel's include (shaders/bvh_traverse.glsl) runs them.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -62,6 +63,10 @@ struct RayHit {
 // the range. std::nullopt when nothing is hit.
 std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir,
                                 float t_min = 0.f, float t_max = INFINITY);
+// Whether anything is hit with t in (t_min, t_max) (shadow rays): stops at the first triangle
+// hit, so it costs at most what Intersect does. The CPU side of bvh_any_hit.
+bool AnyHit(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_min = 0.f,
+            float t_max = INFINITY);
 
 // How an array of `count` elements of `element_bytes` is split into bindings of at most
 // `max_binding_bytes`: chunks of 2^shift elements (a power of two, so the kernel splits an index

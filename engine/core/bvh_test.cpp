@@ -67,6 +67,41 @@ TEST(Bvh, ClosestHitEqualsBruteForce) {
   }
 }
 
+// Any hit against brute force over segments: hit iff some triangle has t in (t_min, t_max), with
+// segments of random length so both answers occur often.
+TEST(Bvh, AnyHitEqualsBruteForceOverSegments) {
+  const Mesh m = RandomSoup(3000, 5);
+  for (int leaf : {1, 4}) {
+    const Bvh bvh = BuildBvh(m, {.max_leaf_size = leaf});
+    std::mt19937_64 rng(13);
+    std::normal_distribution<float> g;
+    std::uniform_real_distribution<float> len(0.f, 6.f);
+    int hits = 0, misses = 0;
+    for (int r = 0; r < 2000; ++r) {
+      const Eigen::Vector3f o(g(rng) * 3, g(rng) * 3, g(rng) * 3);
+      const Eigen::Vector3f d = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
+      const float t_min = 0.1f, t_max = len(rng) + t_min;
+      bool expected = false;  // some triangle hit in (t_min, t_max), by testing every one
+      const s::real3 org(o.x(), o.y(), o.z()), dir(d.x(), d.y(), d.z());
+      const s::WoopRay ray = s::woop_setup(dir);
+      for (size_t i = 0; i < m.triangles.size() && !expected; ++i) {
+        auto P = [&](int k) {
+          const auto& p = m.positions[m.triangles[i][k]];
+          return s::real3(p.x(), p.y(), p.z());
+        };
+        float t, u, v;
+        expected = s::woop_intersect(ray, org, P(0), P(1), P(2), t_min, t_max, t, u, v);
+      }
+      ASSERT_EQ(AnyHit(bvh, o, d, t_min, t_max), expected) << "ray " << r;
+      // consistent with the closest hit over the same segment
+      ASSERT_EQ(Intersect(bvh, o, d, t_min, t_max).has_value(), expected) << "ray " << r;
+      ++(expected ? hits : misses);
+    }
+    EXPECT_GT(hits, 300);
+    EXPECT_GT(misses, 300);
+  }
+}
+
 TEST(Bvh, SingleTriangleIsARootLeaf) {
   Mesh m;
   m.positions = {{0, 0, 5}, {1, 0, 5}, {0, 1, 5}};

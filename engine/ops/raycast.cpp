@@ -1,6 +1,6 @@
-// Ray casting (engine/ops/raycast.h): the CPU reference and the GPU Raycaster. The BVH's node and
-// triangle arrays are RGBA32_UINT texel buffers, split into chunks where one binding cannot hold
-// them; one RaycastParams and one dispatch per job, all jobs in one submission.
+// Ray casting (engine/ops/raycast.h): the CPU reference, BvhScene and the GPU Raycaster. The BVH's
+// node and triangle arrays are RGBA32_UINT texel buffers, split into chunks where one binding
+// cannot hold them; one RaycastParams and one dispatch per job, all jobs in one submission.
 #include "engine/ops/raycast.h"
 
 #include <algorithm>
@@ -23,7 +23,7 @@ using GpuRaycastParams = shared::f32::RaycastParams;
 static_assert(sizeof(GpuRaycastParams) == 128);
 static_assert(offsetof(GpuRaycastParams, r00) == 64);
 static_assert(offsetof(GpuRaycastParams, t_min) == 112);
-static_assert(offsetof(GpuRaycastParams, tri_shift) == 124);
+static_assert(offsetof(GpuRaycastParams, pad1) == 124);
 
 std::string_view DepthKindName(DepthKind k) { return k == DepthKind::Z ? "z" : "range"; }
 std::optional<DepthKind> DepthKindFromName(std::string_view s) {
@@ -58,7 +58,7 @@ RaycastResult MakeResult(int w, int h, const RaycastOptions& o) {
   return r;
 }
 
-GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o, uint32_t node_shift, uint32_t tri_shift) {
+GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o) {
   GpuRaycastParams p{};
   p.cam = job.camera.gpu_params();
   const Frame f = FrameOf(job);
@@ -68,8 +68,6 @@ GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o, uint
   p.r20 = r(2, 0), p.r21 = r(2, 1), p.r22 = r(2, 2), p.cz = f.center.z();
   p.t_min = o.t_min;
   p.t_max = o.t_max;
-  p.node_shift = node_shift;
-  p.tri_shift = tri_shift;
   return p;
 }
 
@@ -82,7 +80,7 @@ RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOpt
   const Frame f = FrameOf(job);
   // The float camera math the kernel runs, with the same ray rotation (row . ray, in float).
   const shared::f32::CameraParams cp = cam.gpu_params();
-  const GpuRaycastParams p = MakeParams(job, o, 0, 0);
+  const GpuRaycastParams p = MakeParams(job, o);
   std::vector<uint32_t> leaf_of;  // mesh triangle -> its place in the BVH's array
   if (o.want_normals) {
     leaf_of.resize(bvh.triangles.size());
@@ -116,66 +114,31 @@ RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOpt
 
 // ---- GPU ---------------------------------------------------------------------------------------
 
-struct Raycaster::Scene::State {
+struct BvhScene::State {
   ChunkPlan node_plan, tri_plan;
   std::vector<gpu::Buffer> buffers;  // node chunks, then triangle chunks
   std::vector<gpu::BufferView> node_views, tri_views;
   uint64_t bytes = 0;
 };
 
-Raycaster::Scene::Scene() = default;
-Raycaster::Scene::~Scene() = default;
-Raycaster::Scene::Scene(Scene&&) noexcept = default;
-Raycaster::Scene& Raycaster::Scene::operator=(Scene&&) noexcept = default;
-uint32_t Raycaster::Scene::node_chunks() const { return state_ ? state_->node_plan.chunks : 0; }
-uint32_t Raycaster::Scene::triangle_chunks() const { return state_ ? state_->tri_plan.chunks : 0; }
-uint64_t Raycaster::Scene::device_bytes() const { return state_ ? state_->bytes : 0; }
+BvhScene::BvhScene() = default;
+BvhScene::~BvhScene() = default;
+BvhScene::BvhScene(BvhScene&&) noexcept = default;
+BvhScene& BvhScene::operator=(BvhScene&&) noexcept = default;
+uint32_t BvhScene::node_chunks() const { return state_ ? state_->node_plan.chunks : 0; }
+uint32_t BvhScene::triangle_chunks() const { return state_ ? state_->tri_plan.chunks : 0; }
+uint64_t BvhScene::device_bytes() const { return state_ ? state_->bytes : 0; }
 
-struct Raycaster::Impl {
-  gpu::Context& ctx;
-  struct Key {
-    int model, fov, kind, node_chunks, tri_chunks, bary, normal;
-    auto operator<=>(const Key&) const = default;
-  };
-  std::map<Key, gpu::ComputePipeline> pipelines;
-
-  const gpu::ComputePipeline& Pipeline(const Key& key) {
-    auto it = pipelines.find(key);
-    if (it != pipelines.end()) return it->second;
-    gpu::ComputePipelineDesc desc{
-        .spirv = gpu::FindShader("raycast"),
-        .uniform_buffers = 1,                    // 0: RaycastParams
-        .texel_buffers = 2 * BVH_MAX_CHUNKS,     // 1..8 node chunks, 9..16 triangle chunks
-        .storage_texel_buffers = 4,              // 17 depth, 18 triangle id, 19 barycentrics, 20 normal
-        .push_constant_bytes = 0,
-        .specialization = {{0, uint32_t(key.model)},
-                           {1, uint32_t(key.fov)},
-                           {2, uint32_t(key.kind)},
-                           {3, uint32_t(key.node_chunks)},
-                           {4, uint32_t(key.tri_chunks)},
-                           {5, uint32_t(key.bary)},
-                           {6, uint32_t(key.normal)}},
-        .name = "raycast",
-    };
-    return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
-  }
-};
-
-Raycaster::Raycaster(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
-Raycaster::~Raycaster() = default;
-Raycaster::Raycaster(Raycaster&&) noexcept = default;
-Raycaster& Raycaster::operator=(Raycaster&&) noexcept = default;
-
-Raycaster::Scene Raycaster::Upload(const Bvh& bvh, const RaycastSceneOptions& options) {
-  gpu::Context& ctx = impl_->ctx;
+BvhScene::BvhScene(gpu::Context& ctx, const Bvh& bvh, const RaycastSceneOptions& options) {
   if (bvh.nodes.empty() || bvh.triangles.empty()) throw std::invalid_argument("raycast: empty BVH");
   uint64_t limit = std::min<uint64_t>(ctx.info().max_storage_buffer_range, ctx.info().max_texel_buffer_elements * 16);
   if (options.max_binding_bytes > 0) limit = std::min(limit, options.max_binding_bytes);
-  auto state = std::make_unique<Scene::State>();
+  auto state = std::make_unique<State>();
   state->node_plan = PlanChunks(bvh.nodes.size(), sizeof(shared::BvhNode), limit, "BVH nodes");
   state->tri_plan = PlanChunks(bvh.triangles.size(), sizeof(shared::BvhTriangle), limit, "BVH triangles");
   auto upload = [&](const auto& array, const ChunkPlan& plan, std::vector<gpu::BufferView>& views, const char* what) {
     using T = typename std::decay_t<decltype(array)>::value_type;
+    static_assert(sizeof(T) % 16 == 0);
     for (uint32_t c = 0; c < plan.chunks; ++c) {
       const size_t first = size_t(c) * plan.elements_per_chunk();
       const size_t count = std::min<size_t>(plan.elements_per_chunk(), array.size() - first);
@@ -187,23 +150,84 @@ Raycaster::Scene Raycaster::Upload(const Bvh& bvh, const RaycastSceneOptions& op
       gpu::UploadToBuffer(ctx, state->buffers.back(), bytes);
       views.emplace_back(ctx, state->buffers.back(), VK_FORMAT_R32G32B32A32_UINT, 16);
       state->bytes += bytes.size();
-      static_assert(sizeof(T) % 16 == 0);
     }
   };
   state->buffers.reserve(state->node_plan.chunks + state->tri_plan.chunks);
   upload(bvh.nodes, state->node_plan, state->node_views, "bvh nodes");
   upload(bvh.triangles, state->tri_plan, state->tri_views, "bvh triangles");
-  Scene s;
-  s.state_ = std::move(state);
-  return s;
+  state_ = std::move(state);
+}
+
+void BvhScene::AppendSpecialization(std::vector<std::pair<uint32_t, uint32_t>>& entries) const {
+  if (!state_) throw std::logic_error("BvhScene: empty scene");
+  // With one chunk the shift is never used; a fixed value keeps one pipeline for every such scene.
+  const auto shift = [](const ChunkPlan& p) { return p.chunks > 1 ? p.shift : 31u; };
+  entries.push_back({BVH_SPEC_NODE_CHUNKS, state_->node_plan.chunks});
+  entries.push_back({BVH_SPEC_TRI_CHUNKS, state_->tri_plan.chunks});
+  entries.push_back({BVH_SPEC_NODE_SHIFT, shift(state_->node_plan)});
+  entries.push_back({BVH_SPEC_TRI_SHIFT, shift(state_->tri_plan)});
+}
+
+std::vector<std::pair<uint32_t, uint32_t>> BvhScene::specialization() const {
+  std::vector<std::pair<uint32_t, uint32_t>> e;
+  AppendSpecialization(e);
+  return e;
+}
+
+void BvhScene::Bind(gpu::DescriptorSet& set, uint32_t first_binding) const {
+  if (!state_) throw std::logic_error("BvhScene: empty scene");
+  static_assert(BVH_BINDING_COUNT == 2 * BVH_MAX_CHUNKS);
+  for (uint32_t c = 0; c < BVH_MAX_CHUNKS; ++c) {
+    set.Bind(first_binding + c, state_->node_views[std::min<size_t>(c, state_->node_views.size() - 1)]);
+    set.Bind(first_binding + BVH_MAX_CHUNKS + c, state_->tri_views[std::min<size_t>(c, state_->tri_views.size() - 1)]);
+  }
+}
+
+struct Raycaster::Impl {
+  gpu::Context& ctx;
+  struct Key {
+    int model, fov, kind, bary, normal;
+    std::vector<std::pair<uint32_t, uint32_t>> bvh;  // the scene's specialization
+    auto operator<=>(const Key&) const = default;
+  };
+  std::map<Key, gpu::ComputePipeline> pipelines;
+
+  const gpu::ComputePipeline& Pipeline(const Key& key) {
+    auto it = pipelines.find(key);
+    if (it != pipelines.end()) return it->second;
+    gpu::ComputePipelineDesc desc{
+        .spirv = gpu::FindShader("raycast"),
+        .uniform_buffers = 1,                    // 0: RaycastParams
+        .texel_buffers = BVH_BINDING_COUNT,      // 1..16: the BVH (BvhScene::Bind)
+        .storage_texel_buffers = 4,              // 17 depth, 18 triangle id, 19 barycentrics, 20 normal
+        .push_constant_bytes = 0,
+        .specialization = {{0, uint32_t(key.model)},
+                           {1, uint32_t(key.fov)},
+                           {2, uint32_t(key.kind)},
+                           {5, uint32_t(key.bary)},
+                           {6, uint32_t(key.normal)}},
+        .name = "raycast",
+    };
+    desc.specialization.insert(desc.specialization.end(), key.bvh.begin(), key.bvh.end());
+    return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
+  }
+};
+
+Raycaster::Raycaster(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Raycaster::~Raycaster() = default;
+Raycaster::Raycaster(Raycaster&&) noexcept = default;
+Raycaster& Raycaster::operator=(Raycaster&&) noexcept = default;
+
+Raycaster::Scene Raycaster::Upload(const Bvh& bvh, const RaycastSceneOptions& options) {
+  return BvhScene(impl_->ctx, bvh, options);
 }
 
 std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const RaycastJob> jobs,
                                           const RaycastOptions& o) {
   o.Check();
-  if (!scene.state_) throw std::invalid_argument("raycast: the scene was not uploaded");
+  if (scene.empty()) throw std::invalid_argument("raycast: the scene was not uploaded");
   gpu::Context& ctx = impl_->ctx;
-  const Scene::State& st = *scene.state_;
+  const std::vector<std::pair<uint32_t, uint32_t>> bvh_spec = scene.specialization();
   const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
   const uint64_t stride = (sizeof(GpuRaycastParams) + align - 1) / align * align;
   for (const RaycastJob& j : jobs) {
@@ -218,7 +242,7 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
   {
     std::vector<std::byte> bytes(params.size());
     for (size_t j = 0; j < jobs.size(); ++j) {
-      const GpuRaycastParams p = MakeParams(jobs[j], o, st.node_plan.shift, st.tri_plan.shift);
+      const GpuRaycastParams p = MakeParams(jobs[j], o);
       std::memcpy(bytes.data() + j * stride, &p, sizeof p);
     }
     gpu::UploadToBuffer(ctx, params, bytes);
@@ -251,18 +275,15 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     if (o.want_barycentrics) make(out.bary, out.bary_v, 2 * px, "raycast barycentrics " + n);
     if (o.want_normals) make(out.normal, out.normal_v, 3 * px, "raycast normals " + n);
     pipes.push_back(&impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
-                                      int(st.node_plan.chunks), int(st.tri_plan.chunks), int(o.want_barycentrics),
-                                      int(o.want_normals)}));
+                                      int(o.want_barycentrics), int(o.want_normals), bvh_spec}));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params, j * stride, sizeof(GpuRaycastParams));
-    for (uint32_t c = 0; c < BVH_MAX_CHUNKS; ++c) {
-      set.Bind(1 + c, st.node_views[std::min<size_t>(c, st.node_views.size() - 1)]);
-      set.Bind(1 + BVH_MAX_CHUNKS + c, st.tri_views[std::min<size_t>(c, st.tri_views.size() - 1)]);
-    }
-    set.Bind(17, out.depth_v);
-    set.Bind(18, out.id_v);
-    set.Bind(19, o.want_barycentrics ? out.bary_v : dummy_view);
-    set.Bind(20, o.want_normals ? out.normal_v : dummy_view);
+    scene.Bind(set, 1);
+    constexpr uint32_t kOut = 1 + BVH_BINDING_COUNT;  // after the BVH, as in raycast.comp
+    set.Bind(kOut + 0, out.depth_v);
+    set.Bind(kOut + 1, out.id_v);
+    set.Bind(kOut + 2, o.want_barycentrics ? out.bary_v : dummy_view);
+    set.Bind(kOut + 3, o.want_normals ? out.normal_v : dummy_view);
     sets.push_back(set);
   }
   ctx.Submit([&](VkCommandBuffer cmd) {

@@ -29,6 +29,7 @@ namespace vircam {
 
 namespace gpu {
 class Context;
+class DescriptorSet;
 }
 
 enum class DepthKind { Range = 0, Z = 1 };
@@ -68,6 +69,40 @@ struct RaycastSceneOptions {
   uint64_t max_binding_bytes = 0;
 };
 
+// A BVH on the device, uploaded once for many dispatches: the buffers that shaders/bvh_traverse.glsl
+// reads, for any kernel that includes it (raycast.comp, a renderer, ...):
+//   BvhScene scene(ctx, bvh);
+//   desc.texel_buffers = ... + BVH_BINDING_COUNT;    // the BVH's bindings are texel buffers
+//   desc.specialization = {...}; scene.AppendSpecialization(desc.specialization);
+//   scene.Bind(set, BVH_BINDING);                     // the first binding, as the shader #defines it
+// Move-only; destroy it before the Context. Throws std::runtime_error if the BVH needs more than
+// BVH_MAX_CHUNKS bindings per array.
+class BvhScene {
+ public:
+  BvhScene();
+  BvhScene(gpu::Context& context, const Bvh& bvh, const RaycastSceneOptions& options = {});
+  ~BvhScene();
+  BvhScene(BvhScene&&) noexcept;
+  BvhScene& operator=(BvhScene&&) noexcept;
+  bool empty() const { return state_ == nullptr; }
+  uint32_t node_chunks() const;
+  uint32_t triangle_chunks() const;
+  uint64_t device_bytes() const;
+
+  // The specialization constants BVH_SPEC_NODE_CHUNKS .. BVH_SPEC_TRI_SHIFT (ids 100..103) as
+  // (constant_id, value) pairs; they also belong in a pipeline cache's key.
+  std::vector<std::pair<uint32_t, uint32_t>> specialization() const;
+  void AppendSpecialization(std::vector<std::pair<uint32_t, uint32_t>>& entries) const;
+  // Points bindings first_binding .. first_binding + BVH_BINDING_COUNT - 1 of `set` at the
+  // node and triangle chunks (unused chunk bindings repeat the last chunk). Throws
+  // std::logic_error on an empty scene.
+  void Bind(gpu::DescriptorSet& set, uint32_t first_binding) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 // GPU ray casting on a vircam::gpu::Context. Not thread-safe: one Raycaster per thread.
 class Raycaster {
  public:
@@ -76,24 +111,8 @@ class Raycaster {
   Raycaster(Raycaster&&) noexcept;
   Raycaster& operator=(Raycaster&&) noexcept;
 
-  // A BVH on the device, uploaded once for many Run calls. Move-only; destroy it before the
-  // Context.
-  class Scene {
-   public:
-    Scene();
-    ~Scene();
-    Scene(Scene&&) noexcept;
-    Scene& operator=(Scene&&) noexcept;
-    uint32_t node_chunks() const;
-    uint32_t triangle_chunks() const;
-    uint64_t device_bytes() const;
-
-   private:
-    friend class Raycaster;
-    struct State;
-    std::unique_ptr<State> state_;
-  };
-  // Throws std::runtime_error if the BVH needs more than BVH_MAX_CHUNKS bindings per array.
+  // A BVH on the device, uploaded once for many Run calls (BvhScene(context, bvh, options)).
+  using Scene = BvhScene;
   Scene Upload(const Bvh& bvh, const RaycastSceneOptions& options = {});
 
   // Every job in one submission; results in job order. Throws std::invalid_argument for bad options.

@@ -1,4 +1,4 @@
-// GPU layout of the BVH (engine/core/bvh.h builds it, shaders/raycast.comp traverses it). Both
+// GPU layout of the BVH (engine/core/bvh.h builds it, shaders/bvh_traverse.glsl traverses it). Both
 // arrays are read by the kernel as RGBA32_UINT texel buffers (texel buffers are vector loads on
 // CPU drivers, storage buffers a loop over lanes); floats are stored as their bits.
 //
@@ -18,6 +18,15 @@
 #define BVH_NODE_TEXELS 4
 #define BVH_TRIANGLE_TEXELS 3
 #define BVH_MAX_CHUNKS 8
+// What a shader including shaders/bvh_traverse.glsl gives the BVH: BVH_BINDING_COUNT uniform
+// texel buffer bindings from its BVH_BINDING on (node chunks, then triangle chunks), and four
+// specialization constants with these ids (chunk counts and log2 chunk sizes). C++ binds and
+// specializes them with vircam::BvhScene (engine/ops/raycast.h).
+#define BVH_BINDING_COUNT (2 * BVH_MAX_CHUNKS)
+#define BVH_SPEC_NODE_CHUNKS 100
+#define BVH_SPEC_TRI_CHUNKS 101
+#define BVH_SPEC_NODE_SHIFT 102
+#define BVH_SPEC_TRI_SHIFT 103
 // Traversal stack entries: the build keeps the tree's depth below this (SAH splits down to a
 // depth limit, then median splits, which halve).
 #define BVH_STACK_SIZE 64

@@ -23,8 +23,8 @@ struct RaycastParams {
   real r20, r21, r22, cz;
   real t_min;          // hits nearer than this are ignored (metres along the ray)
   real t_max;          // and farther than this
-  uint32_t node_shift; // log2 of the nodes per chunk (bvh_layout.h)
-  uint32_t tri_shift;  // log2 of the triangles per chunk
+  uint32_t pad0;       // (the BVH's chunking is specialization constants, bvh_traverse.glsl)
+  uint32_t pad1;
 };
 
 #endif

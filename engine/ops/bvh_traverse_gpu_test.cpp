@@ -1,0 +1,136 @@
+// shaders/bvh_traverse.glsl's API (closest hit, any hit, triangle data) run by a test kernel
+// (shaders/bvh_query_test.comp) on a BvhScene, against the CPU traversal (engine/core/bvh.h
+// Intersect, AnyHit) and the BVH's arrays, for one binding and for chunked scenes.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/gpu/shaders.h"
+#include "engine/ops/raycast.h"
+#include "tests/support/gpu_fixture.h"
+
+namespace vircam {
+namespace {
+
+using testing::GpuTest;
+
+struct Ray {
+  Eigen::Vector3f org, dir;
+  float t_min, t_max;
+};
+
+Mesh RandomSoup(int n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> c(-5, 5), e(-0.6f, 0.6f);
+  Mesh m;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3f base(c(rng), c(rng), c(rng));
+    for (int k = 0; k < 3; ++k) m.positions.push_back(base + Eigen::Vector3f(e(rng), e(rng), e(rng)));
+    m.triangles.push_back({uint32_t(3 * i), uint32_t(3 * i + 1), uint32_t(3 * i + 2)});
+  }
+  return m;
+}
+
+// 16 words per ray, as bvh_query_test.comp writes them.
+std::vector<uint32_t> RunQueries(gpu::Context& ctx, const BvhScene& scene, const std::vector<Ray>& rays) {
+  std::vector<uint32_t> in(rays.size() * 8);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const Ray& r = rays[i];
+    const float words[8] = {r.org.x(), r.org.y(), r.org.z(), r.t_min, r.dir.x(), r.dir.y(), r.dir.z(), r.t_max};
+    std::memcpy(&in[8 * i], words, sizeof words);
+  }
+  gpu::Buffer ray_buf(ctx, {.size = in.size() * 4, .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, .name = "rays"});
+  gpu::UploadToBuffer(ctx, ray_buf, std::as_bytes(std::span(in)));
+  gpu::BufferView ray_view(ctx, ray_buf, VK_FORMAT_R32G32B32A32_UINT, 16);
+  gpu::Buffer out_buf(ctx, {.size = rays.size() * 64, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT, .name = "out"});
+  gpu::BufferView out_view(ctx, out_buf, VK_FORMAT_R32_UINT, 4);
+  gpu::ComputePipeline pipe(ctx, {.spirv = gpu::FindShader("bvh_query_test"),
+                                  .texel_buffers = BVH_BINDING_COUNT + 1,
+                                  .storage_texel_buffers = 1,
+                                  .push_constant_bytes = 4,
+                                  .specialization = scene.specialization(),
+                                  .name = "bvh_query_test"});
+  gpu::DescriptorArena arena(ctx, 1);
+  gpu::DescriptorSet set = arena.Allocate(pipe);
+  scene.Bind(set, 0);
+  set.Bind(BVH_BINDING_COUNT, ray_view);
+  set.Bind(BVH_BINDING_COUNT + 1, out_view);
+  const uint32_t count = uint32_t(rays.size());
+  ctx.Submit([&](VkCommandBuffer cmd) {
+    gpu::Dispatch(cmd, pipe, set, count, gpu::DivUp(count, 64), 1, 1);
+    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+  });
+  std::vector<uint32_t> out(rays.size() * 16);
+  gpu::DownloadFromBuffer(ctx, out_buf, std::as_writable_bytes(std::span(out)));
+  return out;
+}
+
+class BvhTraverse : public GpuTest {};
+
+// Every query against its CPU counterpart: identical hit/miss for closest and any hit, t to 1e-5
+// relative, the same triangle with its mesh index and vertices, barycentrics to 1e-5. Segments of
+// random length so that hits and misses both occur often; once with the arrays in one binding,
+// once split into several chunks.
+TEST_F(BvhTraverse, QueriesEqualTheCpuTraversal) {
+  const Mesh mesh = RandomSoup(3000, 21);
+  const Bvh bvh = BuildBvh(mesh);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<float> g;
+  std::uniform_real_distribution<float> len(0.f, 8.f);
+  std::vector<Ray> rays;
+  for (int i = 0; i < 4096; ++i) {
+    const Eigen::Vector3f o(g(rng) * 3, g(rng) * 3, g(rng) * 3);
+    const Eigen::Vector3f d = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
+    const float t_min = i % 2 ? 0.f : 0.2f;
+    rays.push_back({o, d, t_min, i % 7 == 0 ? INFINITY : t_min + len(rng)});
+  }
+  for (uint64_t max_binding : {uint64_t(0), uint64_t(32768)}) {
+    const BvhScene scene(ctx(), bvh, {.max_binding_bytes = max_binding});
+    if (max_binding > 0) {
+      ASSERT_GT(scene.node_chunks(), 1u);
+      ASSERT_GT(scene.triangle_chunks(), 1u);
+    }
+    const std::vector<uint32_t> out = RunQueries(ctx(), scene, rays);
+    int closest_hits = 0, any_misses = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const Ray& r = rays[i];
+      const uint32_t* w = &out[16 * i];
+      const auto f = [&](int k) { return std::bit_cast<float>(w[k]); };
+      const std::optional<RayHit> cpu = Intersect(bvh, r.org, r.dir, r.t_min, r.t_max);
+      const bool cpu_any = AnyHit(bvh, r.org, r.dir, r.t_min, r.t_max);
+      ASSERT_EQ(w[0] == 1, cpu.has_value()) << "ray " << i << " max_binding " << max_binding;
+      ASSERT_EQ(w[5] == 1, cpu_any) << "ray " << i;
+      ASSERT_EQ(cpu_any, cpu.has_value()) << "ray " << i;
+      any_misses += !cpu_any;
+      if (!cpu) continue;
+      ++closest_hits;
+      EXPECT_NEAR(f(1), cpu->t, 1e-5f * cpu->t) << "ray " << i;
+      const uint32_t tri = w[2];
+      ASSERT_LT(tri, bvh.triangles.size());
+      const shared::BvhTriangle& bt = bvh.triangles[tri];
+      EXPECT_EQ(w[6], bt.id);
+      EXPECT_EQ(bt.id, cpu->triangle) << "ray " << i;
+      EXPECT_NEAR(f(3), cpu->u, 1e-5f);
+      EXPECT_NEAR(f(4), cpu->v, 1e-5f);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(f(7 + k), bt.v0[k]);
+        EXPECT_EQ(f(10 + k), bt.v1[k]);
+        EXPECT_EQ(f(13 + k), bt.v2[k]);
+      }
+      // the mesh's own triangle, through the mesh index
+      EXPECT_EQ(f(7), mesh.positions[mesh.triangles[bt.id][0]].x());
+    }
+    EXPECT_GT(closest_hits, 1000);
+    EXPECT_GT(any_misses, 1000);
+  }
+}
+
+}  // namespace
+}  // namespace vircam

@@ -1,0 +1,178 @@
+// BVH traversal for any compute shader: closest hit, any hit (shadow rays) and the triangle data,
+// over the arrays of engine/core/bvh.h (layout: shaders/shared/bvh_layout.h). The CPU reference
+// is engine/core/bvh.cpp (Intersect, AnyHit): the same loop and the same tests
+// (shaders/shared/bvh_math.h), and the GPU tests check both agree.
+//
+// Use:
+//   #extension GL_GOOGLE_include_directive : require
+//   #define BVH_SET 0
+//   #define BVH_BINDING 4          // this shader's first BVH binding
+//   #include "bvh_traverse.glsl"
+// It declares BVH_BINDING_COUNT uniform texel buffers (usamplerBuffer) at bindings
+// BVH_BINDING .. BVH_BINDING + BVH_BINDING_COUNT - 1 of set BVH_SET, and the specialization
+// constants BVH_SPEC_NODE_CHUNKS .. BVH_SPEC_TRI_SHIFT (ids 100..103, bvh_layout.h; keep the
+// shader's own ids below 100). On the C++ side, vircam::BvhScene (engine/ops/raycast.h) uploads a
+// Bvh, binds it (Bind(set, BVH_BINDING)) and gives the specialization entries
+// (specialization()); with gpu::ComputePipelineDesc the BVH's bindings are texel buffers, so they
+// come after the shader's storage and uniform buffers.
+//
+// API (stable; the traversal behind it may change):
+//   struct BvhHit { float t; uint tri; float u; float v; };  tri: leaf-order index, BVH_NO_HIT = miss
+//   bool bvh_closest_hit(vec3 org, vec3 dir, float t_min, float t_max, out BvhHit hit)
+//   bool bvh_any_hit(vec3 org, vec3 dir, float t_min, float t_max)   stops at the first hit
+//   uint bvh_mesh_triangle(uint tri)          leaf-order index -> the mesh's triangle index
+//   void bvh_triangle_vertices(uint tri, out vec3 p0, out vec3 p1, out vec3 p2)
+// Hits have t in (t_min, t_max), t in units of |dir| (unit dir: the range); u, v are the
+// barycentrics of p1 and p2. Triangles are double-sided; the test is watertight.
+// Names beginning with bvh_ / BVH_ belong to this file.
+#ifndef VIRCAM_BVH_TRAVERSE_GLSL
+#define VIRCAM_BVH_TRAVERSE_GLSL
+
+#if !defined(BVH_SET) || !defined(BVH_BINDING)
+#error "define BVH_SET and BVH_BINDING before including bvh_traverse.glsl"
+#endif
+
+#include "shared/shim.h"
+#include "shared/bvh_layout.h"
+#include "shared/bvh_math.h"
+
+#define BVH_NO_HIT 0xffffffffu
+
+layout(constant_id = BVH_SPEC_NODE_CHUNKS) const int BVH_NODE_CHUNKS = 1;
+layout(constant_id = BVH_SPEC_TRI_CHUNKS) const int BVH_TRI_CHUNKS = 1;
+layout(constant_id = BVH_SPEC_NODE_SHIFT) const uint BVH_NODE_SHIFT = 31u;
+layout(constant_id = BVH_SPEC_TRI_SHIFT) const uint BVH_TRI_SHIFT = 31u;
+
+layout(set = BVH_SET, binding = BVH_BINDING + 0) uniform usamplerBuffer bvh_node0;
+layout(set = BVH_SET, binding = BVH_BINDING + 1) uniform usamplerBuffer bvh_node1;
+layout(set = BVH_SET, binding = BVH_BINDING + 2) uniform usamplerBuffer bvh_node2;
+layout(set = BVH_SET, binding = BVH_BINDING + 3) uniform usamplerBuffer bvh_node3;
+layout(set = BVH_SET, binding = BVH_BINDING + 4) uniform usamplerBuffer bvh_node4;
+layout(set = BVH_SET, binding = BVH_BINDING + 5) uniform usamplerBuffer bvh_node5;
+layout(set = BVH_SET, binding = BVH_BINDING + 6) uniform usamplerBuffer bvh_node6;
+layout(set = BVH_SET, binding = BVH_BINDING + 7) uniform usamplerBuffer bvh_node7;
+layout(set = BVH_SET, binding = BVH_BINDING + 8) uniform usamplerBuffer bvh_tri0;
+layout(set = BVH_SET, binding = BVH_BINDING + 9) uniform usamplerBuffer bvh_tri1;
+layout(set = BVH_SET, binding = BVH_BINDING + 10) uniform usamplerBuffer bvh_tri2;
+layout(set = BVH_SET, binding = BVH_BINDING + 11) uniform usamplerBuffer bvh_tri3;
+layout(set = BVH_SET, binding = BVH_BINDING + 12) uniform usamplerBuffer bvh_tri4;
+layout(set = BVH_SET, binding = BVH_BINDING + 13) uniform usamplerBuffer bvh_tri5;
+layout(set = BVH_SET, binding = BVH_BINDING + 14) uniform usamplerBuffer bvh_tri6;
+layout(set = BVH_SET, binding = BVH_BINDING + 15) uniform usamplerBuffer bvh_tri7;
+
+struct BvhHit {
+  float t;
+  uint tri;  // leaf-order triangle index, BVH_NO_HIT on a miss
+  float u;
+  float v;
+};
+
+// Texel k of node n. With one chunk (every mesh below 128 MiB of nodes on lavapipe) the chunk
+// selection folds away at pipeline creation.
+uvec4 bvh_node_texel(uint n, uint k) {
+  if (BVH_NODE_CHUNKS == 1) return texelFetch(bvh_node0, int(n * uint(BVH_NODE_TEXELS) + k));
+  uint c = n >> BVH_NODE_SHIFT;
+  int i = int((n & ((1u << BVH_NODE_SHIFT) - 1u)) * uint(BVH_NODE_TEXELS) + k);
+  if (c == 0u) return texelFetch(bvh_node0, i);
+  if (c == 1u) return texelFetch(bvh_node1, i);
+  if (c == 2u) return texelFetch(bvh_node2, i);
+  if (c == 3u) return texelFetch(bvh_node3, i);
+  if (c == 4u) return texelFetch(bvh_node4, i);
+  if (c == 5u) return texelFetch(bvh_node5, i);
+  if (c == 6u) return texelFetch(bvh_node6, i);
+  return texelFetch(bvh_node7, i);
+}
+uvec4 bvh_tri_texel(uint t, uint k) {
+  if (BVH_TRI_CHUNKS == 1) return texelFetch(bvh_tri0, int(t * uint(BVH_TRIANGLE_TEXELS) + k));
+  uint c = t >> BVH_TRI_SHIFT;
+  int i = int((t & ((1u << BVH_TRI_SHIFT) - 1u)) * uint(BVH_TRIANGLE_TEXELS) + k);
+  if (c == 0u) return texelFetch(bvh_tri0, i);
+  if (c == 1u) return texelFetch(bvh_tri1, i);
+  if (c == 2u) return texelFetch(bvh_tri2, i);
+  if (c == 3u) return texelFetch(bvh_tri3, i);
+  if (c == 4u) return texelFetch(bvh_tri4, i);
+  if (c == 5u) return texelFetch(bvh_tri5, i);
+  if (c == 6u) return texelFetch(bvh_tri6, i);
+  return texelFetch(bvh_tri7, i);
+}
+
+uint bvh_mesh_triangle(uint tri) { return bvh_tri_texel(tri, 0u).w; }
+
+void bvh_triangle_vertices(uint tri, out vec3 p0, out vec3 p1, out vec3 p2) {
+  p0 = uintBitsToFloat(bvh_tri_texel(tri, 0u).xyz);
+  p1 = uintBitsToFloat(bvh_tri_texel(tri, 1u).xyz);
+  p2 = uintBitsToFloat(bvh_tri_texel(tri, 2u).xyz);
+}
+
+// Tests triangles [first, first + count) against the ray, narrowing hit; true if one was hit.
+bool bvh_leaf_(WoopRay ray, vec3 org, float t_min, uint first, uint count, bool any, inout BvhHit hit) {
+  bool found = false;
+  for (uint i = first; i < first + count; ++i) {
+    vec3 p0, p1, p2;
+    bvh_triangle_vertices(i, p0, p1, p2);
+    float t, u, v;
+    if (woop_intersect(ray, org, p0, p1, p2, t_min, hit.t, t, u, v)) {
+      hit.t = t;
+      hit.tri = i;
+      hit.u = u;
+      hit.v = v;
+      found = true;
+      if (any) break;
+    }
+  }
+  return found;
+}
+
+// One loop for both queries; `any` is a constant at each call, so the driver's inliner folds it.
+bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhHit hit) {
+  vec3 inv = safe_inverse(dir);
+  WoopRay ray = woop_setup(dir);
+  hit.t = t_max;
+  hit.tri = BVH_NO_HIT;
+  hit.u = 0.0;
+  hit.v = 0.0;
+  uint stack[BVH_STACK_SIZE];
+  int sp = 0;
+  uint node = 0u;
+  for (;;) {
+    uvec4 a0 = bvh_node_texel(node, 0u);
+    uvec4 b0 = bvh_node_texel(node, 1u);
+    uvec4 a1 = bvh_node_texel(node, 2u);
+    uvec4 b1 = bvh_node_texel(node, 3u);
+    float t0, t1;
+    bool h0 = box_hit(uintBitsToFloat(a0.xyz), uintBitsToFloat(b0.xyz), org, inv, hit.t, t0);
+    bool h1 = box_hit(uintBitsToFloat(a1.xyz), uintBitsToFloat(b1.xyz), org, inv, hit.t, t1);
+    if (h0 && b0.w > 0u) {
+      if (bvh_leaf_(ray, org, t_min, a0.w, b0.w, any, hit) && any) return true;
+      h0 = false;
+    }
+    if (h1 && b1.w > 0u) {
+      if (bvh_leaf_(ray, org, t_min, a1.w, b1.w, any, hit) && any) return true;
+      h1 = false;
+    }
+    if (h0 && h1) {
+      bool first0 = t0 <= t1;
+      stack[sp++] = first0 ? a1.w : a0.w;
+      node = first0 ? a0.w : a1.w;
+    } else if (h0) {
+      node = a0.w;
+    } else if (h1) {
+      node = a1.w;
+    } else {
+      if (sp == 0) break;
+      node = stack[--sp];
+    }
+  }
+  return hit.tri != BVH_NO_HIT;
+}
+
+bool bvh_closest_hit(vec3 org, vec3 dir, float t_min, float t_max, out BvhHit hit) {
+  return bvh_trace_(org, dir, t_min, t_max, false, hit);
+}
+
+bool bvh_any_hit(vec3 org, vec3 dir, float t_min, float t_max) {
+  BvhHit hit;
+  return bvh_trace_(org, dir, t_min, t_max, true, hit);
+}
+
+#endif
