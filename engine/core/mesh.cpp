@@ -24,7 +24,7 @@ void Mesh::Append(const Mesh& o) {
   for (const auto& t : o.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
 }
 
-MeshStats ValidateMesh(Mesh& mesh, std::string_view origin) {
+MeshStats ValidateMesh(Mesh& mesh, std::string_view origin, std::vector<uint32_t>* kept_triangles) {
   const std::string where(origin);
   const size_t n = mesh.positions.size();
   auto check_attr = [&](size_t size, const char* name) {
@@ -48,6 +48,7 @@ MeshStats ValidateMesh(Mesh& mesh, std::string_view origin) {
     s.bounds_max = s.bounds_max.cwiseMax(p);
   }
   size_t kept = 0;
+  if (kept_triangles) kept_triangles->clear();
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto tri = mesh.triangles[t];
     for (uint32_t v : tri)
@@ -61,6 +62,7 @@ MeshStats ValidateMesh(Mesh& mesh, std::string_view origin) {
       ++s.degenerate_removed;
     } else {
       mesh.triangles[kept++] = tri;
+      if (kept_triangles) kept_triangles->push_back(uint32_t(t));
     }
   }
   mesh.triangles.resize(kept);

@@ -43,8 +43,10 @@ struct MeshStats {
   Eigen::Vector3f bounds_max = Eigen::Vector3f::Zero();
 };
 
-// Checks `mesh` in place (see the top of this file). `origin` starts every error message.
-MeshStats ValidateMesh(Mesh& mesh, std::string_view origin);
+// Checks `mesh` in place (see the top of this file). `origin` starts every error message. If
+// `kept_triangles` is given, it receives the original index of every triangle kept, in order, so
+// per-triangle data (a Scene's materials) can follow the removal.
+MeshStats ValidateMesh(Mesh& mesh, std::string_view origin, std::vector<uint32_t>* kept_triangles = nullptr);
 
 // Procedural meshes, for tests, benchmarks and the analytic checks of ray casting.
 // A UV sphere of `radius` centred at `center`: `rings` >= 2 latitude bands, `segments` >= 3 around.

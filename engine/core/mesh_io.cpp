@@ -13,6 +13,8 @@
 #include <assimp/scene.h>
 #include <tiny_gltf.h>
 
+#include "engine/core/gltf_walk.h"
+
 namespace vircam {
 namespace {
 
@@ -50,8 +52,6 @@ Eigen::Matrix4d NodeMatrix(const tinygltf::Node& n) {
 struct GltfReader {
   const std::filesystem::path& path;
   const tinygltf::Model& model;
-  MeshFileStats& stats;
-  Mesh out;
 
   // Element `i` of an accessor as up to 4 doubles (normalized integers scaled to 0..1).
   struct View {
@@ -100,11 +100,12 @@ struct GltfReader {
     Fail(path, "unknown accessor component type " + std::to_string(v.acc->componentType));
   }
 
-  void Primitive(const tinygltf::Primitive& prim, const Eigen::Matrix4d& world_from_node, size_t mesh_index) {
+  Mesh Primitive(const tinygltf::Primitive& prim, const Eigen::Matrix4d& world_from_node, size_t mesh_index,
+                 size_t& skipped) {
     const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
     if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
-      ++stats.skipped_primitives;
-      return;
+      ++skipped;
+      return {};
     }
     const std::string where = "mesh " + std::to_string(mesh_index);
     auto pos_it = prim.attributes.find("POSITION");
@@ -179,31 +180,44 @@ struct GltfReader {
         if (v >= n)
           Fail(path, where + ": triangle " + std::to_string(t) + " uses vertex " + std::to_string(v) + ", but there are " +
                          std::to_string(n) + " vertices");
-    out.Append(m);
+    return m;
   }
 
-  void Node(int index, const Eigen::Matrix4d& world_from_parent, int depth) {
+  void Node(int index, const Eigen::Matrix4d& world_from_parent, int depth, const gltf::NodeVisitor& visit) const {
     if (index < 0 || size_t(index) >= model.nodes.size()) Fail(path, "node " + std::to_string(index) + " does not exist");
     if (depth > 256) Fail(path, "the node hierarchy is deeper than 256 (a cycle?)");
     const tinygltf::Node& n = model.nodes[size_t(index)];
     const Eigen::Matrix4d world_from_node = world_from_parent * NodeMatrix(n);
-    if (n.mesh >= 0) {
-      if (size_t(n.mesh) >= model.meshes.size()) Fail(path, "node " + std::to_string(index) + " names a missing mesh");
-      for (const auto& prim : model.meshes[size_t(n.mesh)].primitives) Primitive(prim, world_from_node, size_t(n.mesh));
-    }
-    for (int child : n.children) Node(child, world_from_node, depth + 1);
+    if (n.mesh >= 0 && size_t(n.mesh) >= model.meshes.size())
+      Fail(path, "node " + std::to_string(index) + " names a missing mesh");
+    visit(index, n, world_from_node);
+    for (int child : n.children) Node(child, world_from_node, depth + 1, visit);
   }
 };
 
-Mesh ReadGltf(const std::filesystem::path& path, bool binary, MeshFileStats& stats) {
+}  // namespace
+
+namespace gltf {
+
+tinygltf::Model Load(const std::filesystem::path& path, bool decode_images) {
+  const bool binary = Lower(path.extension().string()) == ".glb";
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(&SkipImage, nullptr);
+  if (!decode_images) loader.SetImageLoader(&SkipImage, nullptr);
   tinygltf::Model model;
   std::string err, warn;
   const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())
                          : loader.LoadASCIIFromFile(&model, &err, &warn, path.string());
   if (!ok) Fail(path, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
-  GltfReader r{path, model, stats, {}};
+  return model;
+}
+
+Mesh PrimitiveMesh(const std::filesystem::path& path, const tinygltf::Model& model, const tinygltf::Primitive& prim,
+                   const Eigen::Matrix4d& world_from_node, size_t mesh_index, size_t& skipped) {
+  return GltfReader{path, model}.Primitive(prim, world_from_node, mesh_index, skipped);
+}
+
+void WalkNodes(const std::filesystem::path& path, const tinygltf::Model& model, const NodeVisitor& visit) {
+  const GltfReader r{path, model};
   std::vector<int> roots;
   if (!model.scenes.empty()) {
     const size_t s = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size() ? size_t(model.defaultScene) : 0;
@@ -216,8 +230,22 @@ Mesh ReadGltf(const std::filesystem::path& path, bool binary, MeshFileStats& sta
     for (size_t i = 0; i < child.size(); ++i)
       if (!child[i]) roots.push_back(int(i));
   }
-  for (int root : roots) r.Node(root, Eigen::Matrix4d::Identity(), 0);
-  return std::move(r.out);
+  for (int root : roots) r.Node(root, Eigen::Matrix4d::Identity(), 0, visit);
+}
+
+}  // namespace gltf
+
+namespace {
+
+Mesh ReadGltf(const std::filesystem::path& path, MeshFileStats& stats) {
+  const tinygltf::Model model = gltf::Load(path, false);
+  Mesh out;
+  gltf::WalkNodes(path, model, [&](int, const tinygltf::Node& n, const Eigen::Matrix4d& world_from_node) {
+    if (n.mesh < 0) return;
+    for (const auto& prim : model.meshes[size_t(n.mesh)].primitives)
+      out.Append(gltf::PrimitiveMesh(path, model, prim, world_from_node, size_t(n.mesh), stats.skipped_primitives));
+  });
+  return out;
 }
 
 // ---- assimp ----------------------------------------------------------------------------------
@@ -303,7 +331,7 @@ Mesh ReadMesh(const std::filesystem::path& path, MeshFileStats* stats_out) {
   MeshFileStats stats;
   Mesh mesh;
   if (ext == ".gltf" || ext == ".glb") {
-    mesh = ReadGltf(path, ext == ".glb", stats);
+    mesh = ReadGltf(path, stats);
   } else if (IsMeshFile(path)) {
     mesh = ReadAssimp(path);
   } else {

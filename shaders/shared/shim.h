@@ -2,7 +2,7 @@
 // shaders/shared/ compile as both (pbrt-v4's approach). Shared headers use only:
 //   real, real2, real3, ints, bool; real2(x, y) / real3(x, y, z) constructors; .x .y .z (no
 //   swizzles); + - * / on vectors and scalars; dot, length, normalize, sqrt, abs, min, max, clamp,
-//   sin, cos, asin, acos, floor, log2, fract_ (not fract), atan2_(y, x) (not atan), epsilon_(real(0))
+//   sin, cos, asin, acos, floor, log2, fract_ (not fract), pow_ (not pow), atan2_(y, x) (not atan), epsilon_(real(0))
 //   (the machine epsilon of real: float's in GLSL), VC_OUT(T) for out parameters, VC_CONST for
 //   shared constants.
 // C++ includes each shared math header twice, once with real = float (what the GPU runs) and once
@@ -45,6 +45,7 @@ template <class T> T length(Vec3<T> a) { return std::sqrt(dot(a, a)); }
 template <class T> Vec3<T> normalize(Vec3<T> a) { return a / length(a); }
 template <class T> T atan2_(T y, T x) { return std::atan2(y, x); }
 template <class T> T fract_(T x) { return x - std::floor(x); }
+template <class T> T pow_(T x, T y) { return std::pow(x, y); }
 template <class T> T clamp(T x, T lo, T hi) { return x < lo ? lo : (x > hi ? hi : x); }
 template <class T> constexpr T epsilon_(T) { return std::numeric_limits<T>::epsilon(); }
 // clang-format on
@@ -84,6 +85,7 @@ float vc_atan2(float y, float x) {
 }
 #define atan2_(y, x) vc_atan2(y, x)
 #define fract_(x) fract(x)
+#define pow_(x, y) pow(x, y)
 #define epsilon_(x) 1.1920929e-7
 #define real float
 #define real2 vec2

@@ -1,0 +1,180 @@
+// ReadScene (engine/core/scene_io.h) on tiny glTF files that the test writes by hand (JSON through
+// nlohmann, a .bin buffer, a PNG through tinygltf's stb_image_write): the expected values are the
+// ones written.
+#include "engine/core/scene_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
+
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+using nlohmann::json;
+
+struct Bin {
+  std::string bytes;
+  json views = json::array(), accessors = json::array();
+  // Appends floats (count elements of `type` with `comps` components), returns the accessor index.
+  int Add(const std::vector<float>& v, const char* type, int comps) {
+    return Push(v.data(), v.size() * 4, 5126, type, int(v.size()) / comps);
+  }
+  int AddIndices(const std::vector<uint32_t>& v) { return Push(v.data(), v.size() * 4, 5125, "SCALAR", int(v.size())); }
+  int Push(const void* p, size_t n, int component, const char* type, int count) {
+    views.push_back({{"buffer", 0}, {"byteOffset", bytes.size()}, {"byteLength", n}});
+    bytes.append(static_cast<const char*>(p), n);
+    accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", component}, {"type", type}, {"count", count}});
+    return int(accessors.size() - 1);
+  }
+};
+
+// A textured quad (material 0, node translated by (0, 0, 5)), an untextured vertex-coloured
+// triangle without a material (node rotated 90 degrees about y), a directional light on a node
+// rotated 90 degrees about x, a point light on a child node (translation (1, 2, 3)) of a parent
+// scaled by 2. Returns the glTF JSON; writes tex.png and scene.bin into `dir`.
+json WriteTestScene(const std::filesystem::path& dir) {
+  tinygltf::Image tex;
+  tex.width = 4, tex.height = 2, tex.component = 3, tex.bits = 8;
+  tex.pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+  tex.mimeType = "image/png";
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x)
+      for (int k = 0; k < 3; ++k) tex.image.push_back(uint8_t(10 * x + 50 * y + 80 * k));
+  const std::string base = dir.string(), file = "tex.png";
+  std::string uri;
+  tinygltf::FsCallbacks fs{&tinygltf::FileExists, &tinygltf::ExpandFilePath, &tinygltf::ReadWholeFile,
+                           &tinygltf::WriteWholeFile, nullptr};
+  if (!tinygltf::WriteImageData(&base, &file, &tex, false, &uri, &fs)) throw std::runtime_error("cannot write tex.png");
+  Bin b;
+  const int qp = b.Add({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, "VEC3", 3);
+  const int quv = b.Add({0, 0, 1, 0, 1, 1, 0, 1}, "VEC2", 2);
+  const int qi = b.AddIndices({0, 1, 2, 0, 2, 3});
+  const int tp = b.Add({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
+  const int tc = b.Add({1, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1, 0.5f}, "VEC4", 4);
+  std::ofstream(dir / "scene.bin", std::ios::binary) << b.bytes;
+  const double s = std::sqrt(0.5);
+  json j = {
+      {"asset", {{"version", "2.0"}}},
+      {"extensionsUsed", {"KHR_lights_punctual"}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0, 1, 2, 3}}}}},
+      {"nodes",
+       {{{"mesh", 0}, {"translation", {0, 0, 5}}},
+        {{"mesh", 1}, {"rotation", {0, s, 0, s}}},
+        {{"rotation", {s, 0, 0, s}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}},
+        {{"scale", {2, 2, 2}}, {"children", {4}}},
+        {{"translation", {1, 2, 3}}, {"extensions", {{"KHR_lights_punctual", {{"light", 1}}}}}}}},
+      {"meshes",
+       {{{"primitives", {{{"attributes", {{"POSITION", qp}, {"TEXCOORD_0", quv}}}, {"indices", qi}, {"material", 0}}}}},
+        {{"primitives", {{{"attributes", {{"POSITION", tp}, {"COLOR_0", tc}}}}}}}}},
+      {"materials",
+       {{{"name", "tiles"},
+         {"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.25, 1.0, 1.0}}, {"baseColorTexture", {{"index", 0}}}}},
+         {"emissiveFactor", {0.1, 0.2, 0.3}}}}},
+      {"textures", {{{"source", 0}}}},
+      {"images", {{{"uri", "tex.png"}}}},
+      {"buffers", {{{"uri", "scene.bin"}, {"byteLength", b.bytes.size()}}}},
+      {"bufferViews", b.views},
+      {"accessors", b.accessors},
+  };
+  j["extensions"]["KHR_lights_punctual"]["lights"] = json::array(
+      {json{{"type", "directional"}, {"color", {1.0, 0.5, 0.25}}, {"intensity", 3.0}},
+       json{{"type", "point"}, {"intensity", 40.0}, {"range", 12.0}}});
+  return j;
+}
+
+void WriteJson(const std::filesystem::path& p, const json& j) { testing::WriteTextFile(p, j.dump(1)); }
+
+TEST(ReadScene, GltfMaterialsTexturesColoursAndLights) {
+  testing::TempDir dir;
+  WriteJson(dir / "s.gltf", WriteTestScene(dir.path()));
+  SceneFileStats stats;
+  const Scene s = ReadScene(dir / "s.gltf", &stats);
+  ASSERT_EQ(s.mesh.triangle_count(), 3u);
+  ASSERT_EQ(s.materials.size(), 2u);  // "tiles" and the default one of the triangle
+  EXPECT_EQ(s.materials[0].name, "tiles");
+  EXPECT_TRUE(s.materials[0].base_color.isApprox(Eigen::Vector4f(0.5f, 0.25f, 1.f, 1.f)));
+  EXPECT_TRUE(s.materials[0].emissive.isApprox(Eigen::Vector3f(0.1f, 0.2f, 0.3f)));
+  EXPECT_EQ(s.materials[0].base_color_texture, 0);
+  EXPECT_EQ(s.materials[1].base_color_texture, -1);
+  EXPECT_TRUE(s.materials[1].base_color.isApprox(Eigen::Vector4f::Ones()));
+  EXPECT_EQ(s.triangle_material, (std::vector<uint32_t>{0, 0, 1}));
+  // The texture, decoded: the bytes written.
+  ASSERT_EQ(s.textures.size(), 1u);
+  const Image& t = s.textures[0].image;
+  ASSERT_EQ(t.width, 4);
+  ASSERT_EQ(t.height, 2);
+  ASSERT_GE(t.channels, 3);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x)
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(t.at<uint8_t>(x, y, k), 10 * x + 50 * y + 80 * k);
+  // Node transforms: the quad moved to z = 5, the triangle's (1, 0, 0) turned to (0, 0, -1).
+  EXPECT_TRUE(s.mesh.positions[2].isApprox(Eigen::Vector3f(1, 1, 5)));
+  EXPECT_NEAR((s.mesh.positions[5] - Eigen::Vector3f(0, 0, -1)).norm(), 0.f, 1e-6f);
+  // Attributes joined: the quad has uvs and white colours, the triangle uv 0 and its colours.
+  ASSERT_EQ(s.mesh.uvs.size(), 7u);
+  ASSERT_EQ(s.mesh.colors.size(), 7u);
+  EXPECT_TRUE(s.mesh.uvs[2].isApprox(Eigen::Vector2f(1, 1)));
+  EXPECT_TRUE(s.mesh.colors[0].isApprox(Eigen::Vector4f::Ones()));
+  EXPECT_TRUE(s.mesh.colors[6].isApprox(Eigen::Vector4f(0, 0, 1, 0.5f)));
+  // Lights: the directional one shines along its node's -z, rotated 90 degrees about x: (0, 1, 0)
+  // ... -z = (0,0,-1) turned by +90 about x is (0, 1, 0); the point light at 2 * (1, 2, 3).
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_EQ(s.lights[0].kind, Light::Kind::Directional);
+  EXPECT_NEAR((s.lights[0].direction - Eigen::Vector3f(0, 1, 0)).norm(), 0.f, 1e-6f);
+  EXPECT_FLOAT_EQ(s.lights[0].intensity, 3.f);
+  EXPECT_TRUE(s.lights[0].color.isApprox(Eigen::Vector3f(1, 0.5f, 0.25f)));
+  EXPECT_EQ(s.lights[1].kind, Light::Kind::Point);
+  EXPECT_TRUE(s.lights[1].position.isApprox(Eigen::Vector3f(2, 4, 6)));
+  EXPECT_FLOAT_EQ(s.lights[1].range, 12.f);
+  EXPECT_EQ(stats.triangles, 3u);
+}
+
+TEST(ReadScene, BadFilesGiveClearErrors) {
+  testing::TempDir dir;
+  auto expect_error = [&](const json& j, const std::string& needle) {
+    WriteJson(dir / "bad.gltf", j);
+    try {
+      ReadScene(dir / "bad.gltf");
+      ADD_FAILURE() << "no error for " << needle;
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad.gltf"), std::string::npos) << what;
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+    }
+  };
+  const json good = WriteTestScene(dir.path());
+  json j = good;
+  j["images"][0]["uri"] = "no_such_texture.png";
+  expect_error(j, "no_such_texture.png");
+  j = good;
+  j["meshes"][0]["primitives"][0]["material"] = 7;
+  expect_error(j, "material 7");
+  j = good;
+  j["nodes"][2]["extensions"]["KHR_lights_punctual"]["light"] = 9;
+  expect_error(j, "light 9");
+  j = good;
+  j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 4;
+  expect_error(j, "texture 4");
+  EXPECT_THROW(ReadScene(dir / "missing.gltf"), std::runtime_error);
+}
+
+TEST(ReadScene, OtherFormatsGetOneDefaultMaterial) {
+  testing::TempDir dir;
+  testing::WriteTextFile(dir / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n");
+  const Scene s = ReadScene(dir / "t.obj");
+  EXPECT_EQ(s.mesh.triangle_count(), 2u);
+  ASSERT_EQ(s.materials.size(), 1u);
+  EXPECT_EQ(s.triangle_material, (std::vector<uint32_t>{0, 0}));
+  EXPECT_TRUE(s.textures.empty());
+  EXPECT_TRUE(s.lights.empty());
+}
+
+}  // namespace
+}  // namespace vircam

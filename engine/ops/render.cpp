@@ -1,0 +1,431 @@
+// Shaded rendering (engine/ops/render.h): the scene flattened into the arrays the kernel reads
+// (Flatten, shared by the CPU reference and the upload, so both shade the very same data), the
+// CPU reference, and the GPU Renderer.
+#include "engine/ops/render.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "engine/core/shared_math.h"
+
+namespace vircam {
+
+namespace shared::f32 {
+#include "shaders/shared/render_math.h"
+}  // namespace shared::f32
+
+std::string_view ToneCurveName(ToneCurve t) {
+  switch (t) {
+    case ToneCurve::Clamp: return "clamp";
+    case ToneCurve::Reinhard: return "reinhard";
+    case ToneCurve::Filmic: return "filmic";
+  }
+  return "?";
+}
+std::optional<ToneCurve> ToneCurveFromName(std::string_view s) {
+  if (s == "clamp") return ToneCurve::Clamp;
+  if (s == "reinhard") return ToneCurve::Reinhard;
+  if (s == "filmic") return ToneCurve::Filmic;
+  return std::nullopt;
+}
+
+namespace {
+bool Finite(const Eigen::Vector3f& v) { return v.allFinite(); }
+void CheckLight(const Light& l, const std::string& what) {
+  if (!Finite(l.color) || (l.color.array() < 0.f).any()) throw std::invalid_argument(what + ": colour must be finite and >= 0");
+  if (!std::isfinite(l.intensity) || l.intensity < 0.f) throw std::invalid_argument(what + ": intensity must be finite and >= 0");
+  if (l.kind == Light::Kind::Directional && !(l.direction.allFinite() && l.direction.norm() > 1e-6f))
+    throw std::invalid_argument(what + ": a directional light needs a non-zero direction");
+  if (l.kind == Light::Kind::Point && !Finite(l.position)) throw std::invalid_argument(what + ": position must be finite");
+  if (!std::isfinite(l.range) || l.range < 0.f) throw std::invalid_argument(what + ": range must be finite and >= 0");
+}
+}  // namespace
+
+void RenderLighting::Check() const {
+  if (!Finite(ambient) || (ambient.array() < 0.f).any())
+    throw std::invalid_argument("render: ambient must be finite and >= 0");
+  if (!std::isfinite(exposure) || exposure < 0.f) throw std::invalid_argument("render: exposure must be finite and >= 0");
+  for (size_t i = 0; i < extra_lights.size(); ++i) CheckLight(extra_lights[i], "render: extra light " + std::to_string(i));
+}
+
+void RenderOptions::Check() const {
+  lighting.Check();
+  if (!Finite(background) || (background.array() < 0.f).any() || (background.array() > 1.f).any())
+    throw std::invalid_argument("render: background colour must be in [0, 1]");
+}
+
+namespace render_detail {
+
+// The scene as flat arrays of 16-byte texels (uvec4), in the layout of shaders/render.comp:
+//   tris (2 per mesh triangle): (i0, i1, i2, material), (geometric normal xyz, lod_base) [floats as bits]
+//   verts (2 per vertex): (normal xyz, u), (v, colour as RGBA8 linear unorm, 0, 0)
+//   materials (2 each): (base colour rgba), (emissive rgb, texture index or kNone)
+//   tex_info: per texture (first level entry, level count, w0, h0), then per level (texel offset, w, h, 0)
+//   texels: RGBA8 sRGB-encoded, every level of every texture one after the other
+//   lights (3 each): (kind, casts shadows, range, 0), (colour * intensity rgb, 0), (position or direction xyz, 0)
+using Texel = std::array<uint32_t, 4>;
+constexpr uint32_t kNone = 0xffffffffu;
+
+struct Flat {
+  std::vector<Texel> tris, verts, materials, tex_info;
+  std::vector<uint32_t> texels;
+  uint32_t texture_count = 0;
+  bool has_normals = false;
+};
+
+uint32_t Bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+float Float(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+uint32_t PackUnorm4(const Eigen::Vector4f& c) {
+  uint32_t r = 0;
+  for (int k = 0; k < 4; ++k) r |= uint32_t(std::lround(std::clamp(c[k], 0.f, 1.f) * 255.f)) << (8 * k);
+  return r;
+}
+float Unorm(uint32_t packed, int k) { return float((packed >> (8 * k)) & 0xffu) / 255.f; }
+
+// The lights a render uses, in world frame, as the kernel reads them.
+std::vector<Texel> FlattenLights(const std::vector<Light>& scene_lights, const RenderLighting& lighting) {
+  std::vector<Texel> out;
+  auto add = [&](const Light& l) {
+    const bool dir = l.kind == Light::Kind::Directional;
+    const Eigen::Vector3f e = l.color * l.intensity;
+    const Eigen::Vector3f v = dir ? Eigen::Vector3f(l.direction.normalized()) : l.position;
+    out.push_back({dir ? uint32_t(RENDER_LIGHT_DIRECTIONAL) : uint32_t(RENDER_LIGHT_POINT), l.casts_shadows ? 1u : 0u,
+                   Bits(l.range), 0u});
+    out.push_back({Bits(e.x()), Bits(e.y()), Bits(e.z()), 0u});
+    out.push_back({Bits(v.x()), Bits(v.y()), Bits(v.z()), 0u});
+  };
+  if (lighting.use_scene_lights)
+    for (const Light& l : scene_lights) add(l);
+  for (const Light& l : lighting.extra_lights) add(l);
+  return out;
+}
+
+// sRGB 8-bit -> linear, as a table (the kernel evaluates srgb_to_linear on the unorm value).
+const std::array<float, 256>& SrgbTable() {
+  static const std::array<float, 256> t = [] {
+    std::array<float, 256> a{};
+    for (int i = 0; i < 256; ++i) a[i] = shared::f32::srgb_to_linear(float(i) / 255.f);
+    return a;
+  }();
+  return t;
+}
+
+// Level 0 is the texture; each next level halves (floor, at least 1) with a 2x2 box in linear RGB
+// (the last row / column repeats for odd sizes), re-encoded to sRGB 8-bit.
+void AppendMips(const Texture& tex, Flat& f, std::vector<Texel>& level_entries) {
+  const Image& im = tex.image;
+  if (im.type != PixelType::U8 || im.channels < 3)
+    throw std::invalid_argument("render: texture '" + tex.name + "' must be 8-bit RGB or RGBA (is " +
+                                std::string(PixelTypeName(im.type)) + " x" + std::to_string(im.channels) + ")");
+  const auto& lut = SrgbTable();
+  int w = im.width, h = im.height;
+  std::vector<uint32_t> level(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      uint32_t p = 0;
+      for (int k = 0; k < 3; ++k) p |= uint32_t(im.at<uint8_t>(x, y, k)) << (8 * k);
+      p |= uint32_t(im.channels == 4 ? im.at<uint8_t>(x, y, 3) : 255) << 24;
+      level[size_t(y) * w + x] = p;
+    }
+  std::vector<Texel> levels;
+  for (;;) {
+    levels.push_back({uint32_t(f.texels.size()), uint32_t(w), uint32_t(h), 0u});
+    f.texels.insert(f.texels.end(), level.begin(), level.end());
+    if (w == 1 && h == 1) break;
+    const int nw = std::max(1, w / 2), nh = std::max(1, h / 2);
+    std::vector<uint32_t> next(size_t(nw) * nh);
+    for (int y = 0; y < nh; ++y)
+      for (int x = 0; x < nw; ++x) {
+        float acc[4] = {0, 0, 0, 0};
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const uint32_t p = level[size_t(std::min(2 * y + dy, h - 1)) * w + std::min(2 * x + dx, w - 1)];
+            for (int k = 0; k < 3; ++k) acc[k] += lut[(p >> (8 * k)) & 0xffu];
+            acc[3] += float(p >> 24) / 255.f;
+          }
+        uint32_t q = 0;
+        for (int k = 0; k < 3; ++k)
+          q |= uint32_t(std::lround(shared::f32::linear_to_srgb(acc[k] * 0.25f) * 255.f)) << (8 * k);
+        q |= uint32_t(std::lround(std::clamp(acc[3] * 0.25f, 0.f, 1.f) * 255.f)) << 24;
+        next[size_t(y) * nw + x] = q;
+      }
+    level.swap(next);
+    w = nw, h = nh;
+  }
+  // Texture entries come first in tex_info, the level entries after all of them (Flatten).
+  f.tex_info.push_back({uint32_t(level_entries.size()), uint32_t(levels.size()), levels[0][1], levels[0][2]});
+  level_entries.insert(level_entries.end(), levels.begin(), levels.end());
+}
+
+Flat Flatten(const Scene& scene, const Bvh& bvh) {
+  const Mesh& m = scene.mesh;
+  const size_t nv = m.vertex_count(), nt = m.triangle_count();
+  auto bad = [](const std::string& s) { throw std::invalid_argument("render: " + s); };
+  if (nt == 0) bad("the scene has no triangles");
+  if (bvh.triangles.size() != nt) bad("the BVH has " + std::to_string(bvh.triangles.size()) + " triangles, the mesh " + std::to_string(nt) + " (build it from scene.mesh)");
+  if (scene.materials.empty()) bad("the scene has no material");
+  if (scene.triangle_material.size() != nt) bad("triangle_material has " + std::to_string(scene.triangle_material.size()) + " entries for " + std::to_string(nt) + " triangles");
+  if (!m.normals.empty() && m.normals.size() != nv) bad("normals count differs from the vertex count");
+  if (!m.uvs.empty() && m.uvs.size() != nv) bad("uvs count differs from the vertex count");
+  if (!m.colors.empty() && m.colors.size() != nv) bad("colors count differs from the vertex count");
+  Flat f;
+  f.has_normals = !m.normals.empty();
+  f.verts.resize(2 * nv);
+  for (size_t i = 0; i < nv; ++i) {
+    const Eigen::Vector3f n = f.has_normals ? Eigen::Vector3f(m.normals[i].normalized()) : Eigen::Vector3f::Zero();
+    const Eigen::Vector2f uv = m.uvs.empty() ? Eigen::Vector2f::Zero() : m.uvs[i];
+    const uint32_t c = m.colors.empty() ? 0xffffffffu : PackUnorm4(m.colors[i]);
+    f.verts[2 * i] = {Bits(n.allFinite() ? n.x() : 0.f), Bits(n.allFinite() ? n.y() : 0.f), Bits(n.allFinite() ? n.z() : 0.f), Bits(uv.x())};
+    f.verts[2 * i + 1] = {Bits(uv.y()), c, 0u, 0u};
+  }
+  f.tris.resize(2 * nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const auto& tri = m.triangles[t];
+    const uint32_t mat = scene.triangle_material[t];
+    if (mat >= scene.materials.size()) bad("triangle " + std::to_string(t) + " has material " + std::to_string(mat) + " of " + std::to_string(scene.materials.size()));
+    for (uint32_t v : tri)
+      if (v >= nv) bad("triangle " + std::to_string(t) + " indexes vertex " + std::to_string(v) + " of " + std::to_string(nv));
+    const Eigen::Vector3f a = m.positions[tri[0]], b = m.positions[tri[1]], c = m.positions[tri[2]];
+    const Eigen::Vector3f cr = (b - a).cross(c - a);
+    const float world_area = cr.norm();
+    const Eigen::Vector3f n = world_area > 0 ? Eigen::Vector3f(cr / world_area) : Eigen::Vector3f::UnitZ();
+    float lod_base = -64.f;  // no UVs: level 0
+    if (!m.uvs.empty() && world_area > 0) {
+      const Eigen::Vector2f ua = m.uvs[tri[0]], ub = m.uvs[tri[1]], uc = m.uvs[tri[2]];
+      const float uv_area = std::abs((ub - ua).x() * (uc - ua).y() - (ub - ua).y() * (uc - ua).x());
+      if (uv_area > 0) lod_base = std::clamp(0.5f * std::log2(uv_area / world_area), -64.f, 64.f);
+    }
+    f.tris[2 * t] = {tri[0], tri[1], tri[2], mat};
+    f.tris[2 * t + 1] = {Bits(n.x()), Bits(n.y()), Bits(n.z()), Bits(lod_base)};
+  }
+  for (size_t i = 0; i < scene.materials.size(); ++i) {
+    const Material& mt = scene.materials[i];
+    if (mt.base_color_texture >= int(scene.textures.size()))
+      bad("material " + std::to_string(i) + " ('" + mt.name + "') uses texture " + std::to_string(mt.base_color_texture) + " of " + std::to_string(scene.textures.size()));
+    const Eigen::Vector4f bc = mt.base_color;
+    f.materials.push_back({Bits(bc[0]), Bits(bc[1]), Bits(bc[2]), Bits(bc[3])});
+    f.materials.push_back({Bits(mt.emissive.x()), Bits(mt.emissive.y()), Bits(mt.emissive.z()),
+                           mt.base_color_texture < 0 ? kNone : uint32_t(mt.base_color_texture)});
+  }
+  std::vector<Texel> level_entries;
+  for (const Texture& t : scene.textures) AppendMips(t, f, level_entries);
+  f.texture_count = uint32_t(f.tex_info.size());
+  for (Texel& t : f.tex_info) t[0] += f.texture_count;
+  f.tex_info.insert(f.tex_info.end(), level_entries.begin(), level_entries.end());
+  for (size_t i = 0; i < scene.lights.size(); ++i) CheckLight(scene.lights[i], "render: scene light " + std::to_string(i));
+  return f;
+}
+
+// ---- the CPU reference: the kernel's per-pixel code, in C++ -------------------------------------
+
+struct V3 {
+  float x, y, z;
+};
+
+struct Shader {
+  const Flat& f;
+  const Bvh& bvh;
+  const std::vector<Texel>& lights;
+  const RenderOptions& o;
+
+  Eigen::Vector3f TexelLinear(uint32_t off, uint32_t w, int x, int y) const {
+    const uint32_t p = f.texels[off + uint32_t(y) * w + uint32_t(x)];
+    return {shared::f32::srgb_to_linear(Unorm(p, 0)), shared::f32::srgb_to_linear(Unorm(p, 1)),
+            shared::f32::srgb_to_linear(Unorm(p, 2))};
+  }
+  // Bilinear, REPEAT, of one level entry; uv's (0, 0) is the image's top-left corner (glTF).
+  Eigen::Vector3f Bilinear(const Texel& level, float u, float v) const {
+    const uint32_t off = level[0];
+    const int w = int(level[1]), h = int(level[2]);
+    const float x = u * float(w) - 0.5f, y = v * float(h) - 0.5f;
+    const float fx0 = std::floor(x), fy0 = std::floor(y);
+    const float ax = x - fx0, ay = y - fy0;
+    auto wrap = [](float i, int n) {
+      const int m = int(std::fmod(i, float(n)));
+      return m < 0 ? m + n : m;
+    };
+    const int x0 = wrap(fx0, w), y0 = wrap(fy0, h);
+    const int x1 = x0 + 1 == w ? 0 : x0 + 1, y1 = y0 + 1 == h ? 0 : y0 + 1;
+    const Eigen::Vector3f top = TexelLinear(off, w, x0, y0) * (1.f - ax) + TexelLinear(off, w, x1, y0) * ax;
+    const Eigen::Vector3f bot = TexelLinear(off, w, x0, y1) * (1.f - ax) + TexelLinear(off, w, x1, y1) * ax;
+    return top * (1.f - ay) + bot * ay;
+  }
+  Eigen::Vector3f Sample(uint32_t tex, float u, float v, float lod) const {
+    const Texel& info = f.tex_info[tex];
+    const float max_level = float(info[1] - 1);
+    lod = o.mipmaps ? std::clamp(lod, 0.f, max_level) : 0.f;
+    if (!(lod >= 0.f)) lod = 0.f;  // NaN
+    const float l0 = std::floor(lod);
+    const float a = lod - l0;
+    const uint32_t i0 = info[0] + uint32_t(l0);
+    const Eigen::Vector3f c0 = Bilinear(f.tex_info[i0], u, v);
+    if (a <= 0.f) return c0;
+    return c0 * (1.f - a) + Bilinear(f.tex_info[i0 + 1], u, v) * a;
+  }
+  bool Occluded(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_max) const {
+    return Intersect(bvh, org, dir, 0.f, t_max).has_value();
+  }
+
+  // Linear radiance (before exposure) at the hit of ray (org, dir, spread) on mesh triangle `tri`.
+  Eigen::Vector3f Shade(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float spread, float t, uint32_t tri,
+                        float bu, float bv) const {
+    // The BVH's barycentrics are of its stored vertex order, which is the mesh's (bvh.cpp keeps it).
+    const Texel& t0 = f.tris[2 * tri];
+    const Texel& t1 = f.tris[2 * tri + 1];
+    const float bw = 1.f - bu - bv;
+    Eigen::Vector3f ng(Float(t1[0]), Float(t1[1]), Float(t1[2]));
+    if (ng.dot(dir) > 0.f) ng = -ng;
+    const Texel* va[3] = {&f.verts[2 * t0[0]], &f.verts[2 * t0[1]], &f.verts[2 * t0[2]]};
+    const Texel* vb[3] = {&f.verts[2 * t0[0] + 1], &f.verts[2 * t0[1] + 1], &f.verts[2 * t0[2] + 1]};
+    const float bary[3] = {bw, bu, bv};
+    Eigen::Vector3f ns = ng;
+    if (f.has_normals) {
+      Eigen::Vector3f s = Eigen::Vector3f::Zero();
+      for (int k = 0; k < 3; ++k) s += bary[k] * Eigen::Vector3f(Float((*va[k])[0]), Float((*va[k])[1]), Float((*va[k])[2]));
+      const float len = s.norm();
+      if (len > 1e-12f) {
+        ns = s / len;
+        if (ns.dot(ng) < 0.f) ns = -ns;
+      }
+    }
+    float u = 0.f, v = 0.f;
+    Eigen::Vector4f vcol = Eigen::Vector4f::Zero();
+    for (int k = 0; k < 3; ++k) {
+      u += bary[k] * Float((*va[k])[3]);
+      v += bary[k] * Float((*vb[k])[0]);
+      for (int c = 0; c < 4; ++c) vcol[c] += bary[k] * Unorm((*vb[k])[1], c);
+    }
+    const Texel& m0 = f.materials[2 * t0[3]];
+    const Texel& m1 = f.materials[2 * t0[3] + 1];
+    Eigen::Vector3f albedo(Float(m0[0]) * vcol[0], Float(m0[1]) * vcol[1], Float(m0[2]) * vcol[2]);
+    if (m1[3] != kNone) {
+      const Texel& info = f.tex_info[m1[3]];
+      const float lod = shared::f32::cone_lod(Float(t1[3]), float(info[2]), float(info[3]), spread, t, std::abs(ng.dot(dir)));
+      albedo = albedo.cwiseProduct(Sample(m1[3], u, v, lod));
+    }
+    const Eigen::Vector3f p = org + t * dir;
+    const float eps = shared::f32::shadow_offset({p.x(), p.y(), p.z()}, t);
+    const Eigen::Vector3f p_off = p + eps * ng;
+    Eigen::Vector3f irr = o.lighting.ambient;
+    for (size_t i = 0; i + 2 < lights.size(); i += 3) {
+      const Texel& l0 = lights[i];
+      const Eigen::Vector3f e(Float(lights[i + 1][0]), Float(lights[i + 1][1]), Float(lights[i + 1][2]));
+      const Eigen::Vector3f q(Float(lights[i + 2][0]), Float(lights[i + 2][1]), Float(lights[i + 2][2]));
+      Eigen::Vector3f l;
+      float scale = 1.f, dist = INFINITY;
+      if (l0[0] == RENDER_LIGHT_DIRECTIONAL) {
+        l = -q;
+      } else {
+        const Eigen::Vector3f d = q - p;
+        dist = d.norm();
+        if (!(dist > 0.f)) continue;
+        l = d / dist;
+        scale = shared::f32::point_falloff(dist, Float(l0[2]));
+      }
+      if (ng.dot(l) <= 0.f) continue;  // the light is behind the surface
+      const float c = ns.dot(l);
+      if (c <= 0.f || scale <= 0.f) continue;
+      if (o.lighting.shadows && l0[1] != 0u) {
+        const float t_max = std::isinf(dist) ? INFINITY : (q - p_off).norm() * (1.f - 1e-5f);
+        if (Occluded(p_off, l, t_max)) continue;
+      }
+      irr += e * (c * scale);
+    }
+    return Eigen::Vector3f(Float(m1[0]), Float(m1[1]), Float(m1[2])) + albedo.cwiseProduct(irr);
+  }
+};
+
+}  // namespace render_detail
+
+RenderResult RenderCpu(const Scene& scene, const Bvh& bvh, const RenderJob& job, const RenderOptions& o) {
+  using namespace render_detail;
+  o.Check();
+  const Flat f = Flatten(scene, bvh);
+  const std::vector<Texel> lights = FlattenLights(scene.lights, o.lighting);
+  const Shader shader{f, bvh, lights, o};
+  const Camera& cam = job.camera;
+  const int w = cam.width(), h = cam.height();
+  RenderResult r;
+  r.rgb = Image(w, h, 3, PixelType::U8);
+  r.mask = Image(w, h, 1, PixelType::U8);
+  if (o.want_depth) r.depth = Image(w, h, 1, PixelType::F32);
+  const Eigen::Isometry3d world_from_cam = job.cam_from_world.inverse();
+  const Eigen::Matrix3f rot = world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f center = world_from_cam.translation().cast<float>();
+  const shared::f32::CameraParams cp = cam.gpu_params();
+  const int tone = int(o.lighting.tone);
+  std::array<uint8_t, 3> bg;
+  for (int k = 0; k < 3; ++k) bg[k] = uint8_t(std::lround(o.background[k] * 255.f));
+  auto unproject = [&](float x, float y, Eigen::Vector3f& ray) {
+    shared::f32::real3 r3;
+    if (!shared::f32::cam_unproject(cam.model_id(), cp, {x, y}, r3)) return false;
+    ray = {r3.x, r3.y, r3.z};
+    return true;
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int k = 0; k < 3; ++k) r.rgb.at<uint8_t>(x, y, k) = bg[k];
+      const float px = float(x) + 0.5f, py = float(y) + 0.5f;
+      Eigen::Vector3f ray;
+      if (!unproject(px, py, ray)) continue;
+      // The ray exactly as RaycastCpu / raycast.comp form it (row . ray, in float).
+      const Eigen::Vector3f dir(rot(0, 0) * ray.x() + rot(0, 1) * ray.y() + rot(0, 2) * ray.z(),
+                                rot(1, 0) * ray.x() + rot(1, 1) * ray.y() + rot(1, 2) * ray.z(),
+                                rot(2, 0) * ray.x() + rot(2, 1) * ray.y() + rot(2, 2) * ray.z());
+      const std::optional<RayHit> hit = Intersect(bvh, center, dir);
+      if (!hit) continue;
+      // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
+      float spread = 0.f;
+      Eigen::Vector3f nb;
+      if (unproject(px + 1.f, py, nb) || unproject(px - 1.f, py, nb)) spread = std::max(spread, (nb - ray).norm());
+      if (unproject(px, py + 1.f, nb) || unproject(px, py - 1.f, nb)) spread = std::max(spread, (nb - ray).norm());
+      const Eigen::Vector3f rad = shader.Shade(center, dir, spread, hit->t, hit->triangle, hit->u, hit->v);
+      for (int k = 0; k < 3; ++k) {
+        const float d = shared::f32::linear_to_srgb(shared::f32::tone_map(tone, o.lighting.exposure * rad[k]));
+        r.rgb.at<uint8_t>(x, y, k) = uint8_t(std::lround(d * 255.f));
+      }
+      r.mask.at<uint8_t>(x, y, 0) = 255;
+      if (o.want_depth) r.depth.at<float>(x, y, 0) = o.depth_kind == DepthKind::Z ? hit->t * ray.z() : hit->t;
+    }
+  }
+  return r;
+}
+
+// ---- GPU (not yet: waits for shaders/bvh_traverse.glsl) ----------------------------------------
+
+struct Renderer::SceneData::State {};
+Renderer::SceneData::SceneData() = default;
+Renderer::SceneData::~SceneData() = default;
+Renderer::SceneData::SceneData(SceneData&&) noexcept = default;
+Renderer::SceneData& Renderer::SceneData::operator=(SceneData&&) noexcept = default;
+uint64_t Renderer::SceneData::device_bytes() const { return 0; }
+
+struct Renderer::Impl {
+  gpu::Context& ctx;
+};
+Renderer::Renderer(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context})) {}
+Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+
+Renderer::SceneData Renderer::Upload(const Scene&, const Bvh&) {
+  throw std::runtime_error("render: the GPU renderer is not yet implemented (use RenderCpu)");
+}
+std::vector<RenderResult> Renderer::Run(const SceneData&, std::span<const RenderJob>, const RenderOptions&) {
+  throw std::runtime_error("render: the GPU renderer is not yet implemented (use RenderCpu)");
+}
+
+}  // namespace vircam
