@@ -16,4 +16,7 @@ set(VIRCAM_OPENGV_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/localize/pose_solver.cpp)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(${VIRCAM_OPENGV_SOURCES} PROPERTIES COMPILE_OPTIONS "-mno-avx")
 endif()
+# tinygltf: writing the synthetic scenes as glTF (host/synth/scene_gltf.h).
+find_package(TinyGLTF REQUIRED)
+target_link_libraries(vircam_host PRIVATE TinyGLTF::TinyGLTF)
 set_target_properties(vircam_host PROPERTIES POSITION_INDEPENDENT_CODE ON)

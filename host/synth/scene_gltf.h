@@ -1,0 +1,28 @@
+#pragma once
+// Writing a Scene (engine/core/scene.h) as glTF 2.0 (docs/synth.md): `path` is the .gltf (JSON,
+// the geometry embedded as a base64 buffer), its textures PNG files in `<stem>_textures/` beside it
+// (uris relative to the .gltf), every file written atomically (host/atomic_file.h).
+//
+// What is written:
+//   - one mesh, one primitive per material used (the triangles of that material, in mesh order),
+//     sharing POSITION, and NORMAL / TEXCOORD_0 / COLOR_0 where the mesh has them; one node,
+//     no transform (positions are already in the world);
+//   - materials: pbrMetallicRoughness baseColorFactor (+ baseColorTexture), metallic 0, roughness
+//     1 (the renderer is Lambertian); emissiveFactor, with KHR_materials_emissive_strength where
+//     a component exceeds 1; double-sided;
+//   - textures: a REPEAT sampler with trilinear filtering, each texture's image a PNG
+//     (Texture::image as stored: U8, sRGB-encoded, 3 or 4 channels);
+//   - lights: KHR_lights_punctual, one node each (a directional light's node rotates -z onto its
+//     direction; a point light's node is at its position); casts_shadows = false goes in the
+//     node's extras (glTF has no such field).
+// Throws std::runtime_error naming the file on a write failure, std::invalid_argument for a scene
+// that is not consistent (a triangle_material per triangle, indices in range).
+#include <filesystem>
+
+#include "engine/core/scene.h"
+
+namespace vircam::synth {
+
+void WriteSceneGltf(const Scene& scene, const std::filesystem::path& path);
+
+}  // namespace vircam::synth
