@@ -548,6 +548,29 @@ Context Context::Adopt(VkInstance instance, VkPhysicalDevice physical_device, Vk
     throw std::invalid_argument("Context::Adopt: queue family " + std::to_string(queue_family) +
                                 " of " + s->info.name + " does not support compute");
   }
+  // A feature claimed but not on the device would make a kernel that relies on it undefined.
+  VkPhysicalDeviceVulkan12Features has12{};
+  has12.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
+  VkPhysicalDeviceVulkan11Features has11{};
+  has11.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES;
+  has11.pNext = &has12;
+  VkPhysicalDeviceFeatures2 has{};
+  has.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+  has.pNext = &has11;
+  vkGetPhysicalDeviceFeatures2(physical_device, &has);
+  const std::pair<bool, VkBool32> claims[] = {
+      {enabled.shader_int16, has.features.shaderInt16},        {enabled.shader_int64, has.features.shaderInt64},
+      {enabled.shader_float64, has.features.shaderFloat64},    {enabled.shader_int8, has12.shaderInt8},
+      {enabled.shader_float16, has12.shaderFloat16},           {enabled.storage_buffer_8bit, has12.storageBuffer8BitAccess},
+      {enabled.storage_buffer_16bit, has11.storageBuffer16BitAccess},
+      {enabled.scalar_block_layout, has12.scalarBlockLayout},  {enabled.timeline_semaphore, has12.timelineSemaphore}};
+  constexpr const char* kNames[] = {"shader_int16", "shader_int64", "shader_float64", "shader_int8", "shader_float16",
+                                    "storage_buffer_8bit", "storage_buffer_16bit", "scalar_block_layout",
+                                    "timeline_semaphore"};
+  for (size_t i = 0; i < std::size(claims); ++i)
+    if (claims[i].first && !claims[i].second)
+      throw std::invalid_argument("Context::Adopt: feature " + std::string(kNames[i]) + " is enabled but " +
+                                  s->info.name + " does not have it");
   s->Finish();
   return Context(std::move(s));
 }

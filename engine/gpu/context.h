@@ -19,6 +19,8 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/gpu/device_features.h"
+
 namespace vircam::gpu {
 
 class Allocator;
@@ -40,20 +42,6 @@ struct DeviceInfo {
   uint32_t max_image_dimension_2d = 0;
   uint64_t device_local_heap_bytes = 0;  // the largest DEVICE_LOCAL heap
   bool has_compute_queue = false;
-};
-
-// Optional device features that vircam enables when the device has them; kernels that need one
-// check it here (an adopted device reports what the host says it enabled).
-struct DeviceFeatures {
-  bool shader_int16 = false;
-  bool shader_int64 = false;
-  bool shader_float64 = false;
-  bool shader_int8 = false;
-  bool shader_float16 = false;
-  bool storage_buffer_8bit = false;   // storageBuffer8BitAccess
-  bool storage_buffer_16bit = false;  // storageBuffer16BitAccess
-  bool scalar_block_layout = false;
-  bool timeline_semaphore = false;
 };
 
 // "1.3.230"
@@ -86,8 +74,9 @@ class Context {
   // Uses a host application's objects, which must outlive the Context and are never destroyed by
   // it; vircam creates only its command pool and memory. The instance must have been created for
   // Vulkan 1.2 or later, and `queue` must belong to `queue_family`, which must support compute.
-  // `enabled` says which optional features the host enabled on `device`. Vulkan requires the
-  // host not to use `queue` while a Context::Submit is running.
+  // `enabled` says which optional features the host enabled on `device` (std::invalid_argument
+  // if one is a feature the physical device does not have). Vulkan requires the host not to use
+  // `queue` while a Context::Submit is running.
   static Context Adopt(VkInstance instance, VkPhysicalDevice physical_device, VkDevice device,
                        uint32_t queue_family, VkQueue queue, const DeviceFeatures& enabled = {});
 

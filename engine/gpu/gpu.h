@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/gpu/device_features.h"
+
 namespace vircam {
 
 namespace gpu {
@@ -32,12 +34,15 @@ struct GpuOptions {
 // `reinterpret_cast<void*>(handle)`. The same rules as gpu::Context::Adopt: they must outlive the
 // Gpu, which never destroys them; the instance is Vulkan 1.2 or later; `queue` belongs to
 // `queue_family`, which supports compute; the host does not use `queue` while vircam submits.
+// `enabled`: the optional features the host enabled when it created `device` (VkPhysicalDevice-
+// Features / Vulkan11 / Vulkan12Features), which vircam's kernels may then use; default none.
 struct HostVulkanDevice {
   void* instance = nullptr;
   void* physical_device = nullptr;
   void* device = nullptr;
   uint32_t queue_family = 0;
   void* queue = nullptr;
+  gpu::DeviceFeatures enabled = {};
 };
 
 class Gpu {
@@ -45,7 +50,8 @@ class Gpu {
   // Throws std::runtime_error (no usable device, an unknown --device choice listing the devices)
   // or gpu::VulkanError (a Vulkan call failed, named in the message).
   explicit Gpu(const GpuOptions& options = {});
-  // Throws std::invalid_argument for null handles or a queue family without compute.
+  // Throws std::invalid_argument for null handles, a queue family without compute, or an
+  // `enabled` feature the physical device does not have.
   static Gpu Adopt(const HostVulkanDevice& host);
 
   Gpu(Gpu&&) noexcept;
@@ -56,6 +62,8 @@ class Gpu {
   std::string device_name() const;  // "llvmpipe (LLVM 15.0.6, 256 bits)"
   std::string driver() const;       // "llvmpipe Mesa 22.3.6 (LLVM 15.0.6)"
   bool adopted() const;
+  // The optional features enabled on the device: those vircam enabled, or the host's `enabled`.
+  const gpu::DeviceFeatures& features() const;
   // Validation warnings and errors so far (GpuOptions::validation), "[error] VUID-...: ...".
   std::vector<std::string> validation_messages() const;
 

@@ -230,10 +230,24 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
   const std::vector<std::pair<uint32_t, uint32_t>> bvh_spec = scene.specialization();
   const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
   const uint64_t stride = (sizeof(GpuRaycastParams) + align - 1) / align * align;
-  for (const RaycastJob& j : jobs) {
+  for (size_t n = 0; n < jobs.size(); ++n) {
+    const RaycastJob& j = jobs[n];
     const uint64_t px = uint64_t(j.camera.width()) * j.camera.height();
     gpu::RequireTexelBufferElements(ctx, px * 3, "depth output " + std::to_string(j.camera.width()) + "x" +
                                                      std::to_string(j.camera.height()));
+    auto check = [&](std::span<std::byte> s, uint64_t bytes, bool wanted, const char* what) {
+      if (s.empty()) return;
+      if (!wanted) throw std::invalid_argument(std::string("raycast: job ") + std::to_string(n) + ": " + what +
+                                               "_into given but " + what + " not asked for");
+      if (s.size() != bytes)
+        throw std::invalid_argument(std::string("raycast: job ") + std::to_string(n) + ": " + what + "_into has " +
+                                    std::to_string(s.size()) + " bytes, the output " + std::to_string(bytes));
+    };
+    check(j.into.depth, px * 4, true, "depth");
+    check(j.into.mask, px, true, "mask");
+    check(j.into.triangle, px * 4, true, "triangle");
+    check(j.into.barycentrics, px * 8, o.want_barycentrics, "barycentrics");
+    check(j.into.normals, px * 12, o.want_normals, "normals");
   }
   gpu::Buffer params(ctx, {.size = std::max<uint64_t>(stride * jobs.size(), stride),
                            .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
@@ -301,12 +315,28 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
   results.reserve(jobs.size());
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
-    RaycastResult r = MakeResult(cam.width(), cam.height(), o);
-    gpu::DownloadFromBuffer(ctx, outs[j].depth, r.depth.data);
-    gpu::DownloadFromBuffer(ctx, outs[j].id, std::as_writable_bytes(std::span(r.triangle)));
-    for (size_t i = 0; i < r.triangle.size(); ++i) r.mask.ptr<uint8_t>()[i] = r.triangle[i] == kNoHit ? 0 : 255;
-    if (o.want_barycentrics) gpu::DownloadFromBuffer(ctx, outs[j].bary, r.barycentrics.data);
-    if (o.want_normals) gpu::DownloadFromBuffer(ctx, outs[j].normal, r.normals.data);
+    const RaycastInto& into = jobs[j].into;
+    const size_t px = size_t(cam.width()) * cam.height();
+    // The result's own arrays only for outputs that have no caller memory.
+    RaycastResult r;
+    if (into.depth.empty()) r.depth = Image(cam.width(), cam.height(), 1, PixelType::F32);
+    if (into.mask.empty()) r.mask = Image(cam.width(), cam.height(), 1, PixelType::U8);
+    if (into.triangle.empty()) r.triangle.resize(px);
+    if (o.want_barycentrics && into.barycentrics.empty()) r.barycentrics = Image(cam.width(), cam.height(), 2, PixelType::F32);
+    if (o.want_normals && into.normals.empty()) r.normals = Image(cam.width(), cam.height(), 3, PixelType::F32);
+    const std::span<std::byte> tri = into.triangle.empty() ? std::as_writable_bytes(std::span(r.triangle)) : into.triangle;
+    const std::span<std::byte> mask = into.mask.empty() ? std::span<std::byte>(r.mask.data) : into.mask;
+    gpu::DownloadFromBuffer(ctx, outs[j].depth, into.depth.empty() ? std::span<std::byte>(r.depth.data) : into.depth);
+    gpu::DownloadFromBuffer(ctx, outs[j].id, tri);
+    for (size_t i = 0; i < px; ++i) {
+      uint32_t id;
+      std::memcpy(&id, tri.data() + 4 * i, 4);  // caller memory need not be 4-byte aligned
+      mask[i] = std::byte(id == kNoHit ? 0 : 255);
+    }
+    if (o.want_barycentrics)
+      gpu::DownloadFromBuffer(ctx, outs[j].bary, into.barycentrics.empty() ? std::span<std::byte>(r.barycentrics.data) : into.barycentrics);
+    if (o.want_normals)
+      gpu::DownloadFromBuffer(ctx, outs[j].normal, into.normals.empty() ? std::span<std::byte>(r.normals.data) : into.normals);
     results.push_back(std::move(r));
   }
   return results;

@@ -45,9 +45,19 @@ struct RaycastOptions {
   void Check() const;      // throws std::invalid_argument
 };
 
+// Optional memory to download a job's outputs into instead of new arrays in its RaycastResult
+// (which are then left empty), e.g. slices of a caller's batch array (the Python module's
+// zero-copy path). Each is empty or exactly the output's bytes: width * height * 4 for depth and
+// triangle (float, uint32), width * height for mask, * 8 for barycentrics, * 12 for normals.
+// Raycaster::Run only; RaycastCpu ignores them.
+struct RaycastInto {
+  std::span<std::byte> depth, mask, triangle, barycentrics, normals;
+};
+
 struct RaycastJob {
   Camera camera;
   Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
+  RaycastInto into = {};
 };
 
 constexpr uint32_t kNoHit = 0xffffffffu;
@@ -115,7 +125,8 @@ class Raycaster {
   using Scene = BvhScene;
   Scene Upload(const Bvh& bvh, const RaycastSceneOptions& options = {});
 
-  // Every job in one submission; results in job order. Throws std::invalid_argument for bad options.
+  // Every job in one submission; results in job order. Throws std::invalid_argument for bad
+  // options or a RaycastInto span of the wrong size.
   std::vector<RaycastResult> Run(const Scene& scene, std::span<const RaycastJob> jobs, const RaycastOptions& options = {});
 
  private:

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -242,6 +243,43 @@ TEST_F(Raycast, SplitAcrossBindingsGivesTheSameResult) {
     EXPECT_EQ(a[j].normals.data, b[j].normals.data);
     ExpectSameAsCpu(a[j], RaycastCpu(bvh, jobs[j], opt), jobs[j].camera.Describe());
   }
+}
+
+
+// RaycastJob::into: the outputs land in the caller's memory (here one batch array per output, at
+// an odd offset, so nothing may assume alignment) with the very bytes of the result's own arrays,
+// which are then left empty; a span of the wrong size is refused before anything runs.
+TEST_F(Raycast, IntoCallerMemoryEqualsTheResultArrays) {
+  const Bvh bvh = BuildBvh(MakeBox({-2, -1, -3}, {3, 1.5f, 2}, 2));
+  const auto scene = rc().Upload(bvh);
+  const Camera cam = Camera::Equirect(32, 16);
+  const size_t px = 32 * 16;
+  const RaycastOptions o{.want_barycentrics = true, .want_normals = true};
+  std::vector<RaycastJob> jobs = {{cam, CamFromWorld(RotationFromYawPitchRoll(30, 5, 0), {0.5, 0.2, -0.4})},
+                                  {cam, CamFromWorld(RotationFromYawPitchRoll(-70, 20, 5), {-1, 0, 1})}};
+  const auto own = rc().Run(scene, jobs, o);
+  std::vector<std::byte> depth(1 + 2 * px * 4), mask(1 + 2 * px), tri(1 + 2 * px * 4), bary(1 + 2 * px * 8),
+      normal(1 + 2 * px * 12);
+  for (size_t j = 0; j < 2; ++j)
+    jobs[j].into = {std::span(depth).subspan(1 + j * px * 4, px * 4), std::span(mask).subspan(1 + j * px, px),
+                    std::span(tri).subspan(1 + j * px * 4, px * 4), std::span(bary).subspan(1 + j * px * 8, px * 8),
+                    std::span(normal).subspan(1 + j * px * 12, px * 12)};
+  const auto into = rc().Run(scene, jobs, o);
+  for (size_t j = 0; j < 2; ++j) {
+    EXPECT_TRUE(into[j].depth.data.empty() && into[j].mask.data.empty() && into[j].triangle.empty() &&
+                into[j].barycentrics.data.empty() && into[j].normals.data.empty());
+    EXPECT_EQ(0, std::memcmp(depth.data() + 1 + j * px * 4, own[j].depth.data.data(), px * 4));
+    EXPECT_EQ(0, std::memcmp(mask.data() + 1 + j * px, own[j].mask.data.data(), px));
+    EXPECT_EQ(0, std::memcmp(tri.data() + 1 + j * px * 4, own[j].triangle.data(), px * 4));
+    EXPECT_EQ(0, std::memcmp(bary.data() + 1 + j * px * 8, own[j].barycentrics.data.data(), px * 8));
+    EXPECT_EQ(0, std::memcmp(normal.data() + 1 + j * px * 12, own[j].normals.data.data(), px * 12));
+  }
+  EXPECT_EQ(std::count(own[0].mask.data.begin(), own[0].mask.data.end(), std::byte{255}), long(px));  // a closed room
+  jobs[1].into.depth = jobs[1].into.depth.first(px * 4 - 4);
+  EXPECT_THROW(rc().Run(scene, jobs, o), std::invalid_argument);
+  for (RaycastJob& j : jobs) j.into = {};
+  jobs[1].into.normals = std::span(normal).subspan(1, px * 12);
+  EXPECT_THROW(rc().Run(scene, jobs, {}), std::invalid_argument);  // normals not asked for
 }
 
 }  // namespace

@@ -26,11 +26,16 @@
 
 #include "engine/core/camera.h"
 #include "engine/core/camera_file.h"
+#include "engine/core/bvh.h"
 #include "engine/core/image.h"
+#include "engine/core/mesh.h"
+#include "engine/core/mesh_io.h"
 #include "engine/core/rotation.h"
 #include "engine/gpu/context.h"
 #include "engine/gpu/gpu.h"
+#include "engine/ops/raycast.h"
 #include "engine/ops/remap.h"
+#include "host/crop.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
 #include "host/dataset/pairs.h"
@@ -39,6 +44,8 @@
 #include "host/localize/pose_solver.h"
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
+#include "host/query_sampling.h"
+#include "host/stream/shard.h"
 
 namespace py = pybind11;
 using namespace pybind11::literals;
@@ -515,6 +522,366 @@ std::vector<Eigen::Vector3d> Vectors3(const py::handle& obj, const char* what) {
   return v;
 }
 
+
+// ---- depth (engine/core/mesh, bvh; engine/ops/raycast) ----------------------------------------
+
+// A mesh and what its reader counted.
+struct PyMesh {
+  Mesh mesh;
+  MeshFileStats stats;
+};
+
+struct PyBvh {
+  Bvh bvh;
+  size_t mesh_triangles = 0;
+};
+
+// A BVH on a Gpu, uploaded once; one depth() call at a time (Raycaster is not thread-safe and
+// calls run without the GIL).
+struct PyRaycastScene {
+  py::object gpu_owner;  // the vircam.Gpu, kept alive while the device copy exists
+  Raycaster raycaster;
+  Raycaster::Scene scene;
+  size_t triangles = 0;
+  std::mutex mutex;
+  explicit PyRaycastScene(py::object owner)
+      : gpu_owner(std::move(owner)), raycaster(gpu_owner.cast<Gpu*>()->context()) {}
+};
+
+// A (N, 3) array of `T`, copied (meshes are set up once, not on the hot path).
+template <typename T>
+py::array_t<T, py::array::c_style> Rows(const py::handle& obj, py::ssize_t dim, const char* what) {
+  auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) throw py::type_error(std::string(what) + " must be an array of numbers");
+  if (a.ndim() != 2 || a.shape(1) != dim)
+    throw py::value_error(std::string(what) + " must have shape (N, " + std::to_string(dim) + "), got " + ShapeText(a));
+  return a;
+}
+
+// A read-only (N, dim) view of a vector of fixed-size Eigen vectors inside `owner` (no copy).
+template <typename V>
+py::array RowsView(const std::vector<V>& v, const py::handle& owner) {
+  using S = typename V::Scalar;
+  py::array a(py::dtype::of<S>(), std::vector<py::ssize_t>{py::ssize_t(v.size()), V::RowsAtCompileTime},
+              std::vector<py::ssize_t>{py::ssize_t(sizeof(V)), py::ssize_t(sizeof(S))}, v.empty() ? nullptr : v.data(),
+              owner);
+  a.attr("flags").attr("writeable") = false;
+  return a;
+}
+
+PyMesh MeshFromArrays(const py::handle& positions, const py::handle& triangles, const py::object& normals,
+                      const py::object& uvs, const py::object& colors) {
+  PyMesh m;
+  auto p = Rows<float>(positions, 3, "positions");
+  for (py::ssize_t i = 0; i < p.shape(0); ++i) m.mesh.positions.emplace_back(p.at(i, 0), p.at(i, 1), p.at(i, 2));
+  auto t = Rows<int64_t>(triangles, 3, "triangles");
+  for (py::ssize_t i = 0; i < t.shape(0); ++i) {
+    std::array<uint32_t, 3> tri;
+    for (int k = 0; k < 3; ++k) {
+      const int64_t v = t.at(i, k);
+      if (v < 0 || v > int64_t(UINT32_MAX))
+        throw py::value_error("triangles: triangle " + std::to_string(i) + " has index " + std::to_string(v) +
+                              " (indices are 0 .. vertices - 1)");
+      tri[size_t(k)] = uint32_t(v);
+    }
+    m.mesh.triangles.push_back(tri);
+  }
+  auto per_vertex = [&](const py::object& obj, py::ssize_t dim, const char* what, auto& out) {
+    if (obj.is_none()) return;
+    auto a = Rows<float>(obj, dim, what);
+    if (size_t(a.shape(0)) != m.mesh.positions.size())
+      throw py::value_error(std::string(what) + " must have one row per position (" +
+                            std::to_string(m.mesh.positions.size()) + "), got " + ShapeText(a));
+    using V = typename std::decay_t<decltype(out)>::value_type;
+    for (py::ssize_t i = 0; i < a.shape(0); ++i) out.push_back(Eigen::Map<const V>(a.data(i, 0)));
+  };
+  per_vertex(normals, 3, "normals", m.mesh.normals);
+  per_vertex(uvs, 2, "uvs", m.mesh.uvs);
+  per_vertex(colors, 4, "colors", m.mesh.colors);
+  try {
+    static_cast<MeshStats&>(m.stats) = ValidateMesh(m.mesh, "Mesh");
+  } catch (const std::runtime_error& e) {
+    throw py::value_error(e.what());  // a bad array is a bad argument, not a bad file
+  }
+  if (m.mesh.triangles.empty()) throw py::value_error("Mesh: no triangles");
+  return m;
+}
+
+// Poses for depth: a vircam.Pose or a 4x4 cam_from_world (one pose), or a stack (N, 4, 4), a list
+// of those, or a dict name -> Pose (read_poses; its values in order). `single` says whether one
+// pose was given without a batch axis.
+std::vector<Eigen::Isometry3d> PosesArg(const py::handle& obj, bool* single) {
+  auto matrix = [](const double* p, size_t k) {
+    Eigen::Matrix4d m;
+    for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = p[i];
+    const std::string what = "pose " + std::to_string(k);
+    if (!m.allFinite()) throw py::value_error(what + ": not finite");
+    const Eigen::Isometry3d iso = IsometryArg(m, what.c_str());
+    const Mat3 r = iso.linear();
+    const double err = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
+    if (!(err <= 1e-4) || r.determinant() <= 0)
+      throw py::value_error(what + ": the upper 3x3 is not a rotation (max |R^T R - I| = " + Number(err) + ")");
+    return iso;
+  };
+  auto one = [&](const py::handle& item, size_t k) -> Eigen::Isometry3d {
+    if (py::isinstance<Pose>(item)) return item.cast<const Pose&>().cam_from_world();
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(item);
+    if (!a || a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4)
+      throw py::value_error("pose " + std::to_string(k) + " must be a vircam.Pose or a 4x4 cam_from_world matrix" +
+                            (a ? ", got shape " + ShapeText(a) : std::string()));
+    return matrix(a.data(), k);
+  };
+  std::vector<Eigen::Isometry3d> out;
+  *single = false;
+  if (py::isinstance<Pose>(obj)) {
+    *single = true;
+    out.push_back(obj.cast<const Pose&>().cam_from_world());
+  } else if (py::isinstance<py::dict>(obj)) {
+    size_t k = 0;
+    for (auto [name, pose] : obj.cast<py::dict>()) out.push_back(one(pose, k++));
+  } else if (py::isinstance<py::array>(obj)) {
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a) throw py::type_error("poses must be an array of numbers");
+    const bool ok = (a.ndim() == 2 && a.shape(0) == 4 && a.shape(1) == 4) ||
+                    (a.ndim() == 3 && a.shape(1) == 4 && a.shape(2) == 4);
+    if (!ok)
+      throw py::value_error("poses must be a 4x4 cam_from_world matrix or a stack (N, 4, 4), got shape " + ShapeText(a));
+    *single = a.ndim() == 2;
+    for (py::ssize_t k = 0; k < a.size() / 16; ++k) out.push_back(matrix(a.data() + 16 * k, size_t(k)));
+  } else if (py::isinstance<py::sequence>(obj) && !py::isinstance<py::str>(obj)) {
+    size_t k = 0;
+    for (auto item : obj.cast<py::sequence>()) out.push_back(one(item, k++));
+  } else {
+    throw py::type_error("poses must be a vircam.Pose, a 4x4 cam_from_world matrix, a stack (N, 4, 4), a list of "
+                         "those or a dict name -> Pose, got " + py::str(obj.get_type().attr("__name__")).cast<std::string>());
+  }
+  if (out.empty()) throw py::value_error("poses: none given");
+  return out;
+}
+
+RaycastOptions RaycastOptionsArg(const std::string& kind, bool normals, bool barycentrics, double t_min, double t_max) {
+  const auto k = DepthKindFromName(kind);
+  if (!k) throw py::value_error("kind '" + kind + "': use range or z");
+  RaycastOptions o{.kind = *k, .want_barycentrics = barycentrics, .want_normals = normals,
+                   .t_min = float(t_min), .t_max = float(t_max)};
+  o.Check();
+  return o;
+}
+
+// The depth outputs of N poses as NumPy arrays: (N,) H, W [, C], the N axis dropped for one pose.
+struct DepthArrays {
+  // Those not asked for are nullopt (a default py::array is an empty array, not "none").
+  std::optional<py::array> depth, mask, ids, normals, barycentrics;
+  size_t px = 0;
+  DepthArrays(size_t n, bool single, const Camera& cam, const RaycastOptions& o, bool want_ids)
+      : px(size_t(cam.width()) * cam.height()) {
+    auto shape = [&](py::ssize_t c) {
+      std::vector<py::ssize_t> s;
+      if (!single) s.push_back(py::ssize_t(n));
+      s.push_back(cam.height());
+      s.push_back(cam.width());
+      if (c > 0) s.push_back(c);
+      return s;
+    };
+    depth = py::array(py::dtype::of<float>(), shape(0));
+    mask = py::array(py::dtype::of<uint8_t>(), shape(0));
+    if (want_ids) ids = py::array(py::dtype::of<uint32_t>(), shape(0));
+    if (o.want_normals) normals = py::array(py::dtype::of<float>(), shape(3));
+    if (o.want_barycentrics) barycentrics = py::array(py::dtype::of<float>(), shape(2));
+  }
+  // Pose j's slice of one output, `bytes` long.
+  static std::span<std::byte> Slice(std::optional<py::array>& a, size_t j, size_t bytes) {
+    if (!a) return {};
+    return {static_cast<std::byte*>(a->mutable_data()) + j * bytes, bytes};
+  }
+  RaycastInto Into(size_t j) {
+    return {Slice(depth, j, px * 4), Slice(mask, j, px), Slice(ids, j, px * 4), Slice(barycentrics, j, px * 8),
+            Slice(normals, j, px * 12)};
+  }
+  py::dict Dict() const {
+    py::dict d;
+    d["depth"] = *depth;
+    d["mask"] = *mask;
+    if (ids) d["ids"] = *ids;
+    if (normals) d["normals"] = *normals;
+    if (barycentrics) d["barycentrics"] = *barycentrics;
+    return d;
+  }
+};
+
+py::dict RunDepth(PyRaycastScene& self, const py::handle& camera_obj, const py::handle& poses_obj,
+                  const std::string& kind, bool ids, bool normals, bool barycentrics, double t_min, double t_max,
+                  int batch) {
+  // Everything is checked before the GPU is touched.
+  const Camera camera = CameraArg(camera_obj, "camera", {2048, 1024});
+  bool single = false;
+  const std::vector<Eigen::Isometry3d> poses = PosesArg(poses_obj, &single);
+  const RaycastOptions o = RaycastOptionsArg(kind, normals, barycentrics, t_min, t_max);
+  if (batch < 1) throw py::value_error("batch must be >= 1");
+  DepthArrays out(poses.size(), single, camera, o, ids);
+  std::vector<RaycastJob> jobs;
+  for (size_t j = 0; j < poses.size(); ++j) jobs.push_back({camera, poses[j], out.Into(j)});
+  {
+    py::gil_scoped_release release;
+    std::lock_guard lock(self.mutex);
+    for (size_t b = 0; b < jobs.size(); b += size_t(batch)) {
+      const size_t e = std::min(jobs.size(), b + size_t(batch));
+      self.raycaster.Run(self.scene, std::span(jobs).subspan(b, e - b), o);
+    }
+  }
+  return out.Dict();
+}
+
+// The CPU reference's outputs, in the same form. One pose: the result's own arrays, handed to
+// NumPy with a capsule owning them (no copy); several: copied into stacked arrays.
+py::dict RunDepthCpu(const PyBvh& bvh, const py::handle& camera_obj, const py::handle& poses_obj,
+                     const std::string& kind, bool ids, bool normals, bool barycentrics, double t_min, double t_max) {
+  const Camera camera = CameraArg(camera_obj, "camera", {2048, 1024});
+  bool single = false;
+  const std::vector<Eigen::Isometry3d> poses = PosesArg(poses_obj, &single);
+  const RaycastOptions o = RaycastOptionsArg(kind, normals, barycentrics, t_min, t_max);
+  if (single) {
+    auto* r = new RaycastResult;
+    py::capsule owner(r, [](void* p) { delete static_cast<RaycastResult*>(p); });
+    {
+      py::gil_scoped_release release;
+      *r = RaycastCpu(bvh.bvh, {camera, poses[0]}, o);
+    }
+    auto view = [&](py::dtype dt, const void* data, py::ssize_t c) {
+      std::vector<py::ssize_t> s{camera.height(), camera.width()};
+      if (c > 0) s.push_back(c);
+      return py::array(dt, s, data, owner);
+    };
+    py::dict d;
+    d["depth"] = view(py::dtype::of<float>(), r->depth.data.data(), 0);
+    d["mask"] = view(py::dtype::of<uint8_t>(), r->mask.data.data(), 0);
+    if (ids) d["ids"] = view(py::dtype::of<uint32_t>(), r->triangle.data(), 0);
+    if (normals) d["normals"] = view(py::dtype::of<float>(), r->normals.data.data(), 3);
+    if (barycentrics) d["barycentrics"] = view(py::dtype::of<float>(), r->barycentrics.data.data(), 2);
+    return d;
+  }
+  DepthArrays out(poses.size(), false, camera, o, ids);
+  std::vector<RaycastInto> into;
+  for (size_t j = 0; j < poses.size(); ++j) into.push_back(out.Into(j));
+  {
+    py::gil_scoped_release release;
+    for (size_t j = 0; j < poses.size(); ++j) {
+      const RaycastResult r = RaycastCpu(bvh.bvh, {camera, poses[j]}, o);
+      auto copy = [](std::span<std::byte> dst, const void* src) {
+        if (!dst.empty()) std::memcpy(dst.data(), src, dst.size());
+      };
+      copy(into[j].depth, r.depth.data.data());
+      copy(into[j].mask, r.mask.data.data());
+      copy(into[j].triangle, r.triangle.data());
+      copy(into[j].normals, r.normals.data.data());
+      copy(into[j].barycentrics, r.barycentrics.data.data());
+    }
+  }
+  return out.Dict();
+}
+
+// ---- query sampling, crops (host/query_sampling.h, host/crop.h) -------------------------------
+
+RotationDistribution DistributionArg(bool so3, std::pair<double, double> pitch, std::pair<double, double> roll) {
+  RotationDistribution d;
+  if (so3) d.kind = RotationDistribution::Kind::SO3;
+  d.pitch_min = pitch.first, d.pitch_max = pitch.second;
+  d.roll_min = roll.first, d.roll_max = roll.second;
+  d.Check();
+  return d;
+}
+
+// The key `vircam crop --sample` draws the rotations of a frame's crops under (host/crop.cpp).
+std::string QueryKey(const std::string& camera, const std::string& sequence, const std::string& frame) {
+  return camera + "/" + sequence + "/" + frame;
+}
+
+// ---- 2D-3D (host/localize/features.h) --------------------------------------------------------
+
+Image DepthArg(const py::handle& obj) {
+  Image im = ImageFromArray(obj);
+  if (im.channels != 1 || im.type != PixelType::F32)
+    throw py::value_error("depth must be one float32 channel (HxW or HxWx1), got " + std::to_string(im.channels) +
+                          " channel(s) of " + py::str(py::object(DtypeOf(im.type))).cast<std::string>());
+  return im;
+}
+
+std::vector<Eigen::Vector2d> Vectors2(const py::handle& obj, const char* what) {
+  auto a = Points(obj, 2, what);
+  if (a.ndim() != 2) throw py::value_error(std::string(what) + " must have shape (N, 2), got " + ShapeText(a));
+  std::vector<Eigen::Vector2d> v(size_t(a.shape(0)));
+  for (size_t i = 0; i < v.size(); ++i) v[i] = Eigen::Vector2d(a.data()[2 * i], a.data()[2 * i + 1]);
+  return v;
+}
+
+std::vector<Match> MatchesArg(const py::handle& obj, size_t queries, size_t references) {
+  auto a = py::array_t<int64_t, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a || a.ndim() != 2 || a.shape(1) != 2)
+    throw py::value_error("matches must have shape (M, 2): rows (query index, reference index)" +
+                          (a ? ", got " + ShapeText(a) : std::string()));
+  std::vector<Match> out;
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
+    const int64_t q = a.at(i, 0), r = a.at(i, 1);
+    if (q < 0 || size_t(q) >= queries || r < 0 || size_t(r) >= references)
+      throw py::value_error("matches: row " + std::to_string(i) + " (" + std::to_string(q) + ", " + std::to_string(r) +
+                            ") is out of range for " + std::to_string(queries) + " query and " +
+                            std::to_string(references) + " reference keypoints");
+    out.push_back({int(q), int(r)});
+  }
+  return out;
+}
+
+py::array_t<double> Rows3(const std::vector<Eigen::Vector3d>& v) {
+  py::array_t<double> a(std::vector<py::ssize_t>{py::ssize_t(v.size()), 3});
+  for (size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k) a.mutable_data()[3 * i + k] = v[i][k];
+  return a;
+}
+
+// ---- device features (engine/gpu/device_features.h) ------------------------------------------
+
+constexpr std::pair<const char*, bool gpu::DeviceFeatures::*> kFeatureFields[] = {
+    {"shader_int16", &gpu::DeviceFeatures::shader_int16},
+    {"shader_int64", &gpu::DeviceFeatures::shader_int64},
+    {"shader_float64", &gpu::DeviceFeatures::shader_float64},
+    {"shader_int8", &gpu::DeviceFeatures::shader_int8},
+    {"shader_float16", &gpu::DeviceFeatures::shader_float16},
+    {"storage_buffer_8bit", &gpu::DeviceFeatures::storage_buffer_8bit},
+    {"storage_buffer_16bit", &gpu::DeviceFeatures::storage_buffer_16bit},
+    {"scalar_block_layout", &gpu::DeviceFeatures::scalar_block_layout},
+    {"timeline_semaphore", &gpu::DeviceFeatures::timeline_semaphore},
+};
+
+// None, an iterable of feature names (enabled), or a dict name -> bool.
+gpu::DeviceFeatures FeaturesArg(const py::object& obj) {
+  gpu::DeviceFeatures f;
+  if (obj.is_none()) return f;
+  auto set = [&](const std::string& name, bool on) {
+    for (const auto& [n, field] : kFeatureFields)
+      if (name == n) {
+        f.*field = on;
+        return;
+      }
+    std::string names;
+    for (const auto& [n, field] : kFeatureFields) names += (names.empty() ? "" : ", ") + std::string(n);
+    throw py::value_error("unknown feature '" + name + "' (features: " + names + ")");
+  };
+  if (py::isinstance<py::dict>(obj)) {
+    for (auto [k, v] : obj.cast<py::dict>()) set(py::str(k).cast<std::string>(), v.cast<bool>());
+  } else if (py::isinstance<py::str>(obj)) {
+    throw py::type_error("features must be a list of feature names or a dict name -> bool, not one string");
+  } else {
+    for (auto item : obj) set(py::str(item).cast<std::string>(), true);
+  }
+  return f;
+}
+
+py::dict FeaturesDict(const gpu::DeviceFeatures& f) {
+  py::dict d;
+  for (const auto& [n, field] : kFeatureFields) d[n] = f.*field;
+  return d;
+}
+
 }  // namespace
 }  // namespace vircam::python
 
@@ -609,12 +976,21 @@ Khronos validation layer (validation_messages()).)doc")
            }),
            "device"_a = "", "validation"_a = false)
       .def_static("adopt", [](uintptr_t instance, uintptr_t physical_device, uintptr_t device, uint32_t queue_family,
-                              uintptr_t queue) {
+                              uintptr_t queue, const py::object& features) {
             return Gpu::Adopt({reinterpret_cast<void*>(instance), reinterpret_cast<void*>(physical_device),
-                               reinterpret_cast<void*>(device), queue_family, reinterpret_cast<void*>(queue)});
-          }, "instance"_a, "physical_device"_a, "device"_a, "queue_family"_a, "queue"_a,
+                               reinterpret_cast<void*>(device), queue_family, reinterpret_cast<void*>(queue),
+                               FeaturesArg(features)});
+          }, "instance"_a, "physical_device"_a, "device"_a, "queue_family"_a, "queue"_a, py::kw_only(),
+          "features"_a = py::none(),
           "Use a Vulkan device the caller owns (handles as integers); it must outlive this Gpu and every\n"
-          "Remapper on it, and is never destroyed by vircam. The queue family must support compute.")
+          "Remapper / RaycastScene on it, and is never destroyed by vircam. The queue family must support\n"
+          "compute. features: the optional features the host enabled on the device (a list of names, or a\n"
+          "dict name -> bool; names as in Gpu.features), which vircam's kernels may then use; default none.\n"
+          "ValueError for an unknown name, a feature the physical device does not have, a null handle or a\n"
+          "queue family without compute.")
+      .def_property_readonly("features", [](const Gpu& g) { return FeaturesDict(g.features()); },
+                             "The optional device features enabled, name -> bool: those vircam enabled on its own\n"
+                             "device (all the device has), or those given to adopt.")
       .def_property_readonly("name", &Gpu::device_name)
       .def_property_readonly("driver", &Gpu::driver)
       .def_property_readonly("adopted", &Gpu::adopted)
@@ -779,9 +1155,15 @@ camera-to-world matrices.)doc")
       .def_readonly("local_optimizations", &PoseSolution::local_optimizations);
   m.def("solve_absolute_pose", [](const py::handle& bearings_obj, const py::handle& points_obj, double threshold_deg,
                                   double confidence, int max_iterations, int min_inliers, bool local_optimization,
-                                  bool refine, uint64_t seed) {
+                                  bool refine, uint64_t seed, std::optional<double> threshold_px,
+                                  std::optional<Camera> camera) {
         const auto bearings = Vectors3(bearings_obj, "bearings");
         const auto points = Vectors3(points_obj, "points");
+        if (threshold_px) {  // `vircam localize --threshold-px`: the angle of that many pixels at the centre
+          if (!camera) throw py::value_error("threshold_px needs camera (the query's) to become an angle");
+          if (!(*threshold_px > 0)) throw py::value_error("threshold_px must be > 0");
+          threshold_deg = AngularThresholdDeg(*camera, *threshold_px);
+        }
         PoseSolverOptions o{.threshold_deg = threshold_deg, .confidence = confidence, .max_iterations = max_iterations,
                             .min_inliers = min_inliers, .local_optimization = local_optimization, .refine = refine,
                             .seed = seed};
@@ -790,11 +1172,14 @@ camera-to-world matrices.)doc")
         return SolveAbsolutePose(bearings, points, o);
       }, "bearings"_a, "points"_a, py::kw_only(), "threshold_deg"_a = 1.0, "confidence"_a = 0.9999,
       "max_iterations"_a = 10000, "min_inliers"_a = 6, "local_optimization"_a = true, "refine"_a = true, "seed"_a = 0,
+      "threshold_px"_a = py::none(), "camera"_a = py::none(),
       "Absolute pose of a central camera: bearings (N, 3) in the camera frame (Camera.unproject of any\n"
       "model, so they may cover the whole sphere) seeing points (N, 3) in the world -> a PoseSolution\n"
       "(cam_from_world, inliers) or None when no pose has min_inliers inliers. OpenGV's P3P in RANSAC\n"
       "with an angular inlier test (threshold_deg), SPRT, local optimisation and a final non-linear\n"
-      "refinement (host/localize/pose_solver.h). The same seed and data give the same pose.");
+      "refinement (host/localize/pose_solver.h). The same seed and data give the same pose.\n"
+      "threshold_px with camera instead of threshold_deg: a threshold in pixels of that camera, as\n"
+      "`vircam localize --threshold-px` gives it (angular_threshold_deg(camera, threshold_px)).");
   m.def("angular_inliers", [](const Pose& pose, const py::handle& bearings, const py::handle& points, double threshold_deg) {
         return AngularInliers(pose, Vectors3(bearings, "bearings"), Vectors3(points, "points"), threshold_deg);
       }, "cam_from_world"_a, "bearings"_a, "points"_a, "threshold_deg"_a,
@@ -916,4 +1301,341 @@ camera-to-world matrices.)doc")
       "`vircam eval SCENE --results DIR` (docs/cli.md) without writing files: ground truth from each query\n"
       "sequence's camera_pose.json, estimates from results/<query_folder>/<sequence>.txt (hloc), optional\n"
       "retrieval pairs for Recall@k / Precision@k. scene is a path or a vircam.Loc360Scene.");
+
+  // ---- depth (engine/ops/raycast.h, `vircam depth`) ----
+  py::class_<PyMesh>(m, "Mesh", R"doc(A triangle mesh in the world frame (engine/core/mesh.h).
+
+Mesh(positions (V, 3), triangles (T, 3), normals=None (V, 3), uvs=None (V, 2), colors=None (V, 4)):
+positions are float32, triangles index them (0 .. V-1). Checked as every mesh file is: a NaN or
+infinite position or an index past the last vertex is a ValueError naming the vertex or triangle;
+degenerate triangles (a repeated index, zero area) are removed and counted (degenerate_removed).
+vircam.read_mesh(path) reads a file. The array properties are read-only views (no copy).)doc")
+      .def(py::init(&MeshFromArrays), "positions"_a, "triangles"_a, "normals"_a = py::none(), "uvs"_a = py::none(),
+           "colors"_a = py::none())
+      .def_property_readonly("positions", [](py::object self) { return RowsView(self.cast<const PyMesh&>().mesh.positions, self); })
+      .def_property_readonly("triangles", [](py::object self) {
+        const auto& t = self.cast<const PyMesh&>().mesh.triangles;
+        py::array a(py::dtype::of<uint32_t>(), std::vector<py::ssize_t>{py::ssize_t(t.size()), 3}, t.empty() ? nullptr : t.data(), self);
+        a.attr("flags").attr("writeable") = false;
+        return a;
+      })
+      .def_property_readonly("normals", [](py::object self) { return RowsView(self.cast<const PyMesh&>().mesh.normals, self); },
+                             "(V, 3) or (0, 3) when the mesh has none")
+      .def_property_readonly("uvs", [](py::object self) { return RowsView(self.cast<const PyMesh&>().mesh.uvs, self); })
+      .def_property_readonly("colors", [](py::object self) { return RowsView(self.cast<const PyMesh&>().mesh.colors, self); })
+      .def_property_readonly("vertex_count", [](const PyMesh& m) { return m.mesh.vertex_count(); })
+      .def_property_readonly("triangle_count", [](const PyMesh& m) { return m.mesh.triangle_count(); })
+      .def_property_readonly("degenerate_removed", [](const PyMesh& m) { return m.stats.degenerate_removed; })
+      .def_property_readonly("skipped_primitives", [](const PyMesh& m) { return m.stats.skipped_primitives; },
+                             "glTF point / line primitives skipped by read_mesh")
+      .def_property_readonly("bounds", [](const PyMesh& m) {
+        return py::make_tuple(Eigen::Vector3f(m.stats.bounds_min), Eigen::Vector3f(m.stats.bounds_max));
+      }, "(min, max) corners of the positions")
+      .def("__repr__", [](const PyMesh& m) {
+        return "<vircam.Mesh " + std::to_string(m.mesh.vertex_count()) + " vertices, " +
+               std::to_string(m.mesh.triangle_count()) + " triangles>";
+      });
+  m.def("read_mesh", [](const std::filesystem::path& path) {
+        PyMesh m;
+        py::gil_scoped_release release;
+        m.mesh = ReadMesh(path, &m.stats);
+        return m;
+      }, "path"_a,
+      "Read a mesh file as `vircam depth --mesh` does: .gltf / .glb (glTF 2.0: the default scene, node\n"
+      "transforms applied), .ply (ASCII or binary), .obj, .stl, .off. RuntimeError \"<path>: <reason>\" for a\n"
+      "missing or unreadable file, a parse error, an unknown extension, a NaN vertex, an index out of range\n"
+      "or no triangles; degenerate triangles are removed and counted (Mesh.degenerate_removed).");
+
+  py::class_<PyBvh>(m, "Bvh", R"doc(The bounding volume hierarchy of a mesh (engine/core/bvh.h), for raycast_cpu and RaycastScene.
+
+Bvh(mesh, max_leaf_size=4, bins=16, threads=2): binned SAH; the same mesh and options give the same
+BVH on any thread count, so a Bvh, `vircam depth` and RaycastScene(mesh) cast against the same tree.)doc")
+      .def(py::init([](const PyMesh& mesh, int max_leaf_size, int bins, int threads) {
+             BvhBuildOptions o{.max_leaf_size = max_leaf_size, .bins = bins, .threads = threads};
+             o.Check();
+             py::gil_scoped_release release;
+             return PyBvh{BuildBvh(mesh.mesh, o), mesh.mesh.triangle_count()};
+           }),
+           "mesh"_a, py::kw_only(), "max_leaf_size"_a = 4, "bins"_a = 16, "threads"_a = 2)
+      .def_property_readonly("node_count", [](const PyBvh& b) { return b.bvh.nodes.size(); })
+      .def_property_readonly("triangle_count", [](const PyBvh& b) { return b.bvh.triangles.size(); })
+      .def_property_readonly("depth", [](const PyBvh& b) { return b.bvh.depth; }, "nodes on the longest root-to-leaf path")
+      .def_property_readonly("build_seconds", [](const PyBvh& b) { return b.bvh.build_seconds; })
+      .def("__repr__", [](const PyBvh& b) {
+        return "<vircam.Bvh " + std::to_string(b.bvh.nodes.size()) + " nodes, depth " + std::to_string(b.bvh.depth) + ">";
+      });
+
+  static const std::string kDepthDoc = R"doc(Depth maps of the scene's mesh for `camera` at `poses`: `vircam depth` (docs/cli.md, docs/depth.md) on arrays.
+
+  camera   a vircam.Camera or the CLI's --camera specs: a preset, a camera file, "equirect:WxH" or
+           "equirect" (2048x1024).
+  poses    cam_from_world: a vircam.Pose or a 4x4 matrix (one pose: outputs H, W), or a stack
+           (N, 4, 4), a list of Poses / matrices, or the dict of vircam.read_poses (its values in
+           order): outputs N, H, W.
+  kind     "range" (default: distance along the unit ray) or "z" (camera-frame z, negative behind the
+           camera) (--kind).
+  ids      also "ids": uint32 mesh triangle per pixel, 0xffffffff where nothing is hit (--ids).
+  normals  also "normals" (..., 3) float32: world-frame normals facing the camera (--normals).
+  barycentrics  also "barycentrics" (..., 2) float32: (u, v) of the triangle's vertices 1 and 2.
+  t_min, t_max  hits at range <= t_min or >= t_max are ignored (metres).
+  batch    poses per GPU submission (--batch); the results do not depend on it.
+
+Returns a dict of arrays: "depth" float32 metres, 0 where nothing is hit; "mask" uint8, 255 where a
+ray hit; and those asked for. The arrays are allocated once and the GPU results downloaded straight
+into them (no copies); the GIL is released while the GPU works. Equal, bit for bit, to the EXR (and
+_normal.exr, _ids.npy) that `vircam depth` writes for the same mesh, camera and poses.
+
+Errors before anything runs: ValueError for a pose that is not a 4x4 rigid transform (with its
+shape), an unknown kind, t_max <= t_min; RuntimeError for an unknown camera preset or a bad camera
+file, or an output larger than the device can bind.)doc";
+  constexpr const char* kCpuDoc =
+      "The CPU reference (engine RaycastCpu: one pixel at a time, in float, the very tests the GPU kernel\n"
+      "runs) on a vircam.Bvh, with RaycastScene.depth's arguments and outputs. One pose: the result's own\n"
+      "arrays are handed to NumPy (no copy). GPU and CPU agree on every hit, depth to 1e-5 relative,\n"
+      "normals and barycentrics to 1e-4 (engine/ops/raycast_gpu_test.cpp).";
+
+  py::class_<PyRaycastScene>(m, "RaycastScene", R"doc(A mesh's BVH on the GPU, uploaded once for many depth() calls (engine/ops/raycast.h Raycaster).
+
+RaycastScene(mesh, gpu=None): mesh is a vircam.Mesh (its Bvh is built here), a vircam.Bvh or a mesh
+file's path (read_mesh); gpu None uses the module's default vircam.Gpu(). Large BVHs are split
+across bindings as the device's limits require.)doc")
+      .def(py::init([](const py::object& mesh, py::object gpu) {
+             if (gpu.is_none()) {
+               py::module_ self = py::module_::import("vircam");
+               gpu = self.attr("_default_gpu");
+               if (gpu.is_none()) {
+                 gpu = self.attr("Gpu")();
+                 self.attr("_default_gpu") = gpu;
+               }
+             }
+             if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
+             auto s = std::make_unique<PyRaycastScene>(gpu);
+             std::optional<PyMesh> read;
+             const PyMesh* pm = nullptr;
+             const PyBvh* pb = nullptr;
+             if (py::isinstance<PyBvh>(mesh)) pb = &mesh.cast<const PyBvh&>();
+             else if (py::isinstance<PyMesh>(mesh)) pm = &mesh.cast<const PyMesh&>();
+             else if (py::isinstance<py::str>(mesh) || py::hasattr(mesh, "__fspath__")) {
+               const auto path = mesh.cast<std::filesystem::path>();
+               py::gil_scoped_release release;
+               read.emplace();
+               read->mesh = ReadMesh(path, &read->stats);
+               pm = &*read;
+             } else {
+               throw py::type_error("mesh must be a vircam.Mesh, a vircam.Bvh or a mesh file path");
+             }
+             py::gil_scoped_release release;
+             if (pb) {
+               s->scene = s->raycaster.Upload(pb->bvh);
+               s->triangles = pb->bvh.triangles.size();
+             } else {
+               const Bvh bvh = BuildBvh(pm->mesh);
+               s->scene = s->raycaster.Upload(bvh);
+               s->triangles = bvh.triangles.size();
+             }
+             return s;
+           }),
+           "mesh"_a, "gpu"_a = py::none())
+      .def_property_readonly("gpu", [](const PyRaycastScene& s) { return s.gpu_owner; })
+      .def_property_readonly("triangle_count", [](const PyRaycastScene& s) { return s.triangles; })
+      .def_property_readonly("device_bytes", [](const PyRaycastScene& s) { return s.scene.device_bytes(); })
+      .def("depth", &RunDepth, "camera"_a, "poses"_a, py::kw_only(), "kind"_a = "range", "ids"_a = false,
+           "normals"_a = false, "barycentrics"_a = false, "t_min"_a = 0.0, "t_max"_a = INFINITY, "batch"_a = 4,
+           kDepthDoc.c_str())
+      .def("__repr__", [](const PyRaycastScene& s) {
+        return "<vircam.RaycastScene " + std::to_string(s.triangles) + " triangles>";
+      });
+  m.attr("_default_gpu") = py::none();
+
+  m.def("depth", [](const py::object& mesh, const py::handle& camera, const py::handle& poses, const std::string& kind,
+                    bool ids, bool normals, bool barycentrics, double t_min, double t_max, int batch) {
+        py::object scene = py::isinstance<PyRaycastScene>(mesh)
+                               ? mesh
+                               : py::module_::import("vircam").attr("RaycastScene")(mesh);
+        return RunDepth(scene.cast<PyRaycastScene&>(), camera, poses, kind, ids, normals, barycentrics, t_min, t_max, batch);
+      }, "mesh"_a, "camera"_a, "poses"_a, py::kw_only(), "kind"_a = "range", "ids"_a = false, "normals"_a = false,
+      "barycentrics"_a = false, "t_min"_a = 0.0, "t_max"_a = INFINITY, "batch"_a = 4,
+      ("RaycastScene(mesh).depth(camera, poses, ...): mesh is a RaycastScene (reused), a Mesh, a Bvh or a\n"
+       "mesh file path (uploaded for this call only; make a RaycastScene to cast many times).\n\n" + kDepthDoc).c_str());
+  m.def("raycast_cpu", &RunDepthCpu, "bvh"_a, "camera"_a, "poses"_a, py::kw_only(), "kind"_a = "range",
+        "ids"_a = false, "normals"_a = false, "barycentrics"_a = false, "t_min"_a = 0.0, "t_max"_a = INFINITY, kCpuDoc);
+
+  // ---- query sampling (host/query_sampling.h, `vircam crop --sample`) ----
+  m.def("sample_uniform", &SampleUniform, "seed"_a, "key"_a, "j"_a, "i"_a,
+        "The generator of `vircam crop --sample` (host/query_sampling.h): the i-th double in [0, 1) of the\n"
+        "stream of (seed, key, j): 64-bit FNV-1a of key, mixed with seed and j by SplitMix64; the top 53\n"
+        "bits / 2^53. A pure function: no state is carried between calls.");
+  m.def("sample_rotation", [](uint64_t seed, const std::string& key, uint64_t j, bool so3,
+                              std::pair<double, double> pitch, std::pair<double, double> roll) {
+        return SampleRotation(seed, key, j, DistributionArg(so3, pitch, roll));
+      }, "seed"_a, "key"_a, "j"_a, py::kw_only(), "so3"_a = false, "pitch"_a = std::make_pair(-30.0, 30.0),
+      "roll"_a = std::make_pair(-10.0, 10.0),
+      "The j-th rotation frame_from_crop (3x3, = c_from_v) for `key` under `seed`: yaw uniform in\n"
+      "[-180, 180), pitch uniform in pitch = (min, max), roll uniform in roll = (min, max) degrees\n"
+      "(Ry(yaw) Rx(pitch) Rz(roll), docs/conventions.md), or with so3=True uniform on SO(3) (Shoemake).\n"
+      "ValueError for min > max, |pitch| > 90 or |roll| > 180 (the CLI's --pitch / --roll checks).");
+  m.def("query_sampling_key", &QueryKey, "camera"_a, "sequence"_a, "frame"_a,
+        "The key `vircam crop --sample` draws a frame's crops under: \"<camera>/<query_360 sequence>/<frame stem>\",\n"
+        "e.g. \"fisheye2/daytime_360_1/00042\".");
+  m.def("sample_query_rotations", [](uint64_t seed, const std::string& camera, const std::string& sequence,
+                                     const std::string& frame, int count, bool so3, std::pair<double, double> pitch,
+                                     std::pair<double, double> roll) {
+        if (count < 0) throw py::value_error("count must be >= 0");
+        const RotationDistribution d = DistributionArg(so3, pitch, roll);
+        const std::string key = QueryKey(camera, sequence, frame);
+        py::array_t<double> out(std::vector<py::ssize_t>{count, 3, 3});
+        for (int j = 0; j < count; ++j) {
+          const Mat3 r = SampleRotation(seed, key, uint64_t(j), d);
+          for (int i = 0; i < 9; ++i) out.mutable_data()[9 * j + i] = r(i / 3, i % 3);
+        }
+        return out;
+      }, "seed"_a, "camera"_a, "sequence"_a, "frame"_a, "count"_a, py::kw_only(), "so3"_a = false,
+      "pitch"_a = std::make_pair(-30.0, 30.0), "roll"_a = std::make_pair(-10.0, 10.0),
+      "The rotations frame_from_crop (count, 3, 3) of the crops <frame>_0 .. <frame>_<count-1> that\n"
+      "`vircam crop --sample count --seed seed [--pitch ..] [--roll ..] [--so3]` renders for camera `camera`\n"
+      "from frame `frame` (its image name without extension) of query_360 sequence `sequence`. Each crop's\n"
+      "pose is crop_from_world = frame_from_crop^T frame_from_world, at the frame's centre.");
+
+  m.def("crop", [](const py::object& scene_arg, const std::vector<std::string>& cameras, const std::string& interp,
+                   int quality, const std::string& ext, bool force, int sample, const std::optional<std::filesystem::path>& out,
+                   uint64_t seed, std::pair<double, double> pitch, std::pair<double, double> roll, bool so3,
+                   const std::optional<std::filesystem::path>& images, const std::optional<std::filesystem::path>& poses,
+                   const std::string& format, const std::string& sequence, const std::string& shard, int64_t memory,
+                   int threads, int batch, py::object gpu) {
+        // The command line's checks, with its messages (ValueError where it exits 2).
+        CropOptions o;
+        o.cameras = cameras;
+        o.interp = InterpArg(interp);
+        if (quality < 1 || quality > 100) throw py::value_error("quality must be in 1..100");
+        o.jpeg_quality = quality;
+        o.extension = ext;
+        o.force = force;
+        if (sample < 0) throw py::value_error("sample must be >= 0");
+        if (sample == 0 && (out || so3 || images)) throw py::value_error("out, so3 and images go with sample=N");
+        if (scene_arg.is_none() == !images.has_value()) throw py::value_error("give either scene or images (with sample)");
+        if (images) {
+          if (!poses) throw py::value_error("images needs poses=FILE");
+          if (cameras.empty()) throw py::value_error("images needs cameras (presets, e.g. ['pinhole', 'fisheye2'])");
+          o.sample.plain = PlainFrames{*images, *poses, PoseFormatFromName(format), sequence};
+        }
+        o.sample.count = sample;
+        if (out) o.sample.out = *out;
+        o.sample.seed = seed;
+        o.sample.distribution = DistributionArg(so3, pitch, roll);
+        o.shard = Shard::Parse(shard);
+        if (memory < 0) throw py::value_error("memory must be >= 0 bytes");
+        o.stream.memory_budget = size_t(memory);
+        if (threads < 0 || batch < 1) throw py::value_error("threads must be >= 0 and batch >= 1");
+        o.stream.decode_threads = o.stream.encode_threads = threads;
+        o.stream.max_frames_per_submit = size_t(batch);
+        Loc360Scene scene;
+        std::string scene_name;
+        if (images) {
+          scene.root = *images;
+          scene_name = images->string();
+        } else if (py::isinstance<Loc360Scene>(scene_arg)) {
+          scene = scene_arg.cast<Loc360Scene>();
+          scene_name = scene.root.string();
+        } else {
+          scene_name = scene_arg.cast<std::filesystem::path>().string();
+          scene = OpenLoc360Scene(scene_name);
+        }
+        if (gpu.is_none()) {
+          py::module_ self = py::module_::import("vircam");
+          gpu = self.attr("_default_gpu");
+          if (gpu.is_none()) {
+            gpu = self.attr("Gpu")();
+            self.attr("_default_gpu") = gpu;
+          }
+        }
+        if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
+        Gpu& g = gpu.cast<Gpu&>();
+        std::string json;
+        {
+          py::gil_scoped_release release;
+          const CropSummary s = RenderQueryCrops(scene, o, g.context());
+          json = CropSummaryJson(s, scene_name, o.shard, g.device_name());
+        }
+        return py::module_::import("json").attr("loads")(json);
+      }, "scene"_a = py::none(), py::kw_only(), "cameras"_a = std::vector<std::string>{}, "interp"_a = "bilinear",
+      "quality"_a = 95, "ext"_a = "jpg", "force"_a = false, "sample"_a = 0, "out"_a = py::none(), "seed"_a = 0,
+      "pitch"_a = std::make_pair(-30.0, 30.0), "roll"_a = std::make_pair(-10.0, 10.0), "so3"_a = false,
+      "images"_a = py::none(), "poses"_a = py::none(), "format"_a = "hloc", "sequence"_a = "daytime_360_0",
+      "shard"_a = "0/1", "memory"_a = 0, "threads"_a = 0, "batch"_a = 8, "gpu"_a = py::none(),
+      R"doc(`vircam crop` (docs/cli.md) in-process: a 360Loc scene's crop queries rendered from its 360° query frames.
+
+  scene     a scene folder or a vircam.Loc360Scene: renders each query_<cam>/<seq>/camera_pose.json
+            entry from its query_360 frame into query_<cam>/<seq>/image/ (360Loc's process.py).
+  cameras   the cameras (default all found); interp, quality (JPEG), ext ("jpg", "png", "tif"),
+            force (re-render existing outputs; default: skip them, so a rerun resumes).
+  sample=N, out=DIR  instead: N random crops per 360° frame per camera, written as a scene of its own
+            (DIR/query_<cam>/<seq>/image/<frame>_<j>.<ext>, camera_pose.json, camera_pose_hloc.txt,
+            DIR/camera_config/<cam>.yaml); seed, pitch=(min, max), roll=(min, max) degrees or so3=True
+            choose the rotations (sample_query_rotations gives them without rendering).
+  images=DIR, poses=FILE, format, sequence  with sample: the plain form, a folder of equirect images and
+            one pose file instead of a scene (cameras then name presets).
+  shard="I/N", memory (bytes in flight, 0: a quarter of RAM, at most 8G), threads, batch: as the CLI's.
+  gpu       a vircam.Gpu (default: the module's default Gpu).
+
+Returns the run's summary, the --summary JSON as a dict: "ok", "crops" (written / skipped / failed),
+"sequences", "failures" (file, reason, crops), ... Bad input never stops the run: each failure is in
+the summary, nothing partial is written. ValueError for what the CLI calls a usage error (unknown
+camera, bad shard, out without sample, ...); RuntimeError for an unreadable scene.)doc");
+
+  // ---- 2D-3D (host/localize/features.h) ----
+  m.def("lift_reference_points", [](const Camera& camera, const Pose& cam_from_world, const py::handle& depth_obj,
+                                    const py::handle& pixels_obj, double max_relative_step) {
+        DepthLiftOptions o{.max_relative_step = max_relative_step};
+        o.Check();
+        const Image depth = DepthArg(depth_obj);
+        auto pixels = Points(pixels_obj, 2, "pixels");
+        py::array_t<double> points(LeadingShape(pixels, 3));
+        py::array_t<bool> valid(LeadingShape(pixels, 0));
+        const double* px = pixels.data();
+        double* p = points.mutable_data();
+        bool* ok = valid.mutable_data();
+        const py::ssize_t n = pixels.size() / 2;
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t i = 0; i < n; ++i) {
+            const auto w = LiftReferencePoint(camera, cam_from_world, depth, {px[2 * i], px[2 * i + 1]}, o);
+            ok[i] = w.has_value();
+            for (int k = 0; k < 3; ++k) p[3 * i + k] = w ? (*w)[k] : NAN;
+          }
+        }
+        return py::make_tuple(points, valid);
+      }, "camera"_a, "cam_from_world"_a, "depth"_a, "pixels"_a, py::kw_only(), "max_relative_step"_a = 0.05,
+      "Reference pixels (..., 2) (vircam's convention, in a `camera`-sized image) -> (world points (..., 3),\n"
+      "valid (...)) through the reference's depth map (HxW float32 range along the unit ray, 0 = no hit, as\n"
+      "vircam.depth / `vircam depth` write it; it may be smaller or larger than the image: the pixel is\n"
+      "scaled to it, nearest sample) and pose: p = world_from_cam (ray * depth). Invalid (NaN) where the\n"
+      "pixel has no ray, no depth, or its 3x3 neighbourhood's (max - min) / min exceeds max_relative_step\n"
+      "(a depth discontinuity: rejected rather than blended; an equirect wraps across its seam).");
+  m.def("correspondences_2d3d", [](const Camera& query_camera, const py::handle& query_kp, const Camera& reference_camera,
+                                   const Pose& reference_cam_from_world, const py::handle& reference_kp,
+                                   const py::handle& reference_depth, const py::handle& matches_obj,
+                                   double max_relative_step) {
+        DepthLiftOptions o{.max_relative_step = max_relative_step};
+        o.Check();
+        Features q, r;
+        q.keypoints = Vectors2(query_kp, "query_keypoints");
+        r.keypoints = Vectors2(reference_kp, "reference_keypoints");
+        const std::vector<Match> matches = MatchesArg(matches_obj, q.size(), r.size());
+        const Image depth = DepthArg(reference_depth);
+        Correspondences2D3D c;
+        {
+          py::gil_scoped_release release;
+          AddCorrespondences(query_camera, q, reference_camera, reference_cam_from_world, r, depth, matches, c, o);
+        }
+        py::array_t<double> qpx(std::vector<py::ssize_t>{py::ssize_t(c.query_pixels.size()), 2});
+        for (size_t i = 0; i < c.query_pixels.size(); ++i)
+          qpx.mutable_data()[2 * i] = c.query_pixels[i].x(), qpx.mutable_data()[2 * i + 1] = c.query_pixels[i].y();
+        return py::make_tuple(Rows3(c.bearings_in_cam), Rows3(c.points_in_world), qpx);
+      }, "query_camera"_a, "query_keypoints"_a, "reference_camera"_a, "reference_cam_from_world"_a,
+      "reference_keypoints"_a, "reference_depth"_a, "matches"_a, py::kw_only(), "max_relative_step"_a = 0.05,
+      "The 2D-3D correspondences of one reference, as `vircam localize` pools them: for each match (M, 2)\n"
+      "(query index, reference index; match_features' output), the query keypoint's unit bearing through\n"
+      "query_camera and the reference keypoint lifted to the world (lift_reference_points). Matches whose\n"
+      "query pixel has no ray or whose reference point cannot be lifted are dropped. -> (bearings (K, 3),\n"
+      "points (K, 3), query_pixels (K, 2)), ready for solve_absolute_pose.");
 }
