@@ -17,10 +17,13 @@ endif()
 if(VIRCAM_BUILD_TESTS)
   add_executable(vircam_camera_grid tests/camera_grid.cpp)
   target_link_libraries(vircam_camera_grid PRIVATE vircam_core vircam_warnings)
+  add_executable(vircam_render_ref tests/render_ref.cpp)
+  target_link_libraries(vircam_render_ref PRIVATE vircam_host vircam_warnings)
   set(_env
     PYTHONPATH=$<TARGET_FILE_DIR:vircam_python>
     PYTHONDONTWRITEBYTECODE=1
     VIRCAM_CAMERA_GRID=$<TARGET_FILE:vircam_camera_grid>
+    VIRCAM_RENDER_REF=$<TARGET_FILE:vircam_render_ref>
     VIRCAM_SOURCE_DIR=${PROJECT_SOURCE_DIR})
   if(VIRCAM_BUILD_TOOLS)  # tools/ is read after this folder: test the option, not the target
     list(APPEND _env VIRCAM_BINARY=$<TARGET_FILE:vircam>)
