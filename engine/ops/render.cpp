@@ -12,6 +12,10 @@
 #include <string>
 
 #include "engine/core/shared_math.h"
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/context.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/gpu/shaders.h"
 
 namespace vircam {
 
@@ -276,7 +280,7 @@ struct Shader {
     return c0 * (1.f - a) + Bilinear(f.tex_info[i0 + 1], u, v) * a;
   }
   bool Occluded(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_max) const {
-    return Intersect(bvh, org, dir, 0.f, t_max).has_value();
+    return AnyHit(bvh, org, dir, 0.f, t_max);
   }
 
   // Linear radiance (before exposure) at the hit of ray (org, dir, spread) on mesh triangle `tri`.
@@ -404,28 +408,216 @@ RenderResult RenderCpu(const Scene& scene, const Bvh& bvh, const RenderJob& job,
   return r;
 }
 
-// ---- GPU (not yet: waits for shaders/bvh_traverse.glsl) ----------------------------------------
+// ---- GPU ---------------------------------------------------------------------------------------
 
-struct Renderer::SceneData::State {};
+namespace shared::f32 {
+#include "shaders/shared/render_layout.h"
+}  // namespace shared::f32
+using GpuRenderParams = shared::f32::RenderParams;
+static_assert(sizeof(GpuRenderParams) == 176);
+static_assert(offsetof(GpuRenderParams, r00) == 64);
+static_assert(offsetof(GpuRenderParams, ambient_r) == 112);
+static_assert(offsetof(GpuRenderParams, light_count) == 140);
+static_assert(offsetof(GpuRenderParams, depth_z) == 160);
+
+namespace {
+constexpr uint32_t kFirstBvhBinding = 7;  // render.comp's BVH_BINDING
+constexpr uint32_t kOutRgba = kFirstBvhBinding + BVH_BINDING_COUNT, kOutDepth = kOutRgba + 1;
+
+GpuRenderParams MakeParams(const RenderJob& job, const RenderOptions& o, uint32_t light_count, bool has_normals) {
+  GpuRenderParams p{};
+  p.cam = job.camera.gpu_params();
+  const Eigen::Isometry3d w = job.cam_from_world.inverse();
+  const Eigen::Matrix3f r = w.linear().cast<float>();
+  const Eigen::Vector3f c = w.translation().cast<float>();
+  p.r00 = r(0, 0), p.r01 = r(0, 1), p.r02 = r(0, 2), p.cx = c.x();
+  p.r10 = r(1, 0), p.r11 = r(1, 1), p.r12 = r(1, 2), p.cy = c.y();
+  p.r20 = r(2, 0), p.r21 = r(2, 1), p.r22 = r(2, 2), p.cz = c.z();
+  p.ambient_r = o.lighting.ambient.x(), p.ambient_g = o.lighting.ambient.y(), p.ambient_b = o.lighting.ambient.z();
+  p.exposure = o.lighting.exposure;
+  p.bg_r = o.background.x(), p.bg_g = o.background.y(), p.bg_b = o.background.z();
+  p.light_count = light_count;
+  p.tone = uint32_t(o.lighting.tone);
+  p.shadows = o.lighting.shadows ? 1u : 0u;
+  p.mipmaps = o.mipmaps ? 1u : 0u;
+  p.has_normals = has_normals ? 1u : 0u;
+  p.depth_z = o.depth_kind == DepthKind::Z ? 1u : 0u;
+  return p;
+}
+}  // namespace
+
+struct Renderer::SceneData::State {
+  BvhScene bvh;
+  std::vector<gpu::Buffer> buffers;  // tris, verts, materials, tex_info, texels
+  std::vector<gpu::BufferView> views;
+  std::vector<Light> lights;          // the scene's, flattened per Run with the options' extras
+  bool has_normals = false;
+  uint64_t bytes = 0;
+};
 Renderer::SceneData::SceneData() = default;
 Renderer::SceneData::~SceneData() = default;
 Renderer::SceneData::SceneData(SceneData&&) noexcept = default;
 Renderer::SceneData& Renderer::SceneData::operator=(SceneData&&) noexcept = default;
-uint64_t Renderer::SceneData::device_bytes() const { return 0; }
+uint64_t Renderer::SceneData::device_bytes() const { return state_ ? state_->bytes + state_->bvh.device_bytes() : 0; }
 
 struct Renderer::Impl {
   gpu::Context& ctx;
+  std::map<std::vector<uint32_t>, gpu::ComputePipeline> pipelines;
+
+  const gpu::ComputePipeline& Pipeline(int model, bool fov, const BvhScene& bvh) {
+    std::vector<std::pair<uint32_t, uint32_t>> spec = {{0, uint32_t(model)}, {1, fov ? 1u : 0u}};
+    bvh.AppendSpecialization(spec);
+    std::vector<uint32_t> key;
+    for (const auto& [id, v] : spec) key.push_back(id), key.push_back(v);
+    auto it = pipelines.find(key);
+    if (it != pipelines.end()) return it->second;
+    gpu::ComputePipelineDesc desc{
+        .spirv = gpu::FindShader("render"),
+        .uniform_buffers = 1,                      // 0: RenderParams
+        .texel_buffers = 6 + BVH_BINDING_COUNT,    // 1..6 scene arrays, 7.. the BVH
+        .storage_texel_buffers = 2,                // rgba, depth
+        .push_constant_bytes = 0,
+        .specialization = spec,
+        .name = "render",
+    };
+    return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
+  }
 };
-Renderer::Renderer(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context})) {}
+
+Renderer::Renderer(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
-Renderer::SceneData Renderer::Upload(const Scene&, const Bvh&) {
-  throw std::runtime_error("render: the GPU renderer is not yet implemented (use RenderCpu)");
+Renderer::SceneData Renderer::Upload(const Scene& scene, const Bvh& bvh) {
+  using namespace render_detail;
+  gpu::Context& ctx = impl_->ctx;
+  Flat f = Flatten(scene, bvh);
+  auto state = std::make_unique<SceneData::State>();
+  state->bvh = BvhScene(ctx, bvh);
+  state->lights = scene.lights;
+  state->has_normals = f.has_normals;
+  if (f.tex_info.empty()) f.tex_info.push_back({0, 0, 0, 0});  // bindings need a buffer
+  if (f.texels.empty()) f.texels.push_back(0);
+  auto upload = [&](std::span<const std::byte> bytes, VkFormat format, uint32_t texel_bytes, uint64_t texels,
+                    const char* what) {
+    gpu::RequireTexelBufferElements(ctx, texels, std::string("render: the scene's ") + what);
+    state->buffers.emplace_back(ctx, gpu::BufferDesc{.size = bytes.size(),
+                                                     .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                                                     .memory = gpu::MemoryUsage::DeviceLocal,
+                                                     .name = std::string("render ") + what});
+    gpu::UploadToBuffer(ctx, state->buffers.back(), bytes);
+    state->views.emplace_back(ctx, state->buffers.back(), format, texel_bytes);
+    state->bytes += bytes.size();
+  };
+  state->buffers.reserve(5);
+  state->views.reserve(5);
+  auto texels16 = [&](const std::vector<Texel>& v, const char* what) {
+    upload(std::as_bytes(std::span(v)), VK_FORMAT_R32G32B32A32_UINT, 16, v.size(), what);
+  };
+  texels16(f.tris, "triangles");
+  texels16(f.verts, "vertices");
+  texels16(f.materials, "materials");
+  texels16(f.tex_info, "texture table");
+  upload(std::as_bytes(std::span(f.texels)), VK_FORMAT_R8G8B8A8_UNORM, 4, f.texels.size(), "textures");
+  SceneData s;
+  s.state_ = std::move(state);
+  return s;
 }
-std::vector<RenderResult> Renderer::Run(const SceneData&, std::span<const RenderJob>, const RenderOptions&) {
-  throw std::runtime_error("render: the GPU renderer is not yet implemented (use RenderCpu)");
+
+std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const RenderJob> jobs, const RenderOptions& o) {
+  using namespace render_detail;
+  o.Check();
+  if (!scene.state_) throw std::invalid_argument("render: the scene was not uploaded");
+  gpu::Context& ctx = impl_->ctx;
+  const SceneData::State& st = *scene.state_;
+  std::vector<Texel> lights = FlattenLights(st.lights, o.lighting);
+  const uint32_t light_count = uint32_t(lights.size() / 3);
+  if (lights.empty()) lights.push_back({0, 0, 0, 0});
+  gpu::Buffer light_buf(ctx, {.size = lights.size() * sizeof(Texel), .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                              .memory = gpu::MemoryUsage::DeviceLocal, .name = "render lights"});
+  gpu::UploadToBuffer(ctx, light_buf, std::as_bytes(std::span(lights)));
+  gpu::BufferView light_view(ctx, light_buf, VK_FORMAT_R32G32B32A32_UINT, 16);
+
+  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
+  const uint64_t stride = (sizeof(GpuRenderParams) + align - 1) / align * align;
+  for (const RenderJob& j : jobs)
+    gpu::RequireTexelBufferElements(ctx, uint64_t(j.camera.width()) * j.camera.height(),
+                                    "render output " + std::to_string(j.camera.width()) + "x" +
+                                        std::to_string(j.camera.height()));
+  gpu::Buffer params(ctx, {.size = std::max<uint64_t>(stride * jobs.size(), stride),
+                           .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                           .memory = gpu::MemoryUsage::DeviceLocal,
+                           .name = "render params"});
+  {
+    std::vector<std::byte> bytes(params.size());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const GpuRenderParams p = MakeParams(jobs[j], o, light_count, st.has_normals);
+      std::memcpy(bytes.data() + j * stride, &p, sizeof p);
+    }
+    gpu::UploadToBuffer(ctx, params, bytes);
+  }
+  struct Out {
+    gpu::Buffer rgba, depth;
+    gpu::BufferView rgba_v, depth_v;
+  };
+  std::vector<Out> outs(jobs.size());
+  gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
+  std::vector<gpu::DescriptorSet> sets;
+  std::vector<const gpu::ComputePipeline*> pipes;
+  auto make = [&](gpu::Buffer& b, gpu::BufferView& v, uint64_t words, const std::string& name) {
+    b = gpu::Buffer(ctx, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                          .memory = gpu::MemoryUsage::DeviceLocal, .name = name});
+    v = gpu::BufferView(ctx, b, VK_FORMAT_R32_UINT, 4);
+  };
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Camera& cam = jobs[j].camera;
+    const uint64_t px = uint64_t(cam.width()) * cam.height();
+    make(outs[j].rgba, outs[j].rgba_v, px, "render rgba " + std::to_string(j));
+    make(outs[j].depth, outs[j].depth_v, px, "render depth " + std::to_string(j));
+    pipes.push_back(&impl_->Pipeline(cam.model_id(), cam.fov_limit_deg().has_value(), st.bvh));
+    gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+    set.Bind(0, params, j * stride, sizeof(GpuRenderParams));
+    for (uint32_t b = 0; b < 5; ++b) set.Bind(1 + b, st.views[b]);
+    set.Bind(6, light_view);
+    st.bvh.Bind(set, kFirstBvhBinding);
+    set.Bind(kOutRgba, outs[j].rgba_v);
+    set.Bind(kOutDepth, outs[j].depth_v);
+    sets.push_back(set);
+  }
+  ctx.Submit([&](VkCommandBuffer cmd) {
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const Camera& cam = jobs[j].camera;
+      gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RENDER_TILE_X),
+                    gpu::DivUp(cam.height(), RENDER_TILE_Y), 1);
+    }
+    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+  });
+  std::vector<RenderResult> results;
+  results.reserve(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const Camera& cam = jobs[j].camera;
+    const size_t px = size_t(cam.width()) * cam.height();
+    std::vector<uint32_t> rgba(px);
+    gpu::DownloadFromBuffer(ctx, outs[j].rgba, std::as_writable_bytes(std::span(rgba)));
+    RenderResult r;
+    r.rgb = Image(cam.width(), cam.height(), 3, PixelType::U8);
+    r.mask = Image(cam.width(), cam.height(), 1, PixelType::U8);
+    uint8_t* rgb = r.rgb.ptr<uint8_t>();
+    uint8_t* mask = r.mask.ptr<uint8_t>();
+    for (size_t i = 0; i < px; ++i) {
+      for (int k = 0; k < 3; ++k) rgb[3 * i + size_t(k)] = uint8_t(rgba[i] >> (8 * k));
+      mask[i] = uint8_t(rgba[i] >> 24);
+    }
+    if (o.want_depth) {
+      r.depth = Image(cam.width(), cam.height(), 1, PixelType::F32);
+      gpu::DownloadFromBuffer(ctx, outs[j].depth, r.depth.data);
+    }
+    results.push_back(std::move(r));
+  }
+  return results;
 }
 
 }  // namespace vircam

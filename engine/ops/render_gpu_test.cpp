@@ -1,0 +1,169 @@
+// Renderer (shaders/render.comp) against the CPU reference RenderCpu, and against the analytic
+// facts RenderCpu's tests check (engine/ops/render_test.cpp): RGB and depth from the same rays.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/core/rotation.h"
+#include "engine/ops/raycast.h"
+#include "engine/ops/render.h"
+#include "engine/ops/render_test_util.h"
+#include "tests/support/gpu_fixture.h"
+
+namespace vircam {
+namespace {
+
+using testing::AddQuad;
+using testing::Flat;
+using Eigen::Vector3f;
+
+// A box room (floor textured with a fine checker + smooth colours, walls flat), a textured
+// sphere standing in it (smooth normals), a sun through the ceiling's opening and a lamp, so
+// every shading path runs: textures at many mip levels, shadows, both lights, vertex normals.
+Scene TestRoom() {
+  Scene s;
+  s.textures.push_back(testing::MakeTexture(64, 64, [](float u, float v) {
+    const int i = int(u * 64), j = int(v * 64);
+    const float c = ((i / 4 + j / 4) & 1) ? 0.9f : 0.1f;
+    return Vector3f(c, 0.5f + 0.4f * std::sin(6.283f * u), 0.5f + 0.4f * std::cos(6.283f * v));
+  }));
+  s.textures.push_back(testing::MakeTexture(32, 16, [](float u, float v) {
+    return Vector3f(0.5f + 0.4f * std::sin(6.283f * 3 * u), 0.3f + 0.3f * v, 0.6f);
+  }));
+  s.materials = {Flat({1, 1, 1}, 0), Flat({0.7f, 0.6f, 0.5f}), Flat({0.4f, 0.5f, 0.8f}), Flat({1, 1, 1}, 1)};
+  s.materials[2].emissive = Vector3f(0.05f, 0.02f, 0.0f);
+  // Floor y = 1.5 (y down), walls at x = +-4, z = +-4, ceiling y = -2.5; 8 x 8 cells each.
+  AddQuad(s, {-4, 1.5f, -4}, {4, 1.5f, -4}, {4, 1.5f, 4}, {-4, 1.5f, 4}, 0, 6.f, 8);
+  AddQuad(s, {-4, -2.5f, -4}, {-4, 1.5f, -4}, {-4, 1.5f, 4}, {-4, -2.5f, 4}, 1, 1.f, 4);
+  AddQuad(s, {4, -2.5f, -4}, {4, -2.5f, 4}, {4, 1.5f, 4}, {4, 1.5f, -4}, 1, 1.f, 4);
+  AddQuad(s, {-4, -2.5f, 4}, {-4, 1.5f, 4}, {4, 1.5f, 4}, {4, -2.5f, 4}, 2, 1.f, 4);
+  AddQuad(s, {-4, -2.5f, -4}, {4, -2.5f, -4}, {4, 1.5f, -4}, {-4, 1.5f, -4}, 2, 1.f, 4);
+  Mesh ball = testing::MakeTexturedSphere(0.8f, 12, 24);
+  for (auto& p : ball.positions) p += Vector3f(1.f, 0.7f, 2.f);
+  // Smooth normals: the sphere's radial directions; the rest of the mesh gets 0 (geometric normal).
+  s.mesh.normals.assign(s.mesh.vertex_count(), Vector3f::Zero());
+  ball.normals.clear();
+  for (const auto& p : ball.positions) ball.normals.push_back((p - Vector3f(1.f, 0.7f, 2.f)).normalized());
+  s.mesh.Append(ball);
+  s.triangle_material.resize(s.mesh.triangle_count(), 3);
+  Light sun;
+  sun.direction = Vector3f(0.3f, 1.f, 0.2f).normalized();
+  sun.intensity = 1.2f;
+  Light lamp;
+  lamp.kind = Light::Kind::Point;
+  lamp.position = Vector3f(-2.f, -1.5f, 1.f);
+  lamp.intensity = 4.f;
+  lamp.range = 9.f;
+  lamp.color = Vector3f(1.f, 0.8f, 0.6f);
+  s.lights = {lamp};
+  // The sun comes through: no ceiling over the room's middle is modelled, so it lights the floor.
+  s.lights.push_back(sun);
+  return s;
+}
+
+std::vector<RenderJob> TestJobs() {
+  auto pose = [](double yaw, double pitch, double roll, const Eigen::Vector3d& c) {
+    Eigen::Isometry3d cam_from_world(RotationFromYawPitchRoll(yaw, pitch, roll).transpose());
+    cam_from_world.translation() = -(cam_from_world.linear() * c);
+    return cam_from_world;
+  };
+  return {
+      {Camera::Equirect(96, 48), pose(20, 0, 0, {-1.0, -0.3, -1.5})},
+      {Camera(64, 48, PinholeModel{40, 40, 32, 24}), pose(25, -20, 3, {-2.0, -0.5, -3.0})},
+      {Camera(64, 64, DoubleSphereModel{20, 20, 32, 32, -0.2, 0.6}, 195.0), pose(-10, -30, 0, {0.5, -1.0, -2.0})},
+      {Camera(96, 16, CubeModel{}), pose(0, 0, 0, {-0.5, -0.2, 0.0})},
+  };
+}
+
+class RenderGpu : public testing::GpuTest {};
+
+TEST_F(RenderGpu, MatchesTheCpuReference) {
+  const Scene scene = TestRoom();
+  const Bvh bvh = BuildBvh(scene.mesh);
+  Renderer renderer(ctx());
+  const Renderer::SceneData data = renderer.Upload(scene, bvh);
+  const std::vector<RenderJob> jobs = TestJobs();
+  for (const bool shadows : {true, false}) {
+    RenderOptions o;
+    o.lighting.shadows = shadows;
+    o.lighting.ambient = Vector3f(0.15f, 0.15f, 0.2f);
+    o.lighting.exposure = 1.5f;
+    o.background = Vector3f(0.2f, 0.4f, 0.6f);
+    const std::vector<RenderResult> gpu = renderer.Run(data, jobs, o);
+    ASSERT_EQ(gpu.size(), jobs.size());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const RenderResult cpu = RenderCpu(scene, bvh, jobs[j], o);
+      const double psnr = testing::Psnr(gpu[j].rgb, cpu.rgb);
+      int max_diff = 0;
+      size_t mask_diff = 0, depth_bad = 0;
+      for (size_t i = 0; i < cpu.rgb.byte_size(); ++i)
+        max_diff = std::max(max_diff, std::abs(int(gpu[j].rgb.ptr<uint8_t>()[i]) - int(cpu.rgb.ptr<uint8_t>()[i])));
+      for (size_t i = 0; i < cpu.mask.byte_size(); ++i) {
+        mask_diff += gpu[j].mask.ptr<uint8_t>()[i] != cpu.mask.ptr<uint8_t>()[i];
+        const float a = gpu[j].depth.ptr<float>()[i], b = cpu.depth.ptr<float>()[i];
+        depth_bad += std::abs(a - b) > 1e-5f * std::max(std::abs(b), 1.f);
+      }
+      RecordProperty("psnr_" + std::to_string(j) + (shadows ? "_shadows" : ""), std::to_string(psnr));
+      std::printf("job %zu (%s, shadows %d): PSNR %.1f dB, max diff %d, mask diffs %zu, depth diffs %zu\n", j,
+                  std::string(jobs[j].camera.model_name()).c_str(), int(shadows), psnr, max_diff, mask_diff, depth_bad);
+      // Same arrays, same float math; what may differ is the driver's unorm conversion, pow and
+      // log2 in their last bits, which can move a trilinear weight or an 8-bit rounding by one.
+      EXPECT_GE(psnr, 45.0) << "job " << j;
+      EXPECT_LE(max_diff, 24) << "job " << j;
+      EXPECT_EQ(mask_diff, 0u) << "job " << j;
+      EXPECT_EQ(depth_bad, 0u) << "job " << j;
+    }
+  }
+}
+
+TEST_F(RenderGpu, DepthIsTheRaycastersAndColourEdgesAreDepthEdges) {
+  Scene s;
+  s.materials = {Flat({1.f, 1.f, 1.f}), Flat({1.f, 0.f, 0.f})};
+  AddQuad(s, {-10, -10, 6}, {10, -10, 6}, {10, 10, 6}, {-10, 10, 6}, 0);
+  AddQuad(s, {-0.73f, -0.41f, 3}, {0.52f, -0.41f, 3}, {0.52f, 0.66f, 3}, {-0.73f, 0.66f, 3}, 1);
+  const Bvh bvh = BuildBvh(s.mesh);
+  const std::vector<RenderJob> jobs = {
+      {Camera(80, 60, DoubleSphereModel{30, 30, 40, 30, -0.2, 0.6}), Eigen::Isometry3d(RotationFromYawPitchRoll(4, -3, 2).transpose())},
+      {Camera::Equirect(128, 64), Eigen::Isometry3d(RotationFromYawPitchRoll(-7, 5, 0).transpose())}};
+  Renderer renderer(ctx());
+  Raycaster raycaster(ctx());
+  const Renderer::SceneData data = renderer.Upload(s, bvh);
+  const Raycaster::Scene rs = raycaster.Upload(bvh);
+  std::vector<RaycastJob> rjobs;
+  for (const RenderJob& j : jobs) rjobs.push_back({j.camera, j.cam_from_world});
+  const std::vector<RenderResult> r = renderer.Run(data, jobs, testing::UnlitOptions());
+  const std::vector<RaycastResult> d = raycaster.Run(rs, rjobs);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    ASSERT_EQ(r[j].depth.data, d[j].depth.data) << "job " << j;
+    ASSERT_EQ(r[j].mask.data, d[j].mask.data) << "job " << j;
+    int red = 0;
+    for (int y = 0; y < r[j].rgb.height; ++y)
+      for (int x = 0; x < r[j].rgb.width; ++x) {
+        if (!r[j].mask.at<uint8_t>(x, y, 0)) continue;
+        const bool near = d[j].triangle[size_t(y) * r[j].rgb.width + x] >= 2;
+        const bool is_red = r[j].rgb.at<uint8_t>(x, y, 1) == 0;
+        ASSERT_EQ(near, is_red) << "job " << j << " pixel " << x << "," << y;
+        red += is_red;
+      }
+    EXPECT_GT(red, 30) << "job " << j;
+  }
+}
+
+TEST_F(RenderGpu, EmptyBatchAndBadOptions) {
+  Scene s;
+  s.materials = {Flat({1, 1, 1})};
+  AddQuad(s, {-1, -1, 2}, {1, -1, 2}, {1, 1, 2}, {-1, 1, 2}, 0);
+  const Bvh bvh = BuildBvh(s.mesh);
+  Renderer renderer(ctx());
+  const Renderer::SceneData data = renderer.Upload(s, bvh);
+  EXPECT_GT(data.device_bytes(), 0u);
+  EXPECT_TRUE(renderer.Run(data, {}).empty());
+  RenderOptions o;
+  o.lighting.exposure = -1;
+  const RenderJob job{Camera::Equirect(8, 4), Eigen::Isometry3d::Identity()};
+  EXPECT_THROW(renderer.Run(data, std::span(&job, 1), o), std::invalid_argument);
+  EXPECT_THROW(renderer.Run(Renderer::SceneData{}, std::span(&job, 1)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vircam

@@ -1,0 +1,31 @@
+// GPU layout of one rendering job (shaders/render.comp, engine/ops/render.cpp): one camera at one
+// pose with the lighting of one Run. 16-byte groups of scalars only, so std140 and C++ agree;
+// pinned by static_assert in engine/ops/render.cpp. The scene arrays' layout is written at the top
+// of render.comp and of engine/ops/render.cpp (Flatten).
+#ifndef VIRCAM_RENDER_LAYOUT_GLSL_GUARD
+#ifndef __cplusplus
+#define VIRCAM_RENDER_LAYOUT_GLSL_GUARD
+#endif
+
+// One 8 x 8 tile of pixels per workgroup, as raycast.comp (neighbouring rays, similar paths).
+#define RENDER_TILE_X 8
+#define RENDER_TILE_Y 8
+
+struct RenderParams {
+  CameraParams cam;
+  // world_from_cam rows, padded with the camera centre (raycast_layout.h's RaycastParams).
+  real r00, r01, r02, cx;
+  real r10, r11, r12, cy;
+  real r20, r21, r22, cz;
+  real ambient_r, ambient_g, ambient_b, exposure;
+  real bg_r, bg_g, bg_b;  // display colour of misses, 0..1
+  uint32_t light_count;
+  uint32_t tone;         // RENDER_TONE_*
+  uint32_t shadows;      // 0 / 1
+  uint32_t mipmaps;      // 0: level 0 only
+  uint32_t has_normals;  // the mesh has vertex normals
+  uint32_t depth_z;      // 0: range, 1: z
+  uint32_t pad0, pad1, pad2;
+};
+
+#endif
