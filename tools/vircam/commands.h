@@ -22,6 +22,7 @@ Runner AddCropCommand(CLI::App& app);
 Runner AddVc1Command(CLI::App& app);
 Runner AddVc2Command(CLI::App& app);
 Runner AddDepthCommand(CLI::App& app);
+Runner AddRenderCommand(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
 Runner AddLocalizeCommand(CLI::App& app);
 

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   add(AddVc1Command);
   add(AddVc2Command);
   add(AddDepthCommand);
+  add(AddRenderCommand);
   add(AddEvalCommand);
   add(AddLocalizeCommand);
   try {

@@ -1,0 +1,222 @@
+// vircam render: shaded images (and depth) of a scene for a camera at many poses (docs/cli.md,
+// docs/rendering.md). Pose and camera handling, resume and per-pose failures as vircam depth.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "engine/core/bvh.h"
+#include "engine/core/camera_file.h"
+#include "engine/core/scene_io.h"
+#include "engine/gpu/context.h"
+#include "engine/ops/render.h"
+#include "host/dataset/pose.h"
+#include "host/image_io.h"
+#include "tools/vircam/commands.h"
+
+namespace vircam::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+PoseFormat FormatFor(const std::string& name, const fs::path& poses) {
+  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
+  return PoseFormatFromName(name);
+}
+
+// "seq/00012.jpg" -> DIR/seq/00012<suffix>. Names that would leave DIR are refused.
+fs::path OutputPath(const fs::path& dir, const std::string& name, const std::string& suffix) {
+  fs::path rel = fs::path(name).lexically_normal();
+  if (rel.empty() || rel.is_absolute() || *rel.begin() == "..")
+    throw std::runtime_error("pose name \"" + name + "\" is not a relative path inside the output folder");
+  rel.replace_extension();
+  return dir / (rel.string() + suffix);
+}
+
+// "a" or "a,b,c" (what: the option, for the message) -> n floats.
+std::vector<float> ParseFloats(const std::string& text, const std::string& what) {
+  std::vector<float> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stof(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw CLI::ValidationError(what, "\"" + text + "\" is not a comma-separated list of numbers");
+    }
+  }
+  return v;
+}
+Eigen::Vector3f Colour(const std::string& text, const std::string& what) {
+  const std::vector<float> v = ParseFloats(text, what);
+  if (v.size() == 1) return Eigen::Vector3f::Constant(v[0]);
+  if (v.size() == 3) return {v[0], v[1], v[2]};
+  throw CLI::ValidationError(what, "\"" + text + "\" needs one value or three (R,G,B)");
+}
+
+}  // namespace
+
+Runner AddRenderCommand(CLI::App& app) {
+  struct Options {
+    std::string scene, camera, poses, format = "360loc", out, kind = "range", device, ext = "png", tone = "filmic";
+    std::string ambient = "0.3", background = "0", sun;
+    bool depth = false, mask = false, force = false, no_shadows = false, no_scene_lights = false, no_mips = false,
+         cpu = false;
+    float exposure = 1.f;
+    int batch = 4;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("render", "Shaded images (and depth) of a scene (glTF, PLY, OBJ) for a camera at every pose of a pose file");
+  cmd->add_option("--scene", o->scene, "the scene: .gltf .glb (materials, textures, lights) or .ply .obj ... (white)")->required();
+  cmd->add_option("--camera", o->camera, "camera: preset name, camera file, or equirect:WxH")->required();
+  cmd->add_option("--poses", o->poses, "pose file: 360Loc camera_pose.json / pose txt, or hloc")->required();
+  cmd->add_option("--format", o->format, "pose format: 360loc (json or txt by extension), 360loc-json, 360loc-txt, hloc")
+      ->check(CLI::IsMember({"360loc", "360loc-json", "360loc-txt", "hloc"}));
+  cmd->add_option("--out", o->out, "output folder: <name>.png per pose (8-bit sRGB)")->required();
+  cmd->add_option("--image-format", o->ext, "png (default) or jpg")->check(CLI::IsMember({"png", "jpg"}));
+  cmd->add_flag("--depth", o->depth, "also <name>.exr: depth of the same rays (float32 metres, 0 = no hit, as vircam depth)");
+  cmd->add_option("--kind", o->kind, "depth: range (default) or z")->check(CLI::IsMember({"range", "z"}));
+  cmd->add_flag("--mask", o->mask, "also <name>_mask.png: 255 where the ray hit the scene");
+  cmd->add_option("--ambient", o->ambient, "ambient light: V or R,G,B (linear, default 0.3)");
+  cmd->add_option("--exposure", o->exposure, "multiplies the radiance before the tone curve (default 1)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--tone", o->tone, "tone curve: filmic (default, ACES fit), reinhard, clamp")
+      ->check(CLI::IsMember({"filmic", "reinhard", "clamp"}));
+  cmd->add_option("--sun", o->sun, "add a directional light: X,Y,Z[,INTENSITY] (world direction it shines along; default intensity 1)");
+  cmd->add_flag("--no-scene-lights", o->no_scene_lights, "ignore the scene file's lights");
+  cmd->add_flag("--no-shadows", o->no_shadows, "no shadow rays");
+  cmd->add_flag("--no-mips", o->no_mips, "bilinear textures without mip-maps (aliases; for comparisons)");
+  cmd->add_option("--background", o->background, "colour of pixels that see nothing: V or R,G,B in 0..1 (default 0)");
+  cmd->add_flag("--force", o->force, "re-render poses whose outputs exist (default: skip them, so a rerun resumes)");
+  cmd->add_option("--batch", o->batch, "poses per GPU submission (default 4)")->check(CLI::Range(1, 256));
+  cmd->add_flag("--cpu", o->cpu, "render with the CPU reference instead of the GPU (slow; for checks)");
+  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  // The lighting and output options, checked (CLI::ValidationError names the option).
+  auto parse_options = [](const Options& o) {
+    RenderOptions opt;
+    opt.lighting.ambient = Colour(o.ambient, "--ambient");
+    opt.lighting.exposure = o.exposure;
+    opt.lighting.tone = *ToneCurveFromName(o.tone);
+    opt.lighting.shadows = !o.no_shadows;
+    opt.lighting.use_scene_lights = !o.no_scene_lights;
+    if (!o.sun.empty()) {
+      const std::vector<float> v = ParseFloats(o.sun, "--sun");
+      if (v.size() != 3 && v.size() != 4) throw CLI::ValidationError("--sun", "needs X,Y,Z or X,Y,Z,INTENSITY");
+      Light sun;
+      sun.direction = Eigen::Vector3f(v[0], v[1], v[2]);
+      if (!(sun.direction.norm() > 0)) throw CLI::ValidationError("--sun", "the direction must not be zero");
+      sun.direction.normalize();
+      sun.intensity = v.size() == 4 ? v[3] : 1.f;
+      opt.lighting.extra_lights.push_back(sun);
+    }
+    opt.background = Colour(o.background, "--background");
+    opt.mipmaps = !o.no_mips;
+    opt.depth_kind = *DepthKindFromName(o.kind);
+    opt.want_depth = o.depth;
+    try {
+      opt.Check();
+    } catch (const std::invalid_argument& e) {
+      throw CLI::ValidationError("render", e.what());
+    }
+    return opt;
+  };
+  return [o, parse_options]() -> int {
+    const auto t0 = std::chrono::steady_clock::now();
+    // Malformed lighting options are usage errors (exit 2), like CLI11's own checks.
+    std::optional<RenderOptions> parsed;
+    try {
+      parsed = parse_options(*o);
+    } catch (const CLI::ValidationError& e) {
+      std::fprintf(stderr, "vircam render: error: %s\n", e.what());
+      return kExitUsage;
+    }
+    const RenderOptions& opt = *parsed;
+    const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
+    const PoseList poses = ReadPoses(o->poses, FormatFor(o->format, o->poses));
+    SceneFileStats ss;
+    const Scene scene = ReadScene(o->scene, &ss);
+    std::printf("%s: %zu vertices, %zu triangles, %zu materials, %zu textures, %zu lights", o->scene.c_str(), ss.vertices,
+                ss.triangles, scene.materials.size(), scene.textures.size(), scene.lights.size());
+    if (ss.degenerate_removed) std::printf(" (warning: %zu degenerate triangles removed)", ss.degenerate_removed);
+    if (ss.skipped_primitives) std::printf(" (%zu point/line primitives skipped)", ss.skipped_primitives);
+    if (ss.spot_lights_as_point) std::printf(" (%zu spot lights read as point lights)", ss.spot_lights_as_point);
+    std::printf("\n");
+    const Bvh bvh = BuildBvh(scene.mesh);
+    std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
+
+    const fs::path out_dir = o->out;
+    struct Todo {
+      const NamedPose* pose;
+      fs::path image, depth, mask;
+    };
+    std::vector<Todo> todo;
+    size_t skipped = 0, failed = 0, written = 0;
+    for (const NamedPose& p : poses) {
+      Todo t{&p, {}, {}, {}};
+      try {
+        t.image = OutputPath(out_dir, p.name, "." + o->ext);
+        if (o->depth) t.depth = OutputPath(out_dir, p.name, ".exr");
+        if (o->mask) t.mask = OutputPath(out_dir, p.name, "_mask.png");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "vircam render: error: %s: %s\n", o->poses.c_str(), e.what());
+        ++failed;
+        continue;
+      }
+      bool done = !o->force;
+      for (const fs::path& f : {t.image, t.depth, t.mask})
+        if (!f.empty() && !fs::exists(f)) done = false;
+      if (done) {
+        ++skipped;
+        continue;
+      }
+      todo.push_back(std::move(t));
+    }
+
+    auto write = [&](const Todo& t, const RenderResult& r) {
+      try {
+        WriteImage(t.image, r.rgb);
+        if (!t.depth.empty()) WriteImage(t.depth, r.depth);
+        if (!t.mask.empty()) WriteImage(t.mask, r.mask);
+        ++written;
+      } catch (const std::exception& ex) {
+        std::fprintf(stderr, "vircam render: error: pose \"%s\": %s\n", t.pose->name.c_str(), ex.what());
+        ++failed;
+      }
+    };
+    std::string device_name = "the CPU reference";
+    if (o->cpu) {
+      for (size_t i = 0; i < todo.size(); ++i) {
+        write(todo[i], RenderCpu(scene, bvh, {camera, todo[i].pose->pose.cam_from_world()}, opt));
+        std::printf("%zu/%zu poses\n", i + 1, todo.size());
+        std::fflush(stdout);
+      }
+    } else if (!todo.empty()) {
+      gpu::Context ctx({.device = o->device});
+      device_name = ctx.info().name;
+      Renderer renderer(ctx);
+      const Renderer::SceneData data = renderer.Upload(scene, bvh);
+      for (size_t b = 0; b < todo.size(); b += size_t(o->batch)) {
+        const size_t e = std::min(todo.size(), b + size_t(o->batch));
+        std::vector<RenderJob> jobs;
+        for (size_t i = b; i < e; ++i) jobs.push_back({camera, todo[i].pose->pose.cam_from_world()});
+        const std::vector<RenderResult> results = renderer.Run(data, jobs, opt);
+        for (size_t i = b; i < e; ++i) write(todo[i], results[i - b]);
+        std::printf("%zu/%zu poses\n", e, todo.size());
+        std::fflush(stdout);
+      }
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("%s: %zu poses: %zu written, %zu skipped, %zu failed in %.1f s on %s\n", o->poses.c_str(), poses.size(),
+                written, skipped, failed, s, device_name.c_str());
+    return failed == 0 ? kExitOk : kExitFailure;
+  };
+}
+
+}  // namespace vircam::cli
