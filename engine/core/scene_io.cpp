@@ -133,6 +133,9 @@ Scene ReadGltfScene(const std::filesystem::path& path, SceneFileStats& stats) {
     } else {
       Fail(path, "light " + std::to_string(li) + " has unknown type '" + gl.type + "'");
     }
+    // glTF has no shadow flag; vircam's writer (host/synth/scene_gltf.h) puts it in the node's extras.
+    if (n.extras.IsObject() && n.extras.Has("casts_shadows") && n.extras.Get("casts_shadows").IsBool())
+      l.casts_shadows = n.extras.Get("casts_shadows").Get<bool>();
     if (!l.color.allFinite() || !std::isfinite(l.intensity) || l.intensity < 0 || !(l.range >= 0) ||
         !l.position.allFinite())
       Fail(path, "light " + std::to_string(li) + " has a non-finite or negative colour, intensity or range");

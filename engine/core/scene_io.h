@@ -8,7 +8,8 @@
 //               vertex COLOR_0; textures decoded (PNG / JPEG, tinygltf's stb_image) to 8-bit RGB(A);
 //               KHR_lights_punctual directional and point lights with their node's transform
 //               (a point light at the node's origin, a directional one shining along its -Z); spot
-//               lights are read as point lights (their cone is not modelled) and counted.
+//               lights are read as point lights (their cone is not modelled) and counted; a light
+//               node's extras {"casts_shadows": false} (as host/synth writes it) turns its shadows off.
 //               A primitive without a material gets a default white one.
 //   others      (.ply .obj ... as ReadMesh reads them): one default white material, the file's
 //               vertex colours if it has any, no textures, no lights.

@@ -69,7 +69,9 @@ json WriteTestScene(const std::filesystem::path& dir) {
         {{"mesh", 1}, {"rotation", {0, s, 0, s}}},
         {{"rotation", {s, 0, 0, s}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}},
         {{"scale", {2, 2, 2}}, {"children", {4}}},
-        {{"translation", {1, 2, 3}}, {"extensions", {{"KHR_lights_punctual", {{"light", 1}}}}}}}},
+        {{"translation", {1, 2, 3}},
+         {"extensions", {{"KHR_lights_punctual", {{"light", 1}}}}},
+         {"extras", {{"casts_shadows", false}}}}}},
       {"meshes",
        {{{"primitives", {{{"attributes", {{"POSITION", qp}, {"TEXCOORD_0", quv}}}, {"indices", qi}, {"material", 0}}}}},
         {{"primitives", {{{"attributes", {{"POSITION", tp}, {"COLOR_0", tc}}}}}}}}},
@@ -133,6 +135,8 @@ TEST(ReadScene, GltfMaterialsTexturesColoursAndLights) {
   EXPECT_EQ(s.lights[1].kind, Light::Kind::Point);
   EXPECT_TRUE(s.lights[1].position.isApprox(Eigen::Vector3f(2, 4, 6)));
   EXPECT_FLOAT_EQ(s.lights[1].range, 12.f);
+  EXPECT_TRUE(s.lights[0].casts_shadows);
+  EXPECT_FALSE(s.lights[1].casts_shadows);  // the node's extras say so
   EXPECT_EQ(stats.triangles, 3u);
 }
 

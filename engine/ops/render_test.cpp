@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "engine/core/rotation.h"
 #include "engine/ops/raycast.h"
@@ -147,7 +148,8 @@ TEST(RenderCpu, TexturedPlaneMatchesTheAnalyticRendering) {
       for (int k = 0; k < 3; ++k) want.at<uint8_t>(x, y, k) = ToU8(LinearToSrgb(f[k]));
     }
   const double psnr = testing::Psnr(r.rgb, want, [&](int x, int y) { return use.at<uint8_t>(x, y, 0) != 0; });
-  EXPECT_GE(psnr, 38.0);
+  std::printf("textured plane vs analytic: PSNR %.1f dB\n", psnr);
+  EXPECT_GE(psnr, 50.0);  // measured 56.3 dB
 }
 
 TEST(RenderCpu, TexturedSphereMatchesTheAnalyticRendering) {
@@ -168,7 +170,9 @@ TEST(RenderCpu, TexturedSphereMatchesTheAnalyticRendering) {
       const Vector3f f = Smooth(float(lon / (2 * M_PI) + 0.5), float((M_PI / 2 - lat) / M_PI));
       for (int k = 0; k < 3; ++k) want.at<uint8_t>(x, y, k) = ToU8(LinearToSrgb(f[k]));
     }
-  EXPECT_GE(testing::Psnr(r.rgb, want), 36.0);
+  const double psnr = testing::Psnr(r.rgb, want);
+  std::printf("textured sphere vs analytic: PSNR %.1f dB\n", psnr);
+  EXPECT_GE(psnr, 40.0);  // measured 44.2 dB (the tessellation: uv is linear along chords)
   for (int i = 0; i < 128 * 64; ++i) ASSERT_EQ(r.mask.ptr<uint8_t>()[i], 255);
 }
 
@@ -272,6 +276,8 @@ TEST(RenderCpu, MipmapsAverageAFarCheckerboardToGrey) {
   o.mipmaps = false;  // bilinear from level 0: aliasing
   double mean_b, sd_b;
   stats(RenderCpu(s, bvh, job, o), mean_b, sd_b);
+  std::printf("far checkerboard: mip-mapped mean %.1f sd %.2f, bilinear mean %.1f sd %.2f (grey %.1f)\n", mean, sd, mean_b,
+              sd_b, grey);
   EXPECT_GT(sd_b, 20.0) << "expected bilinear to alias (mean " << mean_b << ")";
 }
 
