@@ -34,9 +34,15 @@ void DepthLiftOptions::Check() const {
   if (!(max_relative_step > 0)) throw std::invalid_argument("depth lift: max_relative_step must be > 0");
 }
 
-Features ExtractFeatures(const Image& image, const FeatureOptions& options) {
+Features ExtractFeatures(const Image& image, const FeatureOptions& options) { return ExtractFeatures(image, options, Image()); }
+
+Features ExtractFeatures(const Image& image, const FeatureOptions& options, const Image& mask) {
   options.Check();
+  if (!mask.empty() && (mask.width != image.width || mask.height != image.height || mask.channels != 1 || mask.type != PixelType::U8))
+    throw std::invalid_argument("features: the mask must be one 8-bit channel of the image's size");
   cv::Mat grey = GreyU8(image);
+  cv::Mat cv_mask;
+  if (!mask.empty()) cv_mask = cv::Mat(mask.height, mask.width, CV_8UC1, const_cast<std::byte*>(mask.data.data())).clone();
   double scale = 1.0;  // full-image pixels per detection pixel
   if (options.max_width > 0 && grey.cols > options.max_width) {
     const int h = std::max(1, int(std::lround(double(grey.rows) * options.max_width / grey.cols)));
@@ -44,11 +50,16 @@ Features ExtractFeatures(const Image& image, const FeatureOptions& options) {
     cv::resize(grey, small, cv::Size(options.max_width, h), 0, 0, cv::INTER_AREA);
     scale = double(grey.cols) / options.max_width;
     grey = small;
+    if (!cv_mask.empty()) {
+      cv::Mat m;
+      cv::resize(cv_mask, m, grey.size(), 0, 0, cv::INTER_NEAREST);
+      cv_mask = m;
+    }
   }
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(options.max_features);
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
-  sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+  sift->detectAndCompute(grey, cv_mask, kps, desc);  // an empty mask: everywhere
   Features f;
   f.dim = 128;
   f.keypoints.reserve(kps.size());

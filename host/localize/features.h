@@ -44,6 +44,9 @@ struct Features {
 
 // Any pixel type and channel count (converted to 8-bit grey: RGB by Rec.709 luma).
 Features ExtractFeatures(const Image& image, const FeatureOptions& options = {});
+// Only keypoints where `mask` (U8, one channel, the image's size) is nonzero: the part of a VC1
+// sphere or a virtual view that the camera sees.
+Features ExtractFeatures(const Image& image, const FeatureOptions& options, const Image& mask);
 
 struct Match {
   int query = 0;      // index into the query's features

@@ -151,8 +151,8 @@ TEST_F(LocalizeCli, AMissingDepthMapFailsItsQueriesWithTheFileNamed) {
   EXPECT_NE(r.out.find("1 queries, 0 localized, 1 failed"), std::string::npos) << r.out;
   const std::string log = testing::ReadTextFile(dir_ / "res/query_pinhole/nighttime_pinhole_1.log");
   EXPECT_NE(log.find("r0.exr"), std::string::npos) << log;
-  const auto usage = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res")));
-  EXPECT_EQ(usage.exit_code, 2);  // --pairs is required
+  const auto usage = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs"));
+  EXPECT_EQ(usage.exit_code, 2);  // --pairs needs a file
 }
 
 }  // namespace

@@ -25,5 +25,6 @@ Runner AddDepthCommand(CLI::App& app);
 Runner AddRenderCommand(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
 Runner AddLocalizeCommand(CLI::App& app);
+Runner AddRetrieveCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -6,7 +6,9 @@
 
 #include "host/dataset/loc360.h"
 #include "host/localize/localize.h"
+#include "host/dataset/pairs.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/retrieval_cli.h"
 
 namespace vircam::cli {
 
@@ -17,13 +19,16 @@ Runner AddLocalizeCommand(CLI::App& app) {
     int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
     double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
     uint64_t seed = 0;
+    RetrievalCli retrieval;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "localize", "Localize a 360Loc scene's query images against its 360° references (SIFT, depth, OpenGV P3P RANSAC)");
   cmd->add_option("SCENE", o->scene, "the scene folder (mapping/ with image/, depth/, camera_pose.json; query_*/)")->required();
   cmd->add_option("--out", o->out, "results folder: <query_folder>/<sequence>.txt (hloc) and .log")->required();
-  cmd->add_option("--pairs", o->pairs, "hloc retrieval pairs file(s): query reference, ranked (repeatable)")->required();
+  cmd->add_option("--pairs", o->pairs,
+                  "hloc retrieval pairs file(s): query reference, ranked (repeatable); without it, built-in retrieval "
+                  "(the --retrieval-* options) writes OUT/pairs-retrieval-<mode>.txt and uses it");
   cmd->add_option("--cameras", o->cameras, "comma-separated query cameras, e.g. 360,pinhole (default: all)");
   cmd->add_option("--top-k", o->top_k, "references per query, from the pairs (default 5)")->check(CLI::PositiveNumber);
   cmd->add_option("--reference-width", o->reference_width, "references resized to this width for features (default 1228)")
@@ -36,6 +41,7 @@ Runner AddLocalizeCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--confidence", o->confidence, "RANSAC confidence (default 0.9999)")->check(CLI::Range(0.5, 0.999999));
   cmd->add_option("--seed", o->seed, "RANSAC seed (default 0)");
+  o->retrieval.Add(cmd, "retrieval-");
   return [o]() -> int {
     LocalizeOptions opt;
     std::stringstream s(o->cameras);
@@ -58,6 +64,15 @@ Runner AddLocalizeCommand(CLI::App& app) {
     const Loc360Scene scene = OpenLoc360Scene(o->scene);
     LocalizeSummary sum;
     try {
+      if (opt.pairs.empty()) {
+        const RetrievalPairs pairs = o->retrieval.Run(scene, o->retrieval.Make(opt.cameras, opt.top_k));
+        const std::filesystem::path file = std::filesystem::path(o->out) / ("pairs-retrieval-" + o->retrieval.mode + ".txt");
+        std::filesystem::create_directories(file.parent_path());
+        WritePairs(file, pairs);
+        std::printf("retrieval (%s): %zu queries, top %d each, in %s\n", o->retrieval.mode.c_str(), pairs.queries.size(), opt.top_k,
+                    file.c_str());
+        opt.pairs.push_back(file);
+      }
       sum = LocalizeScene(scene, o->out, opt);
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "vircam localize: error: %s\n", e.what());

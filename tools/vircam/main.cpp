@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   add(AddRenderCommand);
   add(AddEvalCommand);
   add(AddLocalizeCommand);
+  add(AddRetrieveCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
