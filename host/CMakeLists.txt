@@ -19,4 +19,11 @@ endif()
 # tinygltf: writing the synthetic scenes as glTF (host/synth/scene_gltf.h).
 find_package(TinyGLTF REQUIRED)
 target_link_libraries(vircam_host PRIVATE TinyGLTF::TinyGLTF)
+# HDF5 (host/localize/hloc_import): hloc's features and matches files. Linked by path, not by an
+# imported target, so the installed package needs no find_dependency for it.
+# (pkg-config, as CMake's FindHDF5 needs the C language enabled.)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VIRCAM_HDF5 REQUIRED hdf5)
+target_include_directories(vircam_host SYSTEM PRIVATE ${VIRCAM_HDF5_INCLUDE_DIRS})
+target_link_libraries(vircam_host PRIVATE ${VIRCAM_HDF5_LINK_LIBRARIES})
 set_target_properties(vircam_host PROPERTIES POSITION_INDEPENDENT_CODE ON)

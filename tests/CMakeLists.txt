@@ -22,6 +22,11 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 add_executable(vircam_unit_tests ${_unit_tests})
 target_link_libraries(vircam_unit_tests PRIVATE vircam_test_support GTest::gtest_main vircam_warnings
   opencv_core opencv_calib3d)
+# HDF5's C API writes the hloc files that host/localize/hloc_import_test.cpp reads back.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VIRCAM_HDF5 REQUIRED hdf5)
+target_include_directories(vircam_unit_tests SYSTEM PRIVATE ${VIRCAM_HDF5_INCLUDE_DIRS})
+target_link_libraries(vircam_unit_tests PRIVATE ${VIRCAM_HDF5_LINK_LIBRARIES})
 gtest_discover_tests(vircam_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(vircam_gpu_tests ${_gpu_tests} support/gpu_test_main.cpp)

@@ -14,6 +14,7 @@
 #include "host/dataset/pairs.h"
 #include "host/dataset/pose.h"
 #include "host/image_io.h"
+#include "host/localize/hloc_import.h"
 
 namespace vircam {
 namespace {
@@ -46,6 +47,8 @@ void LocalizeOptions::Check() const {
   if (top_k < 1) throw std::invalid_argument("localize: top-k must be >= 1");
   if (!(ratio > 0 && ratio <= 1)) throw std::invalid_argument("localize: ratio must be in (0, 1]");
   if (!(threshold_px > 0)) throw std::invalid_argument("localize: the pixel threshold must be positive");
+  if (hloc_features.empty() != hloc_matches.empty())
+    throw std::invalid_argument("localize: give both hloc files (--features and --matches) or neither");
   reference_features.Check();
   query_features.Check();
   depth.Check();
@@ -58,15 +61,30 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
       throw std::invalid_argument("localize: no camera " + c + " in " + (scene.root / "camera_config").string());
   RetrievalPairs pairs;
   for (const auto& p : options.pairs) pairs.Append(ReadPairs(p));
-  std::unordered_map<std::string, const std::vector<std::string>*> pairs_by_key;
-  for (const auto& [q, refs] : pairs.references) pairs_by_key[PairsImageKey(q)] = &refs;
+  struct QueryPairs {
+    std::string name;  // as the pairs file spells it (hloc's image name)
+    const std::vector<std::string>* references;
+  };
+  std::unordered_map<std::string, QueryPairs> pairs_by_key;
+  for (const auto& [q, refs] : pairs.references) pairs_by_key[PairsImageKey(q)] = {q, &refs};
+  std::optional<HlocFeatureFile> hloc_features;
+  std::optional<HlocMatchFile> hloc_matches;
+  if (!options.hloc_features.empty()) {
+    hloc_features.emplace(options.hloc_features);
+    hloc_matches.emplace(options.hloc_matches);
+  }
+  auto hloc_read = [&](const std::string& name) {
+    auto f = hloc_features->Read(name);
+    if (!f) throw std::runtime_error(options.hloc_features.string() + ": no features of " + name);
+    return std::move(*f);
+  };
 
   std::unordered_map<std::string, Reference> references;
   std::map<const Loc360Sequence*, std::unordered_map<std::string, Pose>> reference_poses;
   for (const Loc360Sequence* seq : scene.Find(Loc360Kind::Mapping))
     for (const std::string& img : seq->images) references[PairsImageKey(seq->group + "/" + seq->name + "/" + img)] = {seq, img};
   std::unordered_map<std::string, std::unique_ptr<LoadedReference>> loaded;
-  auto load = [&](const Reference& r) -> const LoadedReference& {
+  auto load = [&](const Reference& r, const std::string& pairs_name) -> const LoadedReference& {
     const std::string key = r.sequence->group + "/" + r.sequence->name + "/" + r.image;
     if (auto it = loaded.find(key); it != loaded.end()) return *it->second;
     auto& poses = reference_poses[r.sequence];
@@ -81,7 +99,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     const Image img = ReadImage(r.sequence->image_dir / r.image);
     ref->camera = Camera::Equirect(img.width, img.height);
     ref->cam_from_world = pose->second;
-    ref->features = ExtractFeatures(img, options.reference_features);
+    ref->features = hloc_features ? hloc_read(pairs_name) : ExtractFeatures(img, options.reference_features);
     const fs::path depth_path = r.sequence->dir / "depth" / (fs::path(r.image).stem().string() + ".exr");
     ref->depth = ReadImage(depth_path);
     if (ref->depth.channels != 1 || ref->depth.type != PixelType::F32)
@@ -113,17 +131,24 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
           throw std::runtime_error((seq->image_dir / name).string() + ": image is " + std::to_string(img.width) + "x" +
                                    std::to_string(img.height) + " but camera " + seq->camera + " is " +
                                    std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
-        const Features f = ExtractFeatures(img, options.query_features);
         auto it = pairs_by_key.find(PairsImageKey(seq->group + "/" + seq->name + "/" + name));
         if (it == pairs_by_key.end()) {
           status = "no-pairs";
         } else {
-          for (const std::string& ref_name : *it->second) {
+          const Features f = hloc_features ? hloc_read(it->second.name) : ExtractFeatures(img, options.query_features);
+          for (const std::string& ref_name : *it->second.references) {
             if (int(used) >= options.top_k) break;
             auto r = references.find(PairsImageKey(ref_name));
             if (r == references.end()) throw std::runtime_error("pairs: reference " + ref_name + " is not a mapping image");
-            const LoadedReference& ref = load(r->second);
-            const auto m = MatchFeatures(f, ref.features, options.ratio);
+            const LoadedReference& ref = load(r->second, ref_name);
+            std::vector<Match> m;
+            if (hloc_matches) {
+              auto hm = hloc_matches->Read(it->second.name, ref_name, f.size(), ref.features.size());
+              if (!hm) throw std::runtime_error(options.hloc_matches.string() + ": no matches of " + HlocPairKey(it->second.name, ref_name));
+              m = std::move(*hm);
+            } else {
+              m = MatchFeatures(f, ref.features, options.ratio);
+            }
             matches += m.size();
             AddCorrespondences(camera, f, ref.camera, ref.cam_from_world, ref.features, ref.depth, m, corr, options.depth);
             ++used;
@@ -150,6 +175,9 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     const fs::path base = out_dir / seq->group / seq->name;
     fs::create_directories(base.parent_path());
     WritePoses(fs::path(base.string() + ".txt"), results, PoseFormat::Hloc);
+    const fs::path loc360 = out_dir / "360loc" / seq->group / (seq->name + ".txt");
+    fs::create_directories(loc360.parent_path());
+    WritePoses(loc360, results, PoseFormat::Loc360Txt);
     WriteFileAtomic(fs::path(base.string() + ".log"), std::as_bytes(std::span(log.data(), log.size())));
     summary.localized += seq_localized;
     summary.failed += seq_failed;

@@ -10,11 +10,18 @@
 // keypoints' bearings through the query's camera (camera_config/<camera>.yaml; a 360 query is the
 // equirect of its image size); correspondences pooled over the top-k; the pose by
 // SolveAbsolutePose with the threshold in pixels converted to an angle for the query's camera.
+// With `hloc_features` and `hloc_matches` (hloc_import.h), keypoints and matches come from hloc's
+// HDF5 files instead of SIFT: images looked up by the names the pairs files give them, pairs by
+// hloc's pair keys; a query or reference missing from the features file, or a pair missing from
+// the matches file, fails that query with the name in its log line.
 //
 // Writes, atomically, for each query sequence <group>/<seq>:
 //   out/<group>/<seq>.txt   hloc results (name qw qx qy qz tx ty tz, cam_from_world) of the
 //                           queries that got a pose; names as in the sequence's camera_pose.json
 //                           (the image file names), ready for `vircam eval`
+//   out/360loc/<group>/<seq>.txt  the same poses in 360Loc's form (its pose/*.txt: name x y z qw qx
+//                           qy qz, camera centre and camera-to-world rotation); `vircam eval
+//                           --results out/360loc --format 360loc-txt` reads it
 //   out/<group>/<seq>.log   one line per query: name, references used, matches,
 //                           correspondences, inliers, milliseconds, and `ok` or why it failed
 // A query whose image cannot be read or whose references cannot be (a missing depth map, pose,
@@ -41,6 +48,7 @@ struct LocalizeOptions {
   double threshold_px = 3.0;                       // converted per query camera (AngularThresholdDeg)
   PoseSolverOptions solver;                        // threshold_deg is set from threshold_px
   DepthLiftOptions depth;
+  std::filesystem::path hloc_features, hloc_matches;  // both or neither (empty: built-in SIFT)
   std::function<void(const std::string&)> on_sequence;  // called with "<group>/<seq>: ..." lines
   void Check() const;                              // throws std::invalid_argument
 };

@@ -302,7 +302,7 @@ RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& o
       if (q->camera != "360") cams.insert(q->camera);
     for (const std::string& c : cams)
       for (int k = 0; k < options.vc2_yaws; ++k)
-        views.emplace_back(scene.cameras.at(c), RotationFromYawPitchRoll(360.0 * k / options.vc2_yaws, 0, 0));
+        views.emplace_back(scene.CameraOrPreset(c), RotationFromYawPitchRoll(360.0 * k / options.vc2_yaws, 0, 0));
   }
   for (size_t i = 0; i < refs.size(); ++i) {
     groups[i].push_back(VladDescriptor(*ref_features[i], codebook));
@@ -323,7 +323,7 @@ RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& o
     for (const std::string& name : seq->images) {
       const std::filesystem::path path = seq->image_dir / name;
       const Image img = ReadImage(path);
-      const Camera camera = seq->camera == "360" ? Camera::Equirect(img.width, img.height) : scene.cameras.at(seq->camera);
+      const Camera camera = seq->camera == "360" ? Camera::Equirect(img.width, img.height) : scene.CameraOrPreset(seq->camera);
       if (camera.width() != img.width || camera.height() != img.height)
         throw std::runtime_error(path.string() + ": image is " + std::to_string(img.width) + "x" + std::to_string(img.height) +
                                  " but camera " + seq->camera + " is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));

@@ -159,11 +159,12 @@ EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& 
   for (const Loc360Sequence* seq : query_seqs) {
     if (!seq->camera_pose_json) continue;
     const PoseList gt = ReadPoses(*seq->camera_pose_json, PoseFormat::Loc360Json);
-    const std::filesystem::path rel = std::filesystem::path(seq->group) / (seq->name + ".txt");
+    const std::filesystem::path rel =
+        std::filesystem::path(seq->group) / (seq->name + (options.results_format == PoseFormat::Loc360Json ? ".json" : ".txt"));
     std::unordered_map<std::string, Pose> estimates;
     if (std::filesystem::is_regular_file(results_dir / rel)) {
       report.results_files.push_back(rel.generic_string());
-      for (const NamedPose& p : ReadPoses(results_dir / rel, PoseFormat::Hloc)) estimates.emplace(p.name, p.pose);
+      for (const NamedPose& p : ReadPoses(results_dir / rel, options.results_format)) estimates.emplace(p.name, p.pose);
     } else {
       report.missing_results_files.push_back(rel.generic_string());
     }

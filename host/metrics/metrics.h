@@ -87,6 +87,9 @@ struct EvalOptions {
   std::vector<int> ks = {1, 5, 10};             // Recall@k / Precision@k
   std::optional<double> retrieval_distance_m;   // default Loc360RetrievalDistance(scene)
   std::vector<std::filesystem::path> pairs;     // hloc pairs files (optional)
+  // The results files' form: Hloc and Loc360Txt read <group>/<sequence>.txt, Loc360Json
+  // <group>/<sequence>.json (360Loc's camera_pose.json form).
+  PoseFormat results_format = PoseFormat::Hloc;
   void Check() const;                           // throws std::invalid_argument
 };
 
@@ -109,7 +112,7 @@ struct EvalReport {
 };
 
 // Ground truth from every query sequence's camera_pose.json (query_360 and query_<camera>),
-// estimates from results_dir/<group>/<sequence>.txt (hloc), reference centres from the mapping
+// estimates from results_dir/<group>/<sequence>.txt (hloc or 360Loc txt) or .json (360Loc json), reference centres from the mapping
 // sequences' camera_pose.json. Throws std::runtime_error for an unreadable pose or pairs file,
 // std::invalid_argument for bad options; a missing results file makes its queries failed.
 EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& results_dir,

@@ -232,6 +232,42 @@ TEST(EvaluateScene, ReadsGroundTruthResultsAndPairs) {
   EXPECT_EQ(EvaluateScene(scene, results, opt).groups[0].retrieval->recall, (std::vector<double>{0, 0}));
 }
 
+// The same estimates written in each results form (hloc, 360Loc txt, 360Loc json) give the same
+// errors: the forms round-trip through eval.
+TEST(EvaluateScene, ReadsEveryResultsFormAlike) {
+  TempDir dir;
+  const fs::path root = dir / "atrium";
+  MakeScene(root);
+  const PoseList est = {{"a.jpg", Pose::FromWorldFromCam(AxisAngleDeg(33, {0.3, 0.4, 0.87}), {1.2, -0.1, 0.05})}, {"b.jpg", At(19, 0.5, 0, 4)}};
+  std::vector<QueryOutcome> first;
+  for (PoseFormat f : {PoseFormat::Hloc, PoseFormat::Loc360Txt, PoseFormat::Loc360Json}) {
+    SCOPED_TRACE(std::string(PoseFormatName(f)));
+    const fs::path res = dir / std::string(PoseFormatName(f));
+    const std::string file = std::string("query_360/daytime_360_2") + (f == PoseFormat::Loc360Json ? ".json" : ".txt");
+    fs::create_directories((res / file).parent_path());
+    WritePoses(res / file, est, f);
+    EvalOptions opt;
+    opt.results_format = f;
+    const EvalReport r = EvaluateScene(OpenLoc360Scene(root), res, opt);
+    EXPECT_EQ(r.results_files, std::vector<std::string>{file});
+    ASSERT_EQ(r.outcomes.size(), 3u);
+    ASSERT_TRUE(r.outcomes[0].error && r.outcomes[1].error);
+    if (first.empty()) {
+      first = r.outcomes;
+      EXPECT_NEAR(first[1].error->translation_m, 0.5, 1e-12);
+      EXPECT_NEAR(first[1].error->rotation_deg, 4.0, 1e-9);
+      continue;
+    }
+    for (size_t i = 0; i < 2; ++i) {
+      EXPECT_NEAR(r.outcomes[i].error->translation_m, first[i].error->translation_m, 1e-12);
+      EXPECT_NEAR(r.outcomes[i].error->rotation_deg, first[i].error->rotation_deg, 1e-6);
+    }
+  }
+  // A form named wrongly is an error, not a silent misread (a 360Loc txt read as hloc).
+  EvalOptions hloc;
+  EXPECT_THROW(EvaluateScene(OpenLoc360Scene(root), dir / "360loc-txt", hloc), std::runtime_error);
+}
+
 TEST(EvaluateScene, AMalformedResultsFileIsAnErrorNamingIt) {
   TempDir dir;
   MakeScene(dir / "atrium");

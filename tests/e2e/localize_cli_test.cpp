@@ -120,7 +120,8 @@ TEST_F(LocalizeCli, LocalizesEachQueryCameraAndEvalScoresIt) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("2 queries, 2 localized, 0 failed"), std::string::npos) << r.out;
   EXPECT_EQ(testing::ListFiles(dir_ / "res"),
-            (std::vector<fs::path>{"query_360/daytime_360_1.log", "query_360/daytime_360_1.txt",
+            (std::vector<fs::path>{"360loc/query_360/daytime_360_1.txt", "360loc/query_pinhole/nighttime_pinhole_1.txt",
+                                   "query_360/daytime_360_1.log", "query_360/daytime_360_1.txt",
                                    "query_pinhole/nighttime_pinhole_1.log", "query_pinhole/nighttime_pinhole_1.txt"}));
   for (const auto& [file, gt] : {std::pair{"query_360/daytime_360_1.txt", q360_}, {"query_pinhole/nighttime_pinhole_1.txt", qpin_}}) {
     SCOPED_TRACE(file);
@@ -141,6 +142,17 @@ TEST_F(LocalizeCli, LocalizesEachQueryCameraAndEvalScoresIt) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(testing::ReadTextFile(dir_ / "report/metrics.json"));
   for (const auto& g : j["groups"]) EXPECT_EQ(g["accuracy"][0], 1.0) << g.dump();
+
+  // The 360Loc form of the same results (DIR/360loc) scores the same.
+  r = RunCommand(Vircam("eval " + ShellQuote(scene()) + " --results " + ShellQuote(dir_ / "res/360loc") + " --format 360loc-txt --out " +
+                        ShellQuote(dir_ / "report360")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j360 = nlohmann::json::parse(testing::ReadTextFile(dir_ / "report360/metrics.json"));
+  ASSERT_EQ(j360["groups"].size(), j["groups"].size());
+  for (size_t i = 0; i < j["groups"].size(); ++i) {
+    EXPECT_EQ(j360["groups"][i]["accuracy"], j["groups"][i]["accuracy"]);
+    EXPECT_NEAR(j360["groups"][i]["median_translation_m"].get<double>(), j["groups"][i]["median_translation_m"].get<double>(), 1e-9);
+  }
 }
 
 TEST_F(LocalizeCli, AMissingDepthMapFailsItsQueriesWithTheFileNamed) {

@@ -36,7 +36,7 @@ double ParseNumber(const std::string& s, const std::string& option) {
 
 Runner AddEvalCommand(CLI::App& app) {
   struct Options {
-    std::string scene, results, out, thresholds, ks = "1,5,10";
+    std::string scene, results, out, thresholds, ks = "1,5,10", format = "hloc";
     std::vector<std::string> pairs;
     double distance = 0;
   };
@@ -44,7 +44,9 @@ Runner AddEvalCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "eval", "Score localization results (hloc files per query sequence) against a 360Loc scene's ground truth");
   cmd->add_option("SCENE", o->scene, "the scene folder (mapping/, query_360/, query_<camera>/ with camera_pose.json)")->required();
-  cmd->add_option("--results", o->results, "results folder: <query_folder>/<sequence>.txt in hloc form")->required();
+  cmd->add_option("--results", o->results, "results folder: <query_folder>/<sequence>.txt (hloc or 360loc-txt) or .json (360loc-json)")->required();
+  cmd->add_option("--format", o->format, "the results' pose form: hloc (default; vircam localize's DIR), 360loc-txt (its DIR/360loc) or 360loc-json")
+      ->check(CLI::IsMember({"hloc", "360loc-txt", "360loc-json"}));
   cmd->add_option("--out", o->out, "report folder: metrics.json, table.md, metrics.csv, queries.csv, *.png")->required();
   cmd->add_option("--pairs", o->pairs, "hloc retrieval pairs file(s), for Recall@k / Precision@k (repeatable)");
   cmd->add_option("--retrieval-distance", o->distance,
@@ -72,6 +74,7 @@ Runner AddEvalCommand(CLI::App& app) {
       }
       if (o->distance > 0) opt.retrieval_distance_m = o->distance;
       for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
+      opt.results_format = PoseFormatFromName(o->format);
       opt.Check();
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "vircam eval: error: %s\n", e.what());

@@ -14,7 +14,7 @@ namespace vircam::cli {
 
 Runner AddLocalizeCommand(CLI::App& app) {
   struct Options {
-    std::string scene, out, cameras;
+    std::string scene, out, cameras, hloc_features, hloc_matches;
     std::vector<std::string> pairs;
     int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
     double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
@@ -41,6 +41,14 @@ Runner AddLocalizeCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--confidence", o->confidence, "RANSAC confidence (default 0.9999)")->check(CLI::Range(0.5, 0.999999));
   cmd->add_option("--seed", o->seed, "RANSAC seed (default 0)");
+  auto* features = cmd->add_option("--features", o->hloc_features,
+                                   "hloc features file (HDF5: <image>/keypoints, ...) instead of built-in SIFT; needs --matches")
+                       ->check(CLI::ExistingFile);
+  auto* matches = cmd->add_option("--matches", o->hloc_matches,
+                                  "hloc matches file (HDF5: <pair>/matches0) for the pairs; needs --features")
+                      ->check(CLI::ExistingFile);
+  features->needs(matches);
+  matches->needs(features);
   o->retrieval.Add(cmd, "retrieval-");
   return [o]() -> int {
     LocalizeOptions opt;
@@ -49,6 +57,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
       if (!c.empty()) opt.cameras.push_back(c);
     for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
     opt.top_k = o->top_k;
+    opt.hloc_features = o->hloc_features;
+    opt.hloc_matches = o->hloc_matches;
     opt.reference_features.max_width = o->reference_width;
     opt.reference_features.max_features = o->max_features;
     opt.query_features.max_width = o->query_width;
