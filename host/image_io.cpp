@@ -228,6 +228,9 @@ void WriteImage(const std::filesystem::path& path, const Image& image, const Wri
   spec.attribute("tiff:write_exif", 0);
   if (std::string(format->oiio_name) == "jpeg")
     spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
+  // OIIO stamps EXR files with capDate = the time of writing unless DateTime is given: pin it, so
+  // the same pixels give the same bytes (DESIGN.md §3, §6: reruns and resumes are byte-identical).
+  if (std::string(format->oiio_name) == "openexr") spec.attribute("DateTime", "1970:01:01 00:00:00");
 
   AtomicOutput out(path);  // from here on, any throw removes the temp file
   auto writer = OIIO::ImageOutput::create(format->oiio_name);

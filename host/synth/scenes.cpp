@@ -280,7 +280,7 @@ SynthScene MakeAtrium(uint64_t seed) {
   out.walkable.regions.push_back({{-W, -W}, {W, W}});
   const float r = 11.5f;
   out.route = {{-r, -r}, {r, -r}, {r, r}, {-r, r}};
-  out.scene.lights.push_back(Sun(35.f, 52.f, 3.0f));
+  out.scene.lights.push_back(Sun(35.f, 52.f, 2.0f));
   out.day_ambient = V3(0.32f, 0.36f, 0.42f);
   return out;
 }
@@ -359,7 +359,7 @@ SynthScene MakeConcourse(uint64_t seed) {
   }
   out.walkable.regions.push_back({{-Wd, -L}, {Wd, L}});
   out.route = {{-2.2f, -36.f}, {-2.2f, 36.f}, {2.2f, 36.f}, {2.2f, -36.f}};
-  out.scene.lights.push_back(Sun(-20.f, 60.f, 3.0f));
+  out.scene.lights.push_back(Sun(-20.f, 60.f, 2.0f));
   out.day_ambient = V3(0.3f, 0.32f, 0.36f);
   return out;
 }
@@ -427,7 +427,7 @@ SynthScene MakeHall(uint64_t seed) {
     }
   out.walkable.regions.push_back({{-X, -Z}, {X, Z}});
   out.route = {{-17.5f, -3.75f}, {17.5f, -3.75f}, {17.5f, 3.75f}, {-17.5f, 3.75f}};
-  out.scene.lights.push_back(Sun(120.f, 55.f, 3.0f));
+  out.scene.lights.push_back(Sun(120.f, 55.f, 2.0f));
   out.day_ambient = V3(0.3f, 0.31f, 0.33f);
   return out;
 }

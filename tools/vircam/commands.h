@@ -26,5 +26,6 @@ Runner AddRenderCommand(CLI::App& app);
 Runner AddEvalCommand(CLI::App& app);
 Runner AddLocalizeCommand(CLI::App& app);
 Runner AddRetrieveCommand(CLI::App& app);
+Runner AddSynthCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   add(AddEvalCommand);
   add(AddLocalizeCommand);
   add(AddRetrieveCommand);
+  add(AddSynthCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

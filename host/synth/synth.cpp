@@ -1,0 +1,364 @@
+#include "host/synth/synth.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <optional>
+#include <thread>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "engine/core/bvh.h"
+#include "engine/core/camera_file.h"
+#include "engine/core/scene_io.h"
+#include "engine/gpu/context.h"
+#include "host/crop.h"
+#include "host/dataset/loc360.h"
+#include "host/image_io.h"
+#include "host/synth/scene_gltf.h"
+#include "host/synth/textures.h"
+
+namespace vircam::synth {
+namespace {
+
+namespace fs = std::filesystem;
+
+uint64_t Fnv1a(std::string_view s) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
+std::string FrameName(size_t i) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%05zu.jpg", i);
+  return buf;
+}
+
+// A closed polyline, walked by arc length.
+struct Loop {
+  std::vector<Vec2f> points;
+  std::vector<double> start;  // arc length at each point
+  double length = 0;
+  explicit Loop(const std::vector<Vec2f>& p) : points(p) {
+    for (size_t i = 0; i < p.size(); ++i) {
+      start.push_back(length);
+      length += (p[(i + 1) % p.size()] - p[i]).cast<double>().norm();
+    }
+  }
+  // Position and unit tangent at arc length s (wrapped).
+  std::pair<Vec2f, Vec2f> At(double s) const {
+    s = std::fmod(s, length);
+    if (s < 0) s += length;
+    size_t i = size_t(std::upper_bound(start.begin(), start.end(), s) - start.begin()) - 1;
+    const Vec2f a = points[i], b = points[(i + 1) % points.size()];
+    const double seg = (b - a).cast<double>().norm();
+    const float t = float((s - start[i]) / seg);
+    return {a + (b - a) * t, (b - a).normalized()};
+  }
+};
+
+// A query trajectory: `count` poses at phase `phase` (0..1 of a step), `offset` to the route's left.
+Trajectory QueryTrajectory(const SynthScene& scene, const SynthOptions& o, const std::string& sequence, int count,
+                           double phase, double offset, uint64_t tag) {
+  const Loop loop(scene.route);
+  Rng rng(MixSeed(o.seed, tag));
+  Trajectory t{sequence, {}};
+  for (int i = 0; i < count; ++i) {
+    const double s = loop.length * (double(i) + phase + rng.Uniform(-0.15, 0.15)) / count;
+    const auto [p, dir] = loop.At(s);
+    const Vec2f left(-dir.y(), dir.x());
+    // Keep out of obstacles: fall back toward the route (which is walkable) if needed.
+    Vec2f q = p + left * float(offset + rng.Uniform(-0.15, 0.15));
+    for (int k = 0; k < 8 && !scene.walkable.Contains(q, 0.4f); ++k) q = p + (q - p) * 0.5f;
+    if (!scene.walkable.Contains(q, 0.4f)) q = p;
+    const double heading = rng.Uniform(-M_PI, M_PI);
+    const float height = scene.eye_height + float(rng.Uniform(-0.1, 0.1));
+    const Pose upright = UprightPose(q, height, heading);
+    // Small pitch and roll of the hand-held camera: world_from_cam = world_from_upright · upright_from_cam.
+    const Mat3 upright_from_cam = RotationFromYawPitchRoll(0, rng.Uniform(-o.query_pitch_deg, o.query_pitch_deg),
+                                                           rng.Uniform(-o.query_roll_deg, o.query_roll_deg));
+    const Eigen::Quaterniond r_wc = upright.rotation.conjugate() * Eigen::Quaterniond(upright_from_cam);
+    t.poses.push_back({FrameName(size_t(i)), Pose::FromWorldFromCam(r_wc.normalized(), upright.center_in_world())});
+  }
+  return t;
+}
+
+// pose/*.txt names: the image's path from the scene root, as hloc spells it.
+PoseList Prefixed(const PoseList& poses, const std::string& prefix) {
+  PoseList out;
+  for (const NamedPose& p : poses) out.push_back({prefix + p.name, p.pose});
+  return out;
+}
+
+}  // namespace
+
+void SynthOptions::Check() const {
+  if (out.empty()) throw std::invalid_argument("synth: --out is required");
+  if (frames < 1 || frames > 100000) throw std::invalid_argument("synth: --frames must be in 1..100000");
+  if (width < 16 || width > 16384 || width % 2) throw std::invalid_argument("synth: --width must be even, 16..16384");
+  if (queries < 0) throw std::invalid_argument("synth: --queries must be >= 0");
+  if (crops_per_frame < 0) throw std::invalid_argument("synth: crops per frame must be >= 0");
+  if (camera_scale < 0) throw std::invalid_argument("synth: camera scale must be >= 0");
+  for (const std::string& c : cameras)
+    if (!CameraPreset(c) || c == "360")
+      throw std::invalid_argument("synth: camera '" + c + "' is not a virtual-camera preset (pinhole, fisheye1, fisheye2, fisheye3)");
+  crop_rotation.Check();
+  if (!(night_noise >= 0 && night_noise <= 1)) throw std::invalid_argument("synth: night noise must be in [0, 1]");
+  if (jpeg_quality < 1 || jpeg_quality > 100) throw std::invalid_argument("synth: JPEG quality must be in 1..100");
+  if (batch < 1) throw std::invalid_argument("synth: batch must be >= 1");
+}
+
+Pose UprightPose(const Vec2f& xz, float height, double heading) {
+  // Camera axes in the world (y up): z forward along the heading, y down, x = y × z (right).
+  const Eigen::Vector3d z(std::sin(heading), 0, std::cos(heading)), y(0, -1, 0);
+  Eigen::Matrix3d r_wc;
+  r_wc.col(0) = y.cross(z);
+  r_wc.col(1) = y;
+  r_wc.col(2) = z;
+  return Pose::FromWorldFromCam(Eigen::Quaterniond(r_wc).normalized(), Eigen::Vector3d(xz.x(), height, xz.y()));
+}
+
+SynthPlan PlanTrajectories(const SynthScene& scene, const SynthOptions& o) {
+  if (scene.route.size() < 2) throw std::invalid_argument("synth: scene '" + scene.name + "' has no route");
+  SynthPlan plan;
+  const Loop loop(scene.route);
+  plan.mapping.sequence = "daytime_360_0";
+  for (int i = 0; i < o.frames; ++i) {
+    const auto [p, dir] = loop.At(loop.length * i / o.frames);
+    plan.mapping.poses.push_back({FrameName(size_t(i)), UprightPose(p, scene.eye_height, std::atan2(dir.x(), dir.y()))});
+  }
+  const int q = o.queries > 0 ? o.queries : std::max(1, o.frames / 2);
+  plan.day = QueryTrajectory(scene, o, "daytime_360_1", q, 0.37, o.query_offset_m, 11);
+  plan.night = QueryTrajectory(scene, o, "nighttime_360_1", q, 0.71, -o.query_offset_m, 12);
+  return plan;
+}
+
+RenderOptions DayRenderOptions(const SynthScene& scene) {
+  RenderOptions r;
+  r.lighting.ambient = scene.day_ambient;
+  r.lighting.use_scene_lights = true;
+  r.lighting.shadows = true;
+  r.lighting.exposure = 1.0f;
+  r.lighting.tone = ToneCurve::Filmic;
+  r.background = scene.day_background;
+  return r;
+}
+
+RenderOptions NightRenderOptions(const SynthScene& scene) {
+  RenderOptions r;
+  r.lighting.ambient = scene.night_ambient;
+  r.lighting.use_scene_lights = false;
+  r.lighting.extra_lights = scene.night_lights;
+  r.lighting.shadows = true;
+  r.lighting.exposure = 1.2f;  // the camera's auto exposure opens up a little at night
+  r.lighting.tone = ToneCurve::Filmic;
+  r.background = scene.night_background;
+  r.want_depth = false;
+  return r;
+}
+
+void ApplyNightSensor(Image& rgb, uint64_t seed, const std::string& key, float noise) {
+  if (rgb.type != PixelType::U8 || rgb.channels != 3) throw std::invalid_argument("ApplyNightSensor: need U8 RGB");
+  Rng rng(MixSeed(seed, Fnv1a(key)));
+  const float tint[3] = {1.0f, 0.86f, 0.66f};  // sodium lamps and a warm white balance
+  uint8_t* p = rgb.ptr<uint8_t>();
+  const size_t n = size_t(rgb.width) * size_t(rgb.height) * 3;
+  for (size_t i = 0; i < n; ++i) {
+    const float v = float(p[i]) / 255.f * tint[i % 3];
+    // Shot noise grows with the signal, read noise does not: sigma = noise * (0.5 + sqrt(v)).
+    const float sigma = noise * (0.5f + std::sqrt(v));
+    const float out = v + sigma * float(rng.Normal());
+    p[i] = uint8_t(std::lround(std::clamp(out, 0.f, 1.f) * 255.f));
+  }
+}
+
+Camera ScaledPreset(const std::string& name, double scale) {
+  const std::optional<Camera> preset = CameraPreset(name);
+  if (!preset) throw std::invalid_argument("no camera preset '" + name + "'");
+  const int w = std::max(8, int(std::lround(preset->width() * scale)));
+  const int h = std::max(8, int(std::lround(preset->height() * scale)));
+  const double sx = double(w) / preset->width(), sy = double(h) / preset->height();
+  CameraModel m = preset->model();
+  std::visit(
+      [&](auto& model) {
+        if constexpr (requires { model.fx; model.fy; model.cx; model.cy; }) {
+          model.fx *= sx;
+          model.fy *= sy;
+          model.cx *= sx;
+          model.cy *= sy;
+        } else {
+          throw std::invalid_argument("camera preset '" + name + "' has no focal length to scale");
+        }
+      },
+      m);
+  return Camera(w, h, m, preset->fov_limit_deg());
+}
+
+SynthScene LoadSynthScene(const SynthOptions& options) {
+  const auto names = SynthSceneNames();
+  if (std::find(names.begin(), names.end(), options.scene) != names.end()) return MakeSynthScene(options.scene, options.seed);
+  const fs::path path(options.scene);
+  if (!fs::exists(path))
+    throw std::runtime_error(options.scene + ": no such scene file (and not a procedural scene: atrium, concourse, hall)");
+  SynthScene s;
+  s.name = path.stem().string();
+  s.scene = ReadScene(path);
+  Eigen::Vector3f lo = s.scene.mesh.positions[0], hi = lo;
+  for (const auto& p : s.scene.mesh.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // A file says nothing about where to walk: a rectangle around the centre at a quarter of the
+  // extent, eye height above the lowest point (a floor, y up as glTF's), the bounds as the area.
+  const Vec2f c((lo.x() + hi.x()) / 2, (lo.z() + hi.z()) / 2), e((hi.x() - lo.x()) / 4, (hi.z() - lo.z()) / 4);
+  s.route = {{c.x() - e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() + e.y()},
+             {c.x() - e.x(), c.y() + e.y()}};
+  s.walkable.regions.push_back({{lo.x(), lo.z()}, {hi.x(), hi.z()}});
+  s.eye_height = lo.y() + 1.6f;
+  for (const Light& l : s.scene.lights)
+    if (l.kind == Light::Kind::Point) s.night_lights.push_back(l);
+  return s;
+}
+
+SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
+                        const std::function<void(const std::string&)>& on_message) {
+  o.Check();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& m) {
+    if (on_message) on_message(m);
+  };
+  const SynthScene scene = LoadSynthScene(o);
+  const SynthPlan plan = PlanTrajectories(scene, o);
+  SynthSummary summary;
+  summary.scene = scene.name;
+  fs::create_directories(o.out);
+
+  const Camera equirect = Camera::Equirect(o.width, o.width / 2);
+  const Bvh bvh = BuildBvh(scene.scene.mesh);
+  // The GPU renderer if it can take the scene (and was not ruled out), else the CPU reference.
+  std::optional<Renderer> renderer;
+  std::optional<Renderer::SceneData> device_scene;
+  if (o.backend != SynthOptions::Backend::Cpu) {
+    try {
+      renderer.emplace(context);
+      device_scene.emplace(renderer->Upload(scene.scene, bvh));
+    } catch (const std::runtime_error& e) {
+      if (o.backend == SynthOptions::Backend::Gpu) throw;
+      say(std::string("synth: GPU renderer unavailable (") + e.what() + "), rendering on the CPU");
+      device_scene.reset();
+      renderer.reset();
+    }
+  }
+  summary.renderer = device_scene ? "gpu" : "cpu";
+  const int threads = o.threads > 0 ? o.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  auto run = [&](const std::vector<RenderJob>& jobs, const RenderOptions& ro) {
+    if (device_scene) return renderer->Run(*device_scene, jobs, ro);
+    std::vector<RenderResult> out(jobs.size());
+    std::vector<std::exception_ptr> errors(jobs.size());
+    std::atomic<size_t> next{0};
+    auto worker = [&] {
+      for (size_t i; (i = next++) < jobs.size();) {
+        try {
+          out[i] = RenderCpu(scene.scene, bvh, jobs[i], ro);
+        } catch (...) {
+          errors[i] = std::current_exception();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < std::min<int>(threads, int(jobs.size())); ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    return out;
+  };
+  WriteOptions jpeg;
+  jpeg.jpeg_quality = o.jpeg_quality;
+
+  // Renders one trajectory in batches and writes its images (and depth maps).
+  auto render = [&](const Trajectory& t, const fs::path& dir, const RenderOptions& ro, bool night, bool depth) {
+    for (size_t b = 0; b < t.poses.size(); b += size_t(o.batch)) {
+      std::vector<RenderJob> jobs;
+      for (size_t i = b; i < std::min(t.poses.size(), b + size_t(o.batch)); ++i)
+        jobs.push_back({equirect, t.poses[i].pose.cam_from_world()});
+      std::vector<RenderResult> results = run(jobs, ro);
+      for (size_t k = 0; k < results.size(); ++k) {
+        const std::string& name = t.poses[b + k].name;
+        if (night) ApplyNightSensor(results[k].rgb, o.seed, t.sequence + "/" + name, o.night_noise);
+        WriteImage(dir / "image" / name, results[k].rgb, jpeg);
+        if (depth) WriteImage(dir / "depth" / (fs::path(name).stem().string() + ".exr"), results[k].depth);
+      }
+    }
+    WritePoses(dir / "camera_pose.json", t.poses, PoseFormat::Loc360Json);
+  };
+  say("synth: " + scene.name + " (" + std::to_string(scene.scene.mesh.triangle_count()) + " triangles), " +
+      std::to_string(plan.mapping.poses.size()) + " references, " + std::to_string(plan.day.poses.size()) +
+      " day + " + std::to_string(plan.night.poses.size()) + " night queries at " + std::to_string(o.width) + "x" +
+      std::to_string(o.width / 2));
+  RenderOptions day = DayRenderOptions(scene);
+  day.want_depth = true;
+  render(plan.mapping, o.out / "mapping" / plan.mapping.sequence, day, false, true);
+  summary.mapping = plan.mapping.poses.size();
+  day.want_depth = false;
+  render(plan.day, o.out / "query_360" / plan.day.sequence, day, false, false);
+  summary.day = plan.day.poses.size();
+  render(plan.night, o.out / "query_360" / plan.night.sequence, NightRenderOptions(scene), true, false);
+  summary.night = plan.night.poses.size();
+
+  // Pose files of the 360° sequences.
+  WritePoses(o.out / "pose" / "360_mapping_gt.txt", Prefixed(plan.mapping.poses, "mapping/" + plan.mapping.sequence + "/image/"),
+             PoseFormat::Loc360Txt);
+  WritePoses(o.out / "pose" / "query_gt_360_day.txt", Prefixed(plan.day.poses, "query_360/" + plan.day.sequence + "/image/"),
+             PoseFormat::Loc360Txt);
+  WritePoses(o.out / "pose" / "query_gt_360_night.txt",
+             Prefixed(plan.night.poses, "query_360/" + plan.night.sequence + "/image/"), PoseFormat::Loc360Txt);
+
+  // Virtual cameras and their crop poses: crop_from_world = crop_from_frame · frame_from_world.
+  const double scale = o.camera_scale > 0 ? o.camera_scale : o.width / 2048.0;
+  if (!o.cameras.empty()) fs::create_directories(o.out / "camera_config");
+  for (const std::string& cam : o.cameras) {
+    WriteCameraFile(o.out / "camera_config" / (cam + ".yaml"), ScaledPreset(cam, scale));
+    for (const Trajectory* t : {&plan.day, &plan.night}) {
+      const bool is_night = t == &plan.night;
+      const std::string seq = std::string(is_night ? "nighttime_" : "daytime_") + cam + "_1";
+      PoseList crops;
+      for (const NamedPose& frame : t->poses) {
+        const std::string stem = fs::path(frame.name).stem().string();
+        for (int j = 0; j < o.crops_per_frame; ++j) {
+          const Mat3 frame_from_crop = SampleRotation(o.seed, cam + "/" + t->sequence + "/" + stem, uint64_t(j), o.crop_rotation);
+          Eigen::Isometry3d crop_from_frame = Eigen::Isometry3d::Identity();
+          crop_from_frame.linear() = frame_from_crop.transpose();
+          crops.push_back({stem + "_" + std::to_string(j) + ".jpg",
+                           Pose::FromCamFromWorld(crop_from_frame * frame.pose.cam_from_world())});
+        }
+      }
+      fs::create_directories(o.out / ("query_" + cam) / seq);
+      WritePoses(o.out / ("query_" + cam) / seq / "camera_pose.json", crops, PoseFormat::Loc360Json);
+      PoseList named;
+      for (const NamedPose& c : crops) named.push_back({"query_" + cam + "/" + seq + "/image/" + c.name, c.pose});
+      WritePoses(o.out / "pose" / ("query_gt_" + cam + (is_night ? "_night.txt" : "_day.txt")), named,
+                 PoseFormat::Loc360Txt);
+    }
+  }
+  if (o.write_gltf) WriteSceneGltf(scene.scene, o.out / "scene" / (scene.name + ".gltf"));
+
+  // The crops, through the streaming crop path (what `vircam crop` runs on this folder).
+  if (!o.cameras.empty() && o.crops_per_frame > 0) {
+    CropOptions co;
+    co.cameras = o.cameras;
+    co.jpeg_quality = o.jpeg_quality;
+    co.force = true;
+    co.on_failure = [&](const CropFailure& f) { say("synth: crop failed: " + f.message()); };
+    const CropSummary cs = RenderQueryCrops(OpenLoc360Scene(o.out), co, context);
+    summary.crops = cs.written;
+    summary.failures = cs.failed;
+  }
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+}  // namespace vircam::synth

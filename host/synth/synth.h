@@ -1,0 +1,113 @@
+#pragma once
+// `vircam synth`: a complete synthetic dataset in the 360Loc release layout (docs/synth.md,
+// docs/formats.md), rendered with vircam's own renderer (engine/ops/render.h) from a procedural
+// scene (host/synth/scenes.h) or a glTF file, with exact ground truth:
+//
+//   <out>/mapping/daytime_360_0/         image/<frame>.jpg   equirect references along the route,
+//                                        depth/<frame>.exr   upright, at eye height, heading along it;
+//                                        camera_pose.json    range in metres, 0 = no hit (DESIGN.md §3)
+//   <out>/query_360/daytime_360_1/       360° day queries along another trajectory (offset to one
+//   <out>/query_360/nighttime_360_1/     side of the route, another phase) / night ones (the other
+//                                        side): random yaw, small pitch and roll; night = dim ambient,
+//                                        the lamps' point lights, a colour shift and sensor noise
+//   <out>/camera_config/<cam>.yaml       the four virtual cameras (360Loc's presets, scaled)
+//   <out>/query_<cam>/<time>_<cam>_1/    crops of the 360° queries: camera_pose.json, image/<frame>_<j>.jpg,
+//                                        rendered through host/crop.h (what `vircam crop` runs)
+//   <out>/pose/*.txt                     360loc-txt: 360_mapping_gt.txt, query_gt_<cam>_<day|night>.txt
+//                                        (names are paths from <out>, as hloc spells them)
+// and, if asked, <out>/scene/<name>.gltf (+ textures) of the procedural scene.
+//
+// Poses are exact: the images are rendered at the very poses the files give (camera_pose.json
+// stores them to rounding, formats.md). Crops satisfy crop_from_world = crop_from_frame ·
+// frame_from_world. Everything is a pure function of the options (seed included): the same
+// options give a byte-identical dataset, whatever the machine's thread count.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/core/camera.h"
+#include "engine/ops/render.h"
+#include "host/dataset/pose.h"
+#include "host/query_sampling.h"
+#include "host/synth/scenes.h"
+
+namespace vircam {
+
+namespace gpu {
+class Context;
+}
+
+namespace synth {
+
+struct SynthOptions {
+  std::string scene = "atrium";  // atrium | concourse | hall, or a glTF file (.gltf / .glb)
+  std::filesystem::path out;
+  uint64_t seed = 0;
+  int frames = 8;            // reference frames (mapping)
+  int width = 512;           // equirect width; height = width / 2
+  int queries = 0;           // 360° queries per sequence (day, night); 0: max(1, frames / 2)
+  int crops_per_frame = 1;   // per camera and 360° query
+  std::vector<std::string> cameras = {"pinhole", "fisheye1", "fisheye2", "fisheye3"};
+  double camera_scale = 0;   // virtual cameras' size relative to the presets; 0: width / 2048
+  RotationDistribution crop_rotation{RotationDistribution::Kind::YawPitchRoll, -10, 10, -5, 5};
+  double query_pitch_deg = 5, query_roll_deg = 3;  // 360° queries: uniform in +-these
+  double query_offset_m = 0.7;  // query trajectories' distance to the side of the route
+  float night_noise = 0.03f;    // sensor noise standard deviation at mid grey (display units 0..1)
+  int jpeg_quality = 95;
+  int batch = 4;                // frames per render submission
+  bool write_gltf = false;      // also write <out>/scene/<name>.gltf
+  // Which renderer: the GPU's (engine/ops/render.h Renderer), RenderCpu (the reference, on
+  // `threads` threads, one frame each), or Auto: the GPU's where it is available, else RenderCpu.
+  enum class Backend { Auto, Gpu, Cpu } backend = Backend::Auto;
+  int threads = 0;              // RenderCpu threads; 0: hardware threads
+  void Check() const;           // throws std::invalid_argument
+};
+
+// One trajectory's poses (cam_from_world) with their frame names ("00000.jpg").
+struct Trajectory {
+  std::string sequence;   // "daytime_360_0"
+  PoseList poses;
+};
+struct SynthPlan {
+  Trajectory mapping, day, night;
+};
+// The three trajectories of a scene under `options` (frames, queries, seed, offsets, jitter).
+SynthPlan PlanTrajectories(const SynthScene& scene, const SynthOptions& options);
+
+// An upright equirect camera's cam_from_world at ground position (x, z), `height` above the floor,
+// looking along heading `heading_rad` (0 = world +z, positive turns toward +x); y up world.
+Pose UprightPose(const Vec2f& xz, float height, double heading_rad);
+
+// The renderer's options for day and night in `scene`.
+RenderOptions DayRenderOptions(const SynthScene& scene);
+RenderOptions NightRenderOptions(const SynthScene& scene);
+// The night camera: a colour shift toward sodium orange and signal-dependent noise (seeded by
+// `seed` and `key`, the frame's name), on a U8 RGB image in place.
+void ApplyNightSensor(Image& rgb, uint64_t seed, const std::string& key, float noise);
+
+// A camera preset scaled by `scale` (image size rounded; focal and principal point scaled with it).
+Camera ScaledPreset(const std::string& name, double scale);
+
+struct SynthSummary {
+  std::string scene;        // the scene's name
+  size_t mapping = 0, day = 0, night = 0;  // 360° frames written
+  size_t crops = 0;         // virtual-camera crops written
+  size_t failures = 0;      // crops that failed (their messages went to on_message)
+  std::string renderer;     // "gpu" or "cpu": which one rendered the 360° frames
+  double seconds = 0;
+};
+
+// Writes the dataset. Throws std::invalid_argument for bad options, std::runtime_error (naming
+// the file) when something cannot be written or the scene file cannot be read.
+SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
+                        const std::function<void(const std::string&)>& on_message = {});
+
+// The scene `options.scene` names: a procedural one, or a file read with ReadScene, with a route
+// (a rectangle around the centre of the mesh's bounds, at a quarter of its extent), walkable area
+// (the bounds) and night lights (its point lights; dim ambient) made up for it.
+SynthScene LoadSynthScene(const SynthOptions& options);
+
+}  // namespace synth
+}  // namespace vircam

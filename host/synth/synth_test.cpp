@@ -1,0 +1,132 @@
+// The parts of `vircam synth` that need no device: trajectories, scaled presets, the night sensor,
+// and feature richness on CPU renderings (RenderCpu, the renderer's reference) of each default
+// scene at 1024 x 512: SIFT finds >= 500 keypoints in a reference, and its night twin at the same
+// pose still matches it.
+#include "host/synth/synth.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "engine/core/bvh.h"
+#include "engine/core/camera_file.h"
+#include "host/localize/features.h"
+
+namespace vircam::synth {
+namespace {
+
+TEST(SynthPlan, TrajectoriesAreWalkableUprightAndDistinct) {
+  const SynthScene s = MakeConcourse(1);
+  SynthOptions o;
+  o.out = "unused";
+  o.frames = 12;
+  o.seed = 9;
+  const SynthPlan p = PlanTrajectories(s, o);
+  ASSERT_EQ(p.mapping.poses.size(), 12u);
+  ASSERT_EQ(p.day.poses.size(), 6u);
+  ASSERT_EQ(p.night.poses.size(), 6u);
+  EXPECT_EQ(p.mapping.sequence, "daytime_360_0");
+  EXPECT_EQ(p.day.sequence, "daytime_360_1");
+  EXPECT_EQ(p.night.sequence, "nighttime_360_1");
+  for (const Trajectory* t : {&p.mapping, &p.day, &p.night})
+    for (const NamedPose& np : t->poses) {
+      const Eigen::Vector3d c = np.pose.center_in_world();
+      EXPECT_TRUE(s.walkable.Contains({float(c.x()), float(c.z())}, 0.39f)) << t->sequence << " " << np.name;
+      const Eigen::Vector3d down = np.pose.world_from_cam().linear().col(1);
+      if (t == &p.mapping) {
+        EXPECT_NEAR(c.y(), 1.6, 1e-6);
+        EXPECT_LT((down - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
+      } else {
+        EXPECT_NEAR(c.y(), 1.6, 0.1 + 1e-6);
+        // Pitch and roll within 5 and 3 degrees: the camera's down axis within ~5.9 degrees of world down.
+        EXPECT_GT(-down.y(), std::cos((5.9) * M_PI / 180));
+      }
+    }
+  // Day and night queries stay on their own side of the route: never at the same place.
+  for (const auto& d : p.day.poses)
+    for (const auto& n : p.night.poses) EXPECT_GT((d.pose.center_in_world() - n.pose.center_in_world()).norm(), 0.5);
+  // Same seed: same plan; another seed: other queries.
+  const SynthPlan again = PlanTrajectories(s, o);
+  EXPECT_EQ(again.day.poses[3].pose.translation, p.day.poses[3].pose.translation);
+  o.seed = 10;
+  EXPECT_NE(PlanTrajectories(s, o).day.poses[3].pose.translation, p.day.poses[3].pose.translation);
+}
+
+TEST(SynthPlan, UprightPoseLooksAlongTheHeading) {
+  // Heading 90 degrees: forward is world +x, right is world +z (forward x up, y up), down is -y.
+  const Pose p = UprightPose({1, 2}, 1.6f, M_PI / 2);
+  const Eigen::Matrix3d r = p.world_from_cam().linear();
+  EXPECT_LT((r.col(2) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((r.col(0) - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12);
+  EXPECT_LT((r.col(1) - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
+  EXPECT_LT((p.center_in_world() - Eigen::Vector3d(1, 1.6, 2)).norm(), 1e-6);  // 1.6f
+}
+
+TEST(SynthCameras, ScaledPresetKeepsTheFieldOfView) {
+  for (const char* name : {"pinhole", "fisheye1", "fisheye2", "fisheye3"}) {
+    const Camera full = *CameraPreset(name), half = ScaledPreset(name, 0.25);
+    EXPECT_EQ(half.width(), int(std::lround(full.width() * 0.25)));
+    EXPECT_EQ(half.height(), int(std::lround(full.height() * 0.25)));
+    EXPECT_NEAR(half.field_of_view_deg(), full.field_of_view_deg(), 1.0) << name;
+  }
+}
+
+TEST(SynthNight, SensorIsSeededAndShiftsTowardOrange) {
+  Image grey(64, 64, 3, PixelType::U8);
+  std::fill(grey.data.begin(), grey.data.end(), std::byte{128});
+  Image a = grey, b = grey, c = grey;
+  ApplyNightSensor(a, 1, "x", 0.03f);
+  ApplyNightSensor(b, 1, "x", 0.03f);
+  ApplyNightSensor(c, 1, "y", 0.03f);
+  EXPECT_EQ(a.data, b.data);
+  EXPECT_NE(a.data, c.data);
+  double mean[3] = {0, 0, 0}, var = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int k = 0; k < 3; ++k) mean[k] += a.get(x, y, k) / (64.0 * 64.0);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) var += std::pow(a.get(x, y, 0) - mean[0], 2) / (64.0 * 64.0);
+  EXPECT_NEAR(mean[0], 128, 1.5);
+  EXPECT_NEAR(mean[2], 128 * 0.66, 1.5);
+  // sigma = 0.03 * (0.5 + sqrt(0.502)) * 255 = 9.25 grey levels.
+  EXPECT_NEAR(std::sqrt(var), 0.03 * (0.5 + std::sqrt(128 / 255.0)) * 255, 0.6);
+}
+
+// One reference per scene at 1024 x 512, day and night at the same pose, on the CPU renderer.
+class SynthFeatures : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SynthFeatures, ReferencesAreFeatureRichAndNightStillMatchesDay) {
+  const SynthScene s = MakeSynthScene(GetParam(), 0);
+  SynthOptions o;
+  o.out = "unused";
+  o.frames = 8;
+  const SynthPlan plan = PlanTrajectories(s, o);
+  const Bvh bvh = BuildBvh(s.scene.mesh);
+  const RenderJob job{Camera::Equirect(1024, 512), plan.mapping.poses[1].pose.cam_from_world()};
+  RenderOptions day = DayRenderOptions(s);
+  day.want_depth = false;
+  const RenderResult d = RenderCpu(s.scene, bvh, job, day);
+  RenderResult n = RenderCpu(s.scene, bvh, job, NightRenderOptions(s));
+  ApplyNightSensor(n.rgb, 0, "night", o.night_noise);
+  FeatureOptions fo;
+  const Features fd = ExtractFeatures(d.rgb, fo), fn = ExtractFeatures(n.rgb, fo);
+  const size_t matches = MatchFeatures(fn, fd).size();
+  std::printf("[ synth    ] %s 1024x512 reference 1: %zu SIFT keypoints by day, %zu by night, %zu day/night matches\n",
+              GetParam().c_str(), fd.size(), fn.size(), matches);
+  EXPECT_GE(fd.size(), 500u);
+  EXPECT_GE(matches, 50u);
+}
+
+// Rendering at 1024 x 512 on the CPU takes a few seconds per scene: ctest checks the atrium (open
+// sky, the fewest features); VIRCAM_SYNTH_ALL_SCENES=1 checks all three (docs/synth.md has the numbers).
+std::vector<std::string> FeatureScenes() {
+  const char* all = std::getenv("VIRCAM_SYNTH_ALL_SCENES");
+  if (all && std::string(all) == "1") return SynthSceneNames();
+  return {"atrium"};
+}
+INSTANTIATE_TEST_SUITE_P(Default, SynthFeatures, ::testing::ValuesIn(FeatureScenes()));
+
+}  // namespace
+}  // namespace vircam::synth
