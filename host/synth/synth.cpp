@@ -14,6 +14,7 @@
 #include "engine/core/camera_file.h"
 #include "engine/core/scene_io.h"
 #include "engine/gpu/context.h"
+#include "host/contact_sheet.h"
 #include "host/crop.h"
 #include "host/dataset/loc360.h"
 #include "host/image_io.h"
@@ -357,8 +358,41 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
     summary.crops = cs.written;
     summary.failures = cs.failed;
   }
+  if (!o.contact_sheet.empty()) WriteImage(o.contact_sheet, SynthContactSheet(o.out), jpeg);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;
+}
+
+Image SynthContactSheet(const fs::path& dataset, int tile_height) {
+  const Loc360Scene scene = OpenLoc360Scene(dataset);
+  std::vector<Image> tiles;
+  auto first = [&](const Loc360Sequence* s) {
+    if (s && !s->images.empty()) tiles.push_back(ReadImage(s->image_dir / s->images[0]));
+  };
+  const auto mapping = scene.Find(Loc360Kind::Mapping);
+  if (!mapping.empty() && !mapping[0]->images.empty()) {
+    first(mapping[0]);
+    const fs::path depth_path = mapping[0]->dir / "depth" / (fs::path(mapping[0]->images[0]).stem().string() + ".exr");
+    if (fs::exists(depth_path)) {
+      Image depth = ReadImage(depth_path);
+      float far = 0;
+      for (int y = 0; y < depth.height; ++y)
+        for (int x = 0; x < depth.width; ++x) far = std::max(far, depth.at<float>(x, y, 0));
+      for (int y = 0; y < depth.height; ++y)
+        for (int x = 0; x < depth.width; ++x) {
+          float& d = depth.at<float>(x, y, 0);
+          d = d > 0 && far > 0 ? 1.f - 0.85f * d / far : 0.f;
+        }
+      tiles.push_back(std::move(depth));
+    }
+  }
+  for (const Loc360Sequence* s : scene.Find(Loc360Kind::Query360)) first(s);
+  for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera))
+    if (s->time == TimeOfDay::Day) first(s);
+  if (tiles.empty()) throw std::runtime_error(dataset.string() + ": no images for a contact sheet");
+  std::vector<const Image*> ptrs;
+  for (const Image& t : tiles) ptrs.push_back(&t);
+  return MakeContactSheet(ptrs, tile_height);
 }
 
 }  // namespace vircam::synth

@@ -62,6 +62,7 @@ struct SynthOptions {
   // `threads` threads, one frame each), or Auto: the GPU's where it is available, else RenderCpu.
   enum class Backend { Auto, Gpu, Cpu } backend = Backend::Auto;
   int threads = 0;              // RenderCpu threads; 0: hardware threads
+  std::filesystem::path contact_sheet;  // if set, SynthContactSheet of the dataset is written here
   void Check() const;           // throws std::invalid_argument
 };
 
@@ -103,6 +104,11 @@ struct SynthSummary {
 // the file) when something cannot be written or the scene file cannot be read.
 SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
                         const std::function<void(const std::string&)>& on_message = {});
+
+// A contact sheet (host/contact_sheet.h) of a written dataset, so a person sees it at a glance:
+// reference 0, its depth map (near bright, far dark, no hit black), day and night 360° query 0,
+// and the first day crop of every camera, left to right.
+Image SynthContactSheet(const std::filesystem::path& dataset, int tile_height = 192);
 
 // The scene `options.scene` names: a procedural one, or a file read with ReadScene, with a route
 // (a rectangle around the centre of the mesh's bounds, at a quarter of its extent), walkable area

@@ -218,9 +218,14 @@ void VircamCropRegeneratesTheSameCrops() {
 TEST(SynthCli, WritesAConsistent360LocDataset) {
   testing::TempDir dir;
   g_dir = &dir;
-  const auto r = RunCommand(Synth(Root(), 3));
+  const auto r = RunCommand(Synth(Root(), 3) + " --contact-sheet " + ShellQuote((dir / "sheet.jpg").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("4 references"), std::string::npos) << r.out;
+  // The contact sheet: four 128 x 64 equirects (reference, depth, day and night query) and four
+  // crops (pinhole 120 x 75, fisheyes 80 x 64), none enlarged, side by side.
+  const Image sheet = ReadImage(dir / "sheet.jpg");
+  EXPECT_EQ(sheet.height, 75);
+  EXPECT_GE(sheet.width, 4 * 128 + 120 + 3 * 80);
   for (auto [name, check] : std::initializer_list<std::pair<const char*, void (*)()>>{
            {"reads back", ReadsBackAsA360LocScene},
            {"depth on the mesh", EveryDepthPixelBackProjectsOntoTheMesh},

@@ -12,7 +12,7 @@ namespace vircam::cli {
 Runner AddSynthCommand(CLI::App& app) {
   struct Opts {
     synth::SynthOptions s;
-    std::string out, cameras = "pinhole,fisheye1,fisheye2,fisheye3", device, renderer = "auto";
+    std::string out, cameras = "pinhole,fisheye1,fisheye2,fisheye3", device, renderer = "auto", contact_sheet;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand("synth", "render a synthetic 360Loc-layout dataset (references + depth, day/night queries, crops)");
@@ -35,10 +35,12 @@ Runner AddSynthCommand(CLI::App& app) {
   cmd->add_option("--renderer", o->renderer, "auto (default: the GPU renderer where available, else the CPU one), gpu, cpu")
       ->check(CLI::IsMember({"auto", "gpu", "cpu"}));
   cmd->add_option("--threads", o->s.threads, "CPU renderer threads (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--contact-sheet", o->contact_sheet, "also write a contact sheet (reference, depth, day/night query, one crop per camera) to this image file");
   cmd->add_flag("--gltf", o->s.write_gltf, "also write the scene as <out>/scene/<name>.gltf with PNG textures");
   cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
   return [o]() -> int {
     o->s.out = o->out;
+    o->s.contact_sheet = o->contact_sheet;
     o->s.backend = o->renderer == "gpu"   ? synth::SynthOptions::Backend::Gpu
                    : o->renderer == "cpu" ? synth::SynthOptions::Backend::Cpu
                                           : synth::SynthOptions::Backend::Auto;
