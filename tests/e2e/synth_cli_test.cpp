@@ -222,10 +222,11 @@ TEST(SynthCli, WritesAConsistent360LocDataset) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("4 references"), std::string::npos) << r.out;
   // The contact sheet: four 128 x 64 equirects (reference, depth, day and night query) and four
-  // crops (pinhole 120 x 75, fisheyes 80 x 64), none enlarged, side by side.
+  // crops (pinhole 120 x 75, fisheyes 80 x 64), none enlarged, side by side with 8-pixel gaps
+  // around them, on a sheet 192 + 2 gaps high.
   const Image sheet = ReadImage(dir / "sheet.jpg");
-  EXPECT_EQ(sheet.height, 75);
-  EXPECT_GE(sheet.width, 4 * 128 + 120 + 3 * 80);
+  EXPECT_EQ(sheet.height, 192 + 16);
+  EXPECT_EQ(sheet.width, 8 + 4 * (128 + 8) + (120 + 8) + 3 * (80 + 8));
   for (auto [name, check] : std::initializer_list<std::pair<const char*, void (*)()>>{
            {"reads back", ReadsBackAsA360LocScene},
            {"depth on the mesh", EveryDepthPixelBackProjectsOntoTheMesh},
