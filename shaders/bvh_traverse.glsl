@@ -104,26 +104,23 @@ void bvh_triangle_vertices(uint tri, out vec3 p0, out vec3 p1, out vec3 p2) {
   p2 = uintBitsToFloat(bvh_tri_texel(tri, 2u).xyz);
 }
 
-// Tests triangles [first, first + count) against the ray, narrowing hit; true if one was hit.
-bool bvh_leaf_(WoopRay ray, vec3 org, float t_min, uint first, uint count, bool any, inout BvhHit hit) {
-  bool found = false;
-  for (uint i = first; i < first + count; ++i) {
-    vec3 p0, p1, p2;
-    bvh_triangle_vertices(i, p0, p1, p2);
-    float t, u, v;
-    if (woop_intersect(ray, org, p0, p1, p2, t_min, hit.t, t, u, v)) {
-      hit.t = t;
-      hit.tri = i;
-      hit.u = u;
-      hit.v = v;
-      found = true;
-      if (any) break;
-    }
-  }
-  return found;
+// Sorts (key, value) pairs ascending by key.
+void bvh_order_(inout float ka, inout uint va, inout float kb, inout uint vb) {
+  bool swap = kb < ka;
+  float k = ka;
+  uint v = va;
+  ka = swap ? kb : ka;
+  va = swap ? vb : va;
+  kb = swap ? k : kb;
+  vb = swap ? v : vb;
 }
 
+uint bvh_byte_(uint word, uint c) { return (word >> (8u * c)) & 0xffu; }
+
 // One loop for both queries; `any` is a constant at each call, so the driver's inliner folds it.
+// Per node: the four child boxes against the ray; the triangles of the leaves hit, in child order,
+// in one loop; the inner children hit, nearest first (the others pushed); else pop. The CPU
+// reference (engine/core/bvh.cpp Traverse) is the same loop.
 bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhHit hit) {
   vec3 inv = safe_inverse(dir);
   WoopRay ray = woop_setup(dir);
@@ -135,29 +132,65 @@ bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhH
   int sp = 0;
   uint node = 0u;
   for (;;) {
-    uvec4 a0 = bvh_node_texel(node, 0u);
-    uvec4 b0 = bvh_node_texel(node, 1u);
-    uvec4 a1 = bvh_node_texel(node, 2u);
-    uvec4 b1 = bvh_node_texel(node, 3u);
-    float t0, t1;
-    bool h0 = box_hit(uintBitsToFloat(a0.xyz), uintBitsToFloat(b0.xyz), org, inv, hit.t, t0);
-    bool h1 = box_hit(uintBitsToFloat(a1.xyz), uintBitsToFloat(b1.xyz), org, inv, hit.t, t1);
-    if (h0 && b0.w > 0u) {
-      if (bvh_leaf_(ray, org, t_min, a0.w, b0.w, any, hit) && any) return true;
-      h0 = false;
+    uvec4 w0 = bvh_node_texel(node, 0u);
+    uvec4 child = bvh_node_texel(node, 1u);
+    uvec4 qx = bvh_node_texel(node, 2u);  // qlo.x, qhi.x, qlo.y, qhi.y
+    uvec4 qz = bvh_node_texel(node, 3u);  // qlo.z, qhi.z, kinds, 0
+    vec3 origin = uintBitsToFloat(w0.xyz);
+    vec3 step = vec3(uintBitsToFloat(bvh_byte_(w0.w, 0u) << 23), uintBitsToFloat(bvh_byte_(w0.w, 1u) << 23),
+                     uintBitsToFloat(bvh_byte_(w0.w, 2u) << 23));
+    uint leaves = 0u;  // bit c: child c is a leaf the ray enters
+    float key[4];
+    uint kids = 0u;    // inner children the ray enters
+    for (uint c = 0u; c < 4u; ++c) {
+      vec3 lo = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.x, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.z, c)),
+                     bvh_plane(origin.z, step.z, bvh_byte_(qz.x, c)));
+      vec3 hi = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.y, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.w, c)),
+                     bvh_plane(origin.z, step.z, bvh_byte_(qz.y, c)));
+      uint kind = bvh_byte_(qz.z, c);
+      float tn;
+      bool h = box_hit(lo, hi, org, inv, hit.t, tn) && kind != BVH_EMPTY_CHILD;
+      leaves |= (h && kind != 0u) ? (1u << c) : 0u;
+      bool inner = h && kind == 0u;
+      key[c] = inner ? tn : uintBitsToFloat(0x7f800000u);
+      kids += inner ? 1u : 0u;
     }
-    if (h1 && b1.w > 0u) {
-      if (bvh_leaf_(ray, org, t_min, a1.w, b1.w, any, hit) && any) return true;
-      h1 = false;
+    // Leaf triangles, one loop over every leaf hit.
+    uint cur = 0u;
+    uint end = 0u;
+    for (;;) {
+      if (cur == end) {
+        if (leaves == 0u) break;
+        uint c = uint(findLSB(leaves));
+        leaves &= leaves - 1u;
+        cur = child[c];
+        end = cur + bvh_byte_(qz.z, c);
+      }
+      vec3 p0, p1, p2;
+      bvh_triangle_vertices(cur, p0, p1, p2);
+      float t, u, v;
+      if (woop_intersect(ray, org, p0, p1, p2, t_min, hit.t, t, u, v)) {
+        hit.t = t;
+        hit.tri = cur;
+        hit.u = u;
+        hit.v = v;
+        if (any) return true;
+      }
+      ++cur;
     }
-    if (h0 && h1) {
-      bool first0 = t0 <= t1;
-      stack[sp++] = first0 ? a1.w : a0.w;
-      node = first0 ? a0.w : a1.w;
-    } else if (h0) {
-      node = a0.w;
-    } else if (h1) {
-      node = a1.w;
+    // Inner children, nearest first.
+    uint v0 = child.x, v1 = child.y, v2 = child.z, v3 = child.w;
+    float k0 = key[0], k1 = key[1], k2 = key[2], k3 = key[3];
+    bvh_order_(k0, v0, k1, v1);
+    bvh_order_(k2, v2, k3, v3);
+    bvh_order_(k0, v0, k2, v2);
+    bvh_order_(k1, v1, k3, v3);
+    bvh_order_(k1, v1, k2, v2);
+    if (kids > 3u) stack[sp++] = v3;
+    if (kids > 2u) stack[sp++] = v2;
+    if (kids > 1u) stack[sp++] = v1;
+    if (kids > 0u) {
+      node = v0;
     } else {
       if (sp == 0) break;
       node = stack[--sp];

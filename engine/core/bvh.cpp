@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -145,8 +146,71 @@ struct Builder {
   }
 };
 
-void SetBox(float lo[3], float hi[3], const Box& b) {
-  for (int k = 0; k < 3; ++k) lo[k] = b.lo[k], hi[k] = b.hi[k];
+// The plane the kernel decodes (shaders/shared/bvh_math.h bvh_plane), in float as it runs it.
+float Plane(float origin, float step, uint32_t q) { return shared::f32::bvh_plane(origin, step, q); }
+float StepOf(uint32_t biased) { return std::bit_cast<float>(biased << 23); }
+
+// A node's grid on one axis: origin = lo, the smallest power-of-two step with which 255 steps
+// reach hi. Returns the biased exponent.
+uint32_t GridExponent(float lo, float hi) {
+  int e = -126;
+  if (hi > lo) {
+    std::frexp((hi - lo) / 255.f, &e);  // (hi - lo) / 255 <= 2^e
+    e = std::clamp(e, -126, 127);
+  }
+  uint32_t biased = uint32_t(e + 127);
+  while (biased < 254 && Plane(lo, StepOf(biased), 255) < hi) ++biased;
+  return biased;
+}
+
+// Child planes on the grid, outward: the decoded lo is <= the box's, the decoded hi >= it.
+uint32_t QuantLo(float origin, float step, float lo) {
+  double q = std::floor((double(lo) - origin) / step);
+  uint32_t u = uint32_t(std::clamp(q, 0.0, 255.0));
+  while (u > 0 && Plane(origin, step, u) > lo) --u;
+  return u;
+}
+uint32_t QuantHi(float origin, float step, float hi) {
+  double q = std::ceil((double(hi) - origin) / step);
+  uint32_t u = uint32_t(std::clamp(q, 0.0, 255.0));
+  while (u < 255 && Plane(origin, step, u) < hi) ++u;
+  return u;
+}
+
+struct Child {
+  Box box;
+  uint32_t index = 0;  // node or first triangle
+  uint32_t kind = BVH_EMPTY_CHILD;  // 0 inner, else the leaf's triangle count
+};
+
+shared::BvhNode MakeNode(const Box& box, const Child (&kids)[BVH_WIDTH]) {
+  shared::BvhNode g{};
+  uint32_t biased[3];
+  float step[3];
+  for (int k = 0; k < 3; ++k) {
+    g.origin[k] = box.lo[k];
+    biased[k] = GridExponent(box.lo[k], box.hi[k]);
+    step[k] = StepOf(biased[k]);
+  }
+  g.exponents = biased[0] | biased[1] << 8 | biased[2] << 16;
+  uint32_t* lo_words[3] = {&g.qlo_x, &g.qlo_y, &g.qlo_z};
+  uint32_t* hi_words[3] = {&g.qhi_x, &g.qhi_y, &g.qhi_z};
+  for (int c = 0; c < BVH_WIDTH; ++c) {
+    const Child& ch = kids[c];
+    g.child[c] = ch.index;
+    g.kinds |= ch.kind << (8 * c);
+    for (int k = 0; k < 3; ++k) {
+      // An empty slot keeps planes 0 (it is never entered: its kind says so).
+      if (ch.kind == BVH_EMPTY_CHILD) continue;
+      const uint32_t ql = QuantLo(g.origin[k], step[k], ch.box.lo[k]);
+      const uint32_t qh = QuantHi(g.origin[k], step[k], ch.box.hi[k]);
+      if (Plane(g.origin[k], step[k], ql) > ch.box.lo[k] || Plane(g.origin[k], step[k], qh) < ch.box.hi[k])
+        throw std::logic_error("bvh: a quantised child box does not contain the child");
+      *lo_words[k] |= ql << (8 * c);
+      *hi_words[k] |= qh << (8 * c);
+    }
+  }
+  return g;
 }
 
 }  // namespace
@@ -204,17 +268,17 @@ Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
     g.id = t;
     g.pad1 = g.pad2 = 0;
   }
-  // Flatten: one GPU node per inner build node, in depth-first order; leaves live in their parent.
+  // Flatten into 4-wide nodes, depth first: a node's children are its binary node's two, then
+  // the inner child of largest area replaced by its two until there are four (or only leaves).
+  const auto child_of = [&](uint32_t bi) {
+    const BuildNode& k = b.nodes[bi];
+    return Child{k.box, k.count > 0 ? k.first : bi, k.count};  // inner: build index for now
+  };
   const BuildNode& root = b.nodes[0];
   if (root.count > 0) {
-    shared::BvhNode g{};
-    SetBox(g.lo0, g.hi0, root.box);
-    g.index0 = root.first, g.count0 = root.count;
-    // Both children are the leaf (a second, empty child would need an empty box, which the slab
-    // test's min/max cannot represent for axis-parallel rays); the repeat finds nothing closer.
-    SetBox(g.lo1, g.hi1, root.box);
-    g.index1 = root.first, g.count1 = root.count;
-    bvh.nodes.push_back(g);
+    Child kids[BVH_WIDTH];
+    kids[0] = child_of(0);
+    bvh.nodes.push_back(MakeNode(root.box, kids));
   } else {
     std::vector<std::pair<uint32_t, uint32_t>> todo{{0u, 0u}};  // (build node, gpu node)
     bvh.nodes.emplace_back();
@@ -222,22 +286,29 @@ Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
       auto [bi, gi] = todo.back();
       todo.pop_back();
       const BuildNode& bn = b.nodes[bi];
-      shared::BvhNode g{};
-      const uint32_t kids[2] = {bn.left, bn.right};
-      for (int c = 0; c < 2; ++c) {
-        const BuildNode& k = b.nodes[kids[c]];
-        uint32_t index, count;
-        if (k.count > 0) {
-          index = k.first, count = k.count;
-        } else {
-          index = uint32_t(bvh.nodes.size()), count = 0;
-          bvh.nodes.emplace_back();
-          todo.push_back({kids[c], index});
+      std::vector<uint32_t> kids{bn.left, bn.right};  // build nodes
+      while (kids.size() < BVH_WIDTH) {
+        int best = -1;
+        float best_area = -1;
+        for (size_t c = 0; c < kids.size(); ++c) {
+          const BuildNode& k = b.nodes[kids[c]];
+          if (k.count == 0 && k.box.HalfArea() > best_area) best = int(c), best_area = k.box.HalfArea();
         }
-        if (c == 0) SetBox(g.lo0, g.hi0, k.box), g.index0 = index, g.count0 = count;
-        else SetBox(g.lo1, g.hi1, k.box), g.index1 = index, g.count1 = count;
+        if (best < 0) break;
+        const BuildNode& k = b.nodes[kids[best]];
+        kids[best] = k.left;
+        kids.insert(kids.begin() + best + 1, k.right);
       }
-      bvh.nodes[gi] = g;
+      Child slots[BVH_WIDTH];
+      for (size_t c = 0; c < kids.size(); ++c) {
+        slots[c] = child_of(kids[c]);
+        if (slots[c].kind == 0) {
+          slots[c].index = uint32_t(bvh.nodes.size());
+          bvh.nodes.emplace_back();
+          todo.push_back({kids[c], slots[c].index});
+        }
+      }
+      bvh.nodes[gi] = MakeNode(bn.box, slots);
     }
   }
   bvh.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -247,7 +318,8 @@ Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
 namespace {
 
 // The traversal of shaders/bvh_traverse.glsl (bvh_trace_), step for step: closest hit, or with
-// `any` the first hit found.
+// `any` the first hit found. Leaves of a node are tested in child order, then the inner children
+// entered are visited nearest first.
 std::optional<RayHit> Traverse(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e, float t_min,
                                float t_max, bool any) {
   namespace s = shared::f32;
@@ -279,25 +351,37 @@ std::optional<RayHit> Traverse(const Bvh& bvh, const Eigen::Vector3f& org_e, con
   };
   for (;;) {
     const shared::BvhNode& n = bvh.nodes[node];
-    float t0, t1;
-    bool h0 = s::box_hit(V(n.lo0[0], n.lo0[1], n.lo0[2]), V(n.hi0[0], n.hi0[1], n.hi0[2]), org, inv, best, t0);
-    bool h1 = s::box_hit(V(n.lo1[0], n.lo1[1], n.lo1[2]), V(n.hi1[0], n.hi1[1], n.hi1[2]), org, inv, best, t1);
-    if (h0 && n.count0 > 0) {
-      if (leaf(n.index0, n.count0) && any) return h;
-      h0 = false;
+    float step[3];
+    for (int k = 0; k < 3; ++k) step[k] = StepOf((n.exponents >> (8 * k)) & 0xffu);
+    const auto byte = [](uint32_t w, int c) { return (w >> (8 * c)) & 0xffu; };
+    uint32_t leaves = 0, kids = 0;
+    float key[BVH_WIDTH];
+    for (int c = 0; c < BVH_WIDTH; ++c) {
+      const V lo(Plane(n.origin[0], step[0], byte(n.qlo_x, c)), Plane(n.origin[1], step[1], byte(n.qlo_y, c)),
+                 Plane(n.origin[2], step[2], byte(n.qlo_z, c)));
+      const V hi(Plane(n.origin[0], step[0], byte(n.qhi_x, c)), Plane(n.origin[1], step[1], byte(n.qhi_y, c)),
+                 Plane(n.origin[2], step[2], byte(n.qhi_z, c)));
+      const uint32_t kind = byte(n.kinds, c);
+      float tn;
+      const bool h = s::box_hit(lo, hi, org, inv, best, tn) && kind != BVH_EMPTY_CHILD;
+      if (h && kind != 0) leaves |= 1u << c;
+      const bool inner = h && kind == 0;
+      key[c] = inner ? tn : INFINITY;
+      kids += inner ? 1 : 0;
     }
-    if (h1 && n.count1 > 0) {
-      if (leaf(n.index1, n.count1) && any) return h;
-      h1 = false;
-    }
-    if (h0 && h1) {
-      const bool first0 = t0 <= t1;
-      stack[sp++] = first0 ? n.index1 : n.index0;
-      node = first0 ? n.index0 : n.index1;
-    } else if (h0) {
-      node = n.index0;
-    } else if (h1) {
-      node = n.index1;
+    for (int c = 0; c < BVH_WIDTH; ++c)
+      if ((leaves >> c) & 1u) {
+        if (leaf(n.child[c], byte(n.kinds, c)) && any) return h;
+      }
+    // Inner children nearest first: the kernel's sorting network, so ties break the same way.
+    uint32_t v[BVH_WIDTH] = {n.child[0], n.child[1], n.child[2], n.child[3]};
+    const auto order = [&](int a, int b) {
+      if (key[b] < key[a]) std::swap(key[a], key[b]), std::swap(v[a], v[b]);
+    };
+    order(0, 1), order(2, 3), order(0, 2), order(1, 3), order(1, 2);
+    for (uint32_t c = kids; c-- > 1;) stack[sp++] = v[c];
+    if (kids > 0) {
+      node = v[0];
     } else {
       if (sp == 0) break;
       node = stack[--sp];

@@ -5,7 +5,8 @@
 //
 // Build: top-down binned SAH (BvhBuildOptions::bins bins along each axis of the centroid bounds),
 // subtrees built in parallel on `threads` threads. A node becomes a leaf when SAH says a leaf is
-// cheaper and it holds at most max_leaf_size triangles. Below depth kSahDepthLimit splits are at
+// cheaper and it holds at most max_leaf_size triangles. The binary tree is then flattened into
+// 4-wide nodes with 8-bit child boxes (shaders/shared/bvh_layout.h). Below depth kSahDepthLimit splits are at
 // the object median, so the depth stays below BVH_MAX_DEPTH (the kernel's stack) for any mesh of
 // up to 2^32 triangles. The same mesh and options always give the same arrays, whatever the
 // thread count.
@@ -29,7 +30,8 @@ namespace shared {
 #include "shaders/shared/bvh_layout.h"
 }  // namespace shared
 static_assert(sizeof(shared::BvhNode) == 16 * BVH_NODE_TEXELS);
-static_assert(offsetof(shared::BvhNode, count0) == 28 && offsetof(shared::BvhNode, index1) == 44);
+static_assert(offsetof(shared::BvhNode, child) == 16 && offsetof(shared::BvhNode, qlo_x) == 32 &&
+              offsetof(shared::BvhNode, kinds) == 56);
 static_assert(sizeof(shared::BvhTriangle) == 16 * BVH_TRIANGLE_TEXELS);
 static_assert(offsetof(shared::BvhTriangle, v1) == 16 && offsetof(shared::BvhTriangle, v2) == 32);
 
@@ -44,7 +46,7 @@ struct BvhBuildOptions {
 struct Bvh {
   std::vector<shared::BvhNode> nodes;          // node 0 is the root
   std::vector<shared::BvhTriangle> triangles;  // in leaf order; .id is the mesh's triangle index
-  int depth = 0;                               // nodes on the longest root-to-leaf path
+  int depth = 0;                               // binary tree: nodes on the longest root-to-leaf path
   double build_seconds = 0;
   size_t node_bytes() const { return nodes.size() * sizeof(shared::BvhNode); }
   size_t triangle_bytes() const { return triangles.size() * sizeof(shared::BvhTriangle); }

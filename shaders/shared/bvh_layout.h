@@ -2,11 +2,17 @@
 // arrays are read by the kernel as RGBA32_UINT texel buffers (texel buffers are vector loads on
 // CPU drivers, storage buffers a loop over lanes); floats are stored as their bits.
 //
-// Node (BVH2, both children's boxes stored in the parent, so one fetch decides both), 4 texels:
-//   t0 = (child 0 box min xyz, child 0 index)   t1 = (child 0 box max xyz, child 0 triangle count)
-//   t2 = (child 1 box min xyz, child 1 index)   t3 = (child 1 box max xyz, child 1 triangle count)
-// A child with count 0 is an inner node (index = its node); count > 0 is a leaf holding triangles
-// [index, index + count). Node 0 is the root; a mesh that is one leaf has it as both children.
+// Node (BVH4: four children per node, their boxes quantised to 8 bits per plane on a grid of the
+// node's own, so one node of 4 texels decides four children; Ylitie, Karras and Laine 2017 do the
+// same for 8), 16 words:
+//   w0..2  grid origin xyz (floats)     w3  grid exponents: byte k = the biased float exponent of
+//                                           axis k's grid step (step = 2^(byte - 127)); byte 3 = 0
+//   w4..7  child c's index: an inner node's node index, a leaf's first triangle
+//   w8  qlo.x  w9  qhi.x  w10 qlo.y  w11 qhi.y  w12 qlo.z  w13 qhi.z: byte c = child c's plane q,
+//          the plane at origin + q * step (the builder checks the float sum lies outside the box)
+//   w14    byte c: child c's kind: 0 inner node, 1..254 a leaf of that many triangles
+//          [index, index + count), BVH_EMPTY_CHILD an unused slot       w15  0
+// Node 0 is the root; a mesh that is one leaf has it as the root's only child.
 // Triangle (in leaf order), 3 texels: (v0 xyz, original triangle index), (v1 xyz, 0), (v2 xyz, 0).
 //
 // Arrays larger than one binding may hold are split into up to BVH_MAX_CHUNKS buffers of
@@ -29,19 +35,20 @@
 #define BVH_SPEC_TRI_SHIFT 103
 // Traversal stack entries: the build keeps the tree's depth below this (SAH splits down to a
 // depth limit, then median splits, which halve).
-#define BVH_STACK_SIZE 64
+// A BVH4 node pushes at most 3 children, and has at most BVH_MAX_DEPTH nodes above it.
 #define BVH_MAX_DEPTH 62
+#define BVH_STACK_SIZE (3 * BVH_MAX_DEPTH + 2)
+#define BVH_WIDTH 4
+#define BVH_EMPTY_CHILD 255u
 
 #ifdef __cplusplus
 struct BvhNode {
-  float lo0[3];
-  uint32_t index0;
-  float hi0[3];
-  uint32_t count0;
-  float lo1[3];
-  uint32_t index1;
-  float hi1[3];
-  uint32_t count1;
+  float origin[3];
+  uint32_t exponents;  // byte k: axis k's biased exponent
+  uint32_t child[4];
+  uint32_t qlo_x, qhi_x, qlo_y, qhi_y, qlo_z, qhi_z;  // byte c: child c
+  uint32_t kinds;      // byte c: 0 inner, 1..254 leaf triangle count, 255 empty
+  uint32_t pad;
 };
 struct BvhTriangle {
   float v0[3];

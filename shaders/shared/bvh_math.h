@@ -97,6 +97,11 @@ VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max,
   return tn <= tf && tf >= real(0) && tn <= t_max;
 }
 
+// A BVH4 child's box plane (shaders/shared/bvh_layout.h): origin + q * step, step a power of two,
+// so the product is exact and the sum the only rounding (the same with or without FMA); the
+// builder checks that the rounded plane lies outside the child's box.
+VC_INLINE real bvh_plane(real origin, real step, uint32_t q) { return origin + real(q) * step; }
+
 // 1 / d per component, with zero components replaced by a tiny value of the same sign, so the
 // slab test never multiplies 0 by infinity.
 VC_INLINE real3 safe_inverse(real3 d) {
