@@ -47,6 +47,7 @@ std::string LoadAvg() {
 struct Config {
   int width = 2048, height = 1024, poses = 4, spheres = 200, rings = 40, segments = 64, room_grid = 100, reps = 3;
   int threads = 2;
+  int leaf = BvhBuildOptions{}.max_leaf_size;  // --leaf: BVH variants
   std::string device;
 };
 
@@ -164,10 +165,12 @@ int main(int argc, char** argv) {
       c.reps = std::stoi(next());
     } else if (a == "--device") {
       c.device = next();
+    } else if (a == "--leaf") {
+      c.leaf = std::stoi(next());
     } else {
       std::fprintf(stderr,
                    "usage: vircam_bench_depth [--quick] [--width W] [--height H] [--poses N] [--spheres N] [--reps N] "
-                   "[--device D]\n");
+                   "[--device D] [--leaf N]\n");
       return 2;
     }
   }
@@ -204,7 +207,7 @@ int main(int argc, char** argv) {
 
   // ---- vircam ----
   auto tv0 = Clock::now();
-  const Bvh bvh = BuildBvh(mesh, {.threads = c.threads});
+  const Bvh bvh = BuildBvh(mesh, {.max_leaf_size = c.leaf, .threads = c.threads});
   const double vircam_build = Seconds(tv0, Clock::now());
   gpu::Context ctx({.device = c.device});
   Raycaster rc(ctx);
