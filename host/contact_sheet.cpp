@@ -59,4 +59,49 @@ Image MakeContactSheet(std::span<const Image* const> tiles, int tile_height, int
   return sheet;
 }
 
+Image MakeContactGrid(std::span<const std::vector<const Image*>> rows, int tile_height, int gap) {
+  std::vector<Image> sheets;
+  for (const auto& r : rows)
+    if (!r.empty()) sheets.push_back(MakeContactSheet(r, tile_height, gap));
+  if (sheets.empty()) throw std::invalid_argument("contact grid needs at least one image");
+  int width = 0, height = gap, channels = 1;
+  for (const Image& s : sheets) {
+    width = std::max(width, s.width);
+    height += s.height - gap;  // rows share the gap between them
+    channels = std::max(channels, s.channels);
+  }
+  Image grid(width, height, channels, PixelType::U8);
+  std::fill(grid.data.begin(), grid.data.end(), std::byte{24});
+  int y0 = 0;
+  for (const Image& s : sheets) {
+    for (int y = 0; y < s.height; ++y)
+      for (int x = 0; x < s.width; ++x)
+        for (int c = 0; c < channels; ++c)
+          grid.at<uint8_t>(x, y0 + y, c) = s.at<uint8_t>(x, y, std::min(c, s.channels - 1));
+    y0 += s.height - gap;
+  }
+  return grid;
+}
+
+Image DepthPreview(const Image& depth) {
+  if (depth.type != PixelType::F32 || depth.channels != 1)
+    throw std::invalid_argument("depth preview: expected a 1-channel float depth map");
+  float lo = INFINITY, hi = 0;
+  for (int y = 0; y < depth.height; ++y)
+    for (int x = 0; x < depth.width; ++x) {
+      const float d = depth.at<float>(x, y, 0);
+      if (d > 0 && std::isfinite(d)) lo = std::min(lo, d), hi = std::max(hi, d);
+    }
+  Image out(depth.width, depth.height, 1, PixelType::U8);
+  const double span = hi > lo ? std::log(double(hi) / lo) : 1.0;
+  for (int y = 0; y < depth.height; ++y)
+    for (int x = 0; x < depth.width; ++x) {
+      const float d = depth.at<float>(x, y, 0);
+      if (!(d > 0 && std::isfinite(d))) continue;  // stays 0: no hit
+      const double f = hi > lo ? std::log(double(d) / lo) / span : 0.0;  // 0 near .. 1 far
+      out.at<uint8_t>(x, y, 0) = uint8_t(std::lround(255.0 - 215.0 * f));  // 255 near .. 40 far
+    }
+  return out;
+}
+
 }  // namespace vircam
