@@ -36,6 +36,7 @@ bool cam_unproject_px(vec2 px, out vec3 ray) {
   if (MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
   if (MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
   if (MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
+  if (MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
   if (MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
   if (MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
   if (MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);

@@ -365,34 +365,24 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
 
 Image SynthContactSheet(const fs::path& dataset, int tile_height) {
   const Loc360Scene scene = OpenLoc360Scene(dataset);
-  std::vector<Image> tiles;
-  auto first = [&](const Loc360Sequence* s) {
-    if (s && !s->images.empty()) tiles.push_back(ReadImage(s->image_dir / s->images[0]));
+  std::vector<std::vector<Image>> rows(3);  // reference + depth; day 360 + crops; night 360 + crops
+  auto first = [&](const Loc360Sequence* s, std::vector<Image>& row) {
+    if (s && !s->images.empty()) row.push_back(ReadImage(s->image_dir / s->images[0]));
   };
   const auto mapping = scene.Find(Loc360Kind::Mapping);
   if (!mapping.empty() && !mapping[0]->images.empty()) {
-    first(mapping[0]);
+    first(mapping[0], rows[0]);
     const fs::path depth_path = mapping[0]->dir / "depth" / (fs::path(mapping[0]->images[0]).stem().string() + ".exr");
-    if (fs::exists(depth_path)) {
-      Image depth = ReadImage(depth_path);
-      float far = 0;
-      for (int y = 0; y < depth.height; ++y)
-        for (int x = 0; x < depth.width; ++x) far = std::max(far, depth.at<float>(x, y, 0));
-      for (int y = 0; y < depth.height; ++y)
-        for (int x = 0; x < depth.width; ++x) {
-          float& d = depth.at<float>(x, y, 0);
-          d = d > 0 && far > 0 ? 1.f - 0.85f * d / far : 0.f;
-        }
-      tiles.push_back(std::move(depth));
-    }
+    if (fs::exists(depth_path)) rows[0].push_back(DepthPreview(ReadImage(depth_path)));
   }
-  for (const Loc360Sequence* s : scene.Find(Loc360Kind::Query360)) first(s);
-  for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera))
-    if (s->time == TimeOfDay::Day) first(s);
-  if (tiles.empty()) throw std::runtime_error(dataset.string() + ": no images for a contact sheet");
-  std::vector<const Image*> ptrs;
-  for (const Image& t : tiles) ptrs.push_back(&t);
-  return MakeContactSheet(ptrs, tile_height);
+  for (Loc360Kind kind : {Loc360Kind::Query360, Loc360Kind::QueryCamera})
+    for (const Loc360Sequence* s : scene.Find(kind)) first(s, rows[s->time == TimeOfDay::Day ? 1 : 2]);
+  std::vector<std::vector<const Image*>> ptrs(rows.size());
+  bool any = false;
+  for (size_t r = 0; r < rows.size(); ++r)
+    for (const Image& t : rows[r]) ptrs[r].push_back(&t), any = true;
+  if (!any) throw std::runtime_error(dataset.string() + ": no images for a contact sheet");
+  return MakeContactGrid(ptrs, tile_height);
 }
 
 }  // namespace vircam::synth

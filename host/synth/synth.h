@@ -106,8 +106,8 @@ SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
                         const std::function<void(const std::string&)>& on_message = {});
 
 // A contact sheet (host/contact_sheet.h) of a written dataset, so a person sees it at a glance:
-// reference 0, its depth map (near bright, far dark, no hit black), day and night 360° query 0,
-// and the first day crop of every camera, left to right.
+// row 1: reference 0 and its depth map (DepthPreview: near bright, far dark, no hit black);
+// row 2: day 360° query 0 and the first day crop of every camera; row 3: the same by night.
 Image SynthContactSheet(const std::filesystem::path& dataset, int tile_height = 192);
 
 // The scene `options.scene` names: a procedural one, or a file read with ReadScene, with a route

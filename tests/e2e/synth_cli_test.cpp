@@ -221,12 +221,12 @@ TEST(SynthCli, WritesAConsistent360LocDataset) {
   const auto r = RunCommand(Synth(Root(), 3) + " --contact-sheet " + ShellQuote((dir / "sheet.jpg").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("4 references"), std::string::npos) << r.out;
-  // The contact sheet: four 128 x 64 equirects (reference, depth, day and night query) and four
-  // crops (pinhole 120 x 75, fisheyes 80 x 64), none enlarged, side by side with 8-pixel gaps
-  // around them, on a sheet 192 + 2 gaps high.
+  // The contact sheet: three rows (reference + depth; day query + its four crops; the same by
+  // night) of 128 x 64 equirects and crops (pinhole 120 x 75, fisheyes 80 x 64), none enlarged,
+  // 8-pixel gaps around them; each row is 192 + 2 gaps high, rows share the gap between them.
   const Image sheet = ReadImage(dir / "sheet.jpg");
-  EXPECT_EQ(sheet.height, 192 + 16);
-  EXPECT_EQ(sheet.width, 8 + 4 * (128 + 8) + (120 + 8) + 3 * (80 + 8));
+  EXPECT_EQ(sheet.height, 8 + 3 * (192 + 8));
+  EXPECT_EQ(sheet.width, 8 + (128 + 8) + (120 + 8) + 3 * (80 + 8));
   for (auto [name, check] : std::initializer_list<std::pair<const char*, void (*)()>>{
            {"reads back", ReadsBackAsA360LocScene},
            {"depth on the mesh", EveryDepthPixelBackProjectsOntoTheMesh},
@@ -249,6 +249,26 @@ TEST(SynthCliErrors, BadOptionsAreUsageErrors) {
   r = RunCommand(testing::VircamCommand("synth --scene hall --cameras pinhole,kinect --out " + ShellQuote((dir / "x").string())));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("kinect"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace vircam
+
+namespace vircam {
+namespace {
+
+// The demo's first stage on a tiny dataset: the dataset reads back and the contact sheet has the
+// grid's three rows (the localization stages are the localize / eval tests' business).
+TEST(DemoCli, SynthesisesADatasetAndItsContactSheet) {
+  testing::TempDir dir;
+  const auto r = testing::RunCommand(testing::VircamCommand("demo --frames 2 --width 128 --no-localize --out " +
+                                                            testing::ShellQuote(dir.path().string())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Loc360Scene scene = OpenLoc360Scene(dir.path() / "dataset");
+  ASSERT_EQ(scene.Find(Loc360Kind::Mapping).size(), 1u);
+  EXPECT_EQ(scene.Find(Loc360Kind::Mapping)[0]->images.size(), 2u);
+  const Image sheet = ReadImage(dir.path() / "contact_sheet.jpg");
+  EXPECT_EQ(sheet.height, 8 + 3 * (192 + 8));
 }
 
 }  // namespace

@@ -1,52 +1,108 @@
-// vircam demo: the panorama shipped in assets/ seen by the paper's five cameras (Table 2), plus a
-// contact sheet. What README's first command runs.
+// vircam demo: what README's first command runs. The whole chain on a scene vircam makes itself:
+// synthesise a small 360Loc-layout dataset (procedural scene, shaded references + depth, day and
+// night 360° queries, crops for the four virtual cameras), a contact sheet, built-in retrieval
+// (VLAD over RootSIFT), localization (OpenGV) and the paper's metrics table.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 
-#include "engine/core/camera_file.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
-#include "host/contact_sheet.h"
+#include "host/dataset/loc360.h"
+#include "host/dataset/pairs.h"
 #include "host/image_io.h"
+#include "host/localize/localize.h"
+#include "host/localize/retrieval.h"
+#include "host/metrics/metrics.h"
+#include "host/metrics/report.h"
+#include "host/synth/synth.h"
 #include "tools/vircam/commands.h"
 
 namespace vircam::cli {
 
 Runner AddDemoCommand(CLI::App& app) {
   struct Options {
-    std::string input = VIRCAM_ASSETS_DIR "/panoramas/apollo17_equirect.png";
     std::string out = "demo_out";
+    std::string scene = "atrium";
     std::string device;
+    std::string retrieval = "plain";
+    int frames = 16, width = 1024;
+    uint64_t seed = 0;
+    bool no_localize = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("demo", "Remap a panorama into the five 360Loc cameras and write a contact sheet");
-  cmd->add_option("--input", o->input, "equirect panorama")->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder")->capture_default_str();
-  cmd->add_option("--device", o->device, "Vulkan device: index or name");
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "Synthesise a small 360Loc-style dataset, show it on a contact sheet, localize its queries and print the metrics");
+  cmd->add_option("--out", o->out, "output folder: dataset/, contact_sheet.jpg, pairs.txt, results/, report/")->capture_default_str();
+  cmd->add_option("--scene", o->scene, "atrium, concourse, hall or a glTF file")->capture_default_str();
+  cmd->add_option("--frames", o->frames, "reference frames")->capture_default_str()->check(CLI::Range(2, 10000));
+  cmd->add_option("--width", o->width, "equirect width (even)")->capture_default_str()->check(CLI::Range(64, 16384));
+  cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
+  cmd->add_option("--retrieval", o->retrieval, "retrieval mode: plain, vc1, vc2")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"plain", "vc1", "vc2"}));
+  cmd->add_flag("--no-localize", o->no_localize, "stop after the dataset and the contact sheet");
+  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
   return [o]() -> int {
     namespace fs = std::filesystem;
-    Image pano = ReadImage(o->input);
-    Camera pano_cam = Camera::Equirect(pano.width, pano.height);
+    using Clock = std::chrono::steady_clock;
+    auto say = [](const std::string& line) {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    };
+    const fs::path out = o->out;
     gpu::Context ctx({.device = o->device});
-    std::printf("device: %s\n", ctx.info().name.c_str());
-    Remapper remapper(ctx);
-    Remapper::Input in{&pano, pano_cam};
-    std::vector<Remapper::Job> jobs;
-    const std::vector<std::string> names = CameraPresetNames();
-    for (const std::string& n : names) jobs.push_back({0, {*CameraPreset(n), Mat3::Identity(), Interp::Bilinear}, false});
-    auto results = remapper.Run({&in, 1}, jobs);  // all five in one submission
-    std::vector<const Image*> tiles;
-    for (size_t i = 0; i < names.size(); ++i) {
-      fs::path p = fs::path(o->out) / (names[i] + ".png");
-      WriteImage(p, results[i].image);
-      std::printf("  %-9s %s  %s\n", names[i].c_str(), p.c_str(), jobs[i].output.camera.Describe().c_str());
-      tiles.push_back(&results[i].image);
+    say("device: " + ctx.info().name);
+
+    // 1. The dataset, and its contact sheet.
+    synth::SynthOptions so;
+    so.scene = o->scene;
+    so.out = out / "dataset";
+    so.seed = o->seed;
+    so.frames = o->frames;
+    so.width = o->width + o->width % 2;
+    so.contact_sheet = out / "contact_sheet.jpg";
+    auto t0 = Clock::now();
+    const synth::SynthSummary ss = synth::Synthesize(so, ctx, say);
+    std::printf("[1/3] synth %s: %zu references, %zu + %zu 360° queries (day + night), %zu crops, rendered on the %s, %.1f s\n",
+                ss.scene.c_str(), ss.mapping, ss.day, ss.night, ss.crops, ss.renderer.c_str(), ss.seconds);
+    std::printf("      dataset: %s\n      contact sheet: %s\n", so.out.c_str(), so.contact_sheet.c_str());
+    if (ss.failures > 0) {
+      std::fprintf(stderr, "vircam demo: %zu crops failed (see above)\n", ss.failures);
+      return kExitFailure;
     }
-    fs::path sheet = fs::path(o->out) / "contact_sheet.png";
-    WriteImage(sheet, MakeContactSheet(tiles, 256));
-    std::printf("contact sheet: %s\n", sheet.c_str());
-    return kExitOk;
+    if (o->no_localize) return kExitOk;
+
+    // 2. Retrieval and localization.
+    const Loc360Scene scene = OpenLoc360Scene(so.out);
+    t0 = Clock::now();
+    RetrievalOptions ro;
+    ro.mode = *RetrievalModeFromName(o->retrieval);
+    ro.top_k = 5;
+    ro.on_progress = say;
+    Remapper remapper(ctx);
+    const RetrievalPairs pairs = RetrieveScene(scene, ro, &remapper);
+    const fs::path pairs_file = out / ("pairs-retrieval-" + o->retrieval + ".txt");
+    WritePairs(pairs_file, pairs);
+    LocalizeOptions lo;
+    lo.pairs = {pairs_file};
+    lo.top_k = ro.top_k;
+    lo.on_sequence = say;
+    const LocalizeSummary ls = LocalizeScene(scene, out / "results", lo);
+    std::printf("[2/3] retrieval (%s) + localization: %zu queries, %zu localized, %zu unreadable, %.1f s\n", o->retrieval.c_str(),
+                ls.queries, ls.localized, ls.failed, std::chrono::duration<double>(Clock::now() - t0).count());
+
+    // 3. The paper's metrics.
+    EvalOptions eo;
+    eo.pairs = {pairs_file};
+    const EvalReport report = EvaluateScene(scene, out / "results", eo);
+    WriteEvalReport(report, out / "report");
+    std::printf("[3/3] metrics: %s (table.md, metrics.json, plots)\n\n%s\n", (out / "report").c_str(),
+                MetricsTableMarkdown(report).c_str());
+    return ls.ok() ? kExitOk : kExitFailure;
   };
 }
 
