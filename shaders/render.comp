@@ -8,7 +8,7 @@
 //   materials (RGBA32UI, 2 each): (base colour rgba), (emissive rgb, texture or 0xffffffff)
 //   tex_info (RGBA32UI): per texture (first level entry, levels, w0, h0), per level (offset, w, h, 0)
 //   texels (RGBA8 UNORM): sRGB-encoded, every level of every texture
-//   lights (RGBA32UI, 3 each): (kind, casts shadows, range, 0), (E rgb, 0), (position | direction, 0)
+//   lights (RGBA32UI, RENDER_LIGHT_TEXELS each): shared/render_layout.h
 // Outputs (R32UI storage texel buffers): RGBA8 per pixel (alpha = 255 on a hit, the mask), depth bits.
 #extension GL_GOOGLE_include_directive : require
 #include "shared/shim.h"
@@ -130,29 +130,50 @@ vec3 shade(vec3 org, vec3 dir, float spread, BvhHit hit) {
   vec3 p_off = p + eps * ng;
   vec3 irr = vec3(job.ambient_r, job.ambient_g, job.ambient_b);
   for (uint i = 0u; i < job.light_count; ++i) {
-    uvec4 l0 = texelFetch(lights, int(3u * i));
-    vec3 e = uintBitsToFloat(texelFetch(lights, int(3u * i + 1u)).xyz);
-    vec3 q = uintBitsToFloat(texelFetch(lights, int(3u * i + 2u)).xyz);
-    vec3 l;
-    float scale = 1.0;
-    bool directional = l0.x == uint(RENDER_LIGHT_DIRECTIONAL);
-    if (directional) {
-      l = -q;
-    } else {
-      vec3 d = q - p;
-      float dist = length(d);
-      if (!(dist > 0.0)) continue;
-      l = d / dist;
-      scale = point_falloff(dist, uintBitsToFloat(l0.z));
+    int base = int(uint(RENDER_LIGHT_TEXELS) * i);
+    uvec4 l0 = texelFetch(lights, base);
+    uvec4 l1 = texelFetch(lights, base + 1);
+    uvec4 l2 = texelFetch(lights, base + 2);
+    vec3 e = uintBitsToFloat(l1.xyz);
+    vec3 q = uintBitsToFloat(l2.xyz);
+    vec3 axis = uintBitsToFloat(texelFetch(lights, base + 3).xyz);
+    uint kind = l0.x;
+    int n = kind == uint(RENDER_LIGHT_AREA) ? int(l0.w) : 1;
+    vec3 eu = vec3(0.0);
+    vec3 ev = vec3(0.0);
+    if (kind == uint(RENDER_LIGHT_AREA)) {
+      eu = uintBitsToFloat(texelFetch(lights, base + 4).xyz);
+      ev = uintBitsToFloat(texelFetch(lights, base + 5).xyz);
     }
-    if (dot(ng, l) <= 0.0) continue;  // the light is behind the surface
-    float c = dot(ns, l);
-    if (c <= 0.0 || scale <= 0.0) continue;
-    if (job.shadows != 0u && l0.y != 0u) {
-      float t_max = directional ? uintBitsToFloat(0x7f800000u) : length(q - p_off) * (1.0 - 1e-5);
-      if (bvh_any_hit(p_off, l, 0.0, t_max)) continue;
+    for (int k = 0; k < n * n; ++k) {
+      vec3 l;
+      vec3 target = q;
+      float scale = 1.0;
+      if (kind == uint(RENDER_LIGHT_DIRECTIONAL)) {
+        l = -q;
+      } else {
+        if (kind == uint(RENDER_LIGHT_AREA)) target = area_sample_point(q, eu, ev, n, k);
+        vec3 d = target - p;
+        float dist = length(d);
+        if (!(dist > 0.0)) continue;
+        l = d / dist;
+        if (kind == uint(RENDER_LIGHT_AREA)) {
+          scale = area_sample_factor(axis, l, dist);
+        } else {
+          scale = point_falloff(dist, uintBitsToFloat(l0.z));
+          if (kind == uint(RENDER_LIGHT_SPOT))
+            scale *= spot_attenuation(-dot(axis, l), uintBitsToFloat(l1.w), uintBitsToFloat(l2.w));
+        }
+      }
+      if (dot(ng, l) <= 0.0) continue;  // the light is behind the surface
+      float c = dot(ns, l);
+      if (c <= 0.0 || scale <= 0.0) continue;
+      if (job.shadows != 0u && l0.y != 0u) {
+        float t_max = kind == uint(RENDER_LIGHT_DIRECTIONAL) ? uintBitsToFloat(0x7f800000u) : length(target - p_off) * (1.0 - 1e-5);
+        if (bvh_any_hit(p_off, l, 0.0, t_max)) continue;
+      }
+      irr += e * (c * scale);
     }
-    irr += e * (c * scale);
   }
   return uintBitsToFloat(m1.xyz) + albedo * irr;
 }

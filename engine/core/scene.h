@@ -12,8 +12,15 @@
 //     vertex colour (if the mesh has them), glTF's metallic-roughness base colour without the
 //     metallic/roughness terms (the renderer is diffuse: Lambert);
 //   - lights follow KHR_lights_punctual: a directional light shines along `direction` (world, unit),
-//     a point light sits at `position`; intensity in the extension's units (lux for directional,
-//     candela for point, falling off as 1/d² and smoothly to 0 at `range` if range > 0).
+//     a point light sits at `position`, a spot light sits at `position` and points along
+//     `direction` with the extension's cone (full intensity inside inner_cone, its smooth falloff
+//     to 0 at outer_cone); intensity in the extension's units (lux for directional, candela for
+//     point and spot, falling off as 1/d² and smoothly to 0 at `range` if range > 0);
+//   - an area light (vircam's own; glTF has none, docs/rendering.md says how a file gives one) is a
+//     rectangle width × height centred at `position`, spanning `right` (width) and
+//     up = right × direction (height), emitting radiance colour · intensity, Lambertian, to the
+//     side `direction` points to; sampled by samples × samples shadow rays (a fixed stratified
+//     pattern, so renders are deterministic).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -38,13 +45,26 @@ struct Material {
 };
 
 struct Light {
-  enum class Kind { Directional, Point };
+  enum class Kind { Directional, Point, Spot, Area };
   Kind kind = Kind::Directional;
-  Eigen::Vector3f color = Eigen::Vector3f::Ones();           // linear RGB
-  float intensity = 1.f;                                     // lux (directional) or candela (point)
-  Eigen::Vector3f direction = Eigen::Vector3f(0, 0, 1);      // directional: where the light travels
-  Eigen::Vector3f position = Eigen::Vector3f::Zero();        // point
-  float range = 0.f;                                         // point: 0 = unlimited
+  Eigen::Vector3f color = Eigen::Vector3f::Ones();       // linear RGB
+  float intensity = 1.f;                                 // lux (directional), candela (point, spot),
+                                                         // radiance (area)
+  Eigen::Vector3f direction = Eigen::Vector3f(0, 0, 1);  // directional: where the light travels;
+                                                         // spot: the cone's axis; area: its normal,
+                                                         // the side it emits to
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();    // point, spot, area (the rectangle's centre)
+  float range = 0.f;                                     // point, spot: 0 = unlimited
+  // Spot: angles from the axis in radians, 0 <= inner < outer <= pi/2 (KHR_lights_punctual's
+  // defaults). Between them the intensity falls as the extension's reference code:
+  // clamp((cos a - cos outer) / (cos inner - cos outer), 0, 1)^2.
+  float inner_cone = 0.f;
+  float outer_cone = 0.7853981633974483f;
+  // Area: the rectangle spans position ± right · width/2 ± up · height/2, up = right × direction
+  // (a node's +x, +y with direction its -z). `right` is made orthogonal to direction when used.
+  Eigen::Vector3f right = Eigen::Vector3f(1, 0, 0);
+  float width = 1.f, height = 1.f;  // metres
+  int samples = 4;                  // shadow rays per side: samples² per shading point (1..16)
   bool casts_shadows = true;
 };
 

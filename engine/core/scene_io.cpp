@@ -110,6 +110,60 @@ Scene ReadGltfScene(const std::filesystem::path& path, SceneFileStats& stats) {
         pieces.push_back({std::move(m), uint32_t(mat)});
       }
     }
+    const Eigen::Matrix3d world_rot = world_from_node.topLeftCorner<3, 3>();
+    const Eigen::Vector3f node_origin = world_from_node.topRightCorner<3, 1>().cast<float>();
+    auto node_axis = [&](int k, const std::string& what) {
+      const Eigen::Vector3d a = world_rot.col(k);
+      if (!(a.norm() > 0) || !a.allFinite()) Fail(path, what + ": its node's transform is degenerate");
+      return a;
+    };
+    // glTF has no shadow flag; vircam's writer (host/synth/scene_gltf.h) puts it in the node's extras.
+    const bool has_extras = n.extras.IsObject();
+    bool casts_shadows = true;
+    if (has_extras && n.extras.Has("casts_shadows") && n.extras.Get("casts_shadows").IsBool())
+      casts_shadows = n.extras.Get("casts_shadows").Get<bool>();
+    auto check = [&](const Light& l, const std::string& what) {
+      if (!l.color.allFinite() || !std::isfinite(l.intensity) || l.intensity < 0 || !(l.range >= 0) ||
+          !l.position.allFinite())
+        Fail(path, what + " has a non-finite or negative colour, intensity or range");
+    };
+    // vircam's area light (glTF has none): node extras {"vircam_area_light": {...}} (docs/rendering.md).
+    if (has_extras && n.extras.Has("vircam_area_light")) {
+      const std::string what = "node " + std::to_string(index) + "'s vircam_area_light";
+      const tinygltf::Value& a = n.extras.Get("vircam_area_light");
+      if (!a.IsObject()) Fail(path, what + " is not an object");
+      auto number = [&](const char* key, double fallback) {
+        if (!a.Has(key)) return fallback;
+        const tinygltf::Value& v = a.Get(key);
+        if (!v.IsNumber()) Fail(path, what + ": '" + key + "' is not a number");
+        return v.GetNumberAsDouble();
+      };
+      Light l;
+      l.kind = Light::Kind::Area;
+      l.casts_shadows = casts_shadows;
+      l.position = node_origin;
+      const Eigen::Vector3d x = node_axis(0, what), y = node_axis(1, what), z = node_axis(2, what);
+      l.direction = (-z).normalized().cast<float>();
+      l.right = x.normalized().cast<float>();
+      l.width = float(number("width", 1.0) * x.norm());
+      l.height = float(number("height", 1.0) * y.norm());
+      l.intensity = float(number("radiance", 1.0));
+      const double samples = number("samples", 4.0);
+      if (!(samples >= 1 && samples <= 16 && samples == std::floor(samples)))
+        Fail(path, what + ": 'samples' must be a whole number 1..16 (shadow rays per side)");
+      l.samples = int(samples);
+      if (a.Has("color")) {
+        const tinygltf::Value& c = a.Get("color");
+        if (!c.IsArray() || c.ArrayLen() != 3 || !c.Get(0).IsNumber() || !c.Get(1).IsNumber() || !c.Get(2).IsNumber())
+          Fail(path, what + ": 'color' must be 3 numbers");
+        l.color = Eigen::Vector3f(float(c.Get(0).GetNumberAsDouble()), float(c.Get(1).GetNumberAsDouble()),
+                                  float(c.Get(2).GetNumberAsDouble()));
+      }
+      if (!(l.width > 0 && l.height > 0 && std::isfinite(l.width) && std::isfinite(l.height)))
+        Fail(path, what + ": width and height must be finite and > 0");
+      check(l, what);
+      scene.lights.push_back(l);
+    }
     auto ext = n.extensions.find("KHR_lights_punctual");
     if (ext == n.extensions.end() || !ext->second.Has("light")) return;
     const int li = ext->second.Get("light").GetNumberAsInt();
@@ -117,28 +171,33 @@ Scene ReadGltfScene(const std::filesystem::path& path, SceneFileStats& stats) {
       Fail(path, "node " + std::to_string(index) + " uses light " + std::to_string(li) + ", but there are " +
                      std::to_string(model.lights.size()));
     const tinygltf::Light& gl = model.lights[size_t(li)];
+    const std::string what = "light " + std::to_string(li);
     Light l;
     if (gl.color.size() == 3) l.color = Eigen::Vector3f(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]));
     l.intensity = float(gl.intensity);
     l.range = float(gl.range);
     if (gl.type == "directional") {
       l.kind = Light::Kind::Directional;
-      const Eigen::Vector3d d = world_from_node.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, -1);
-      if (!(d.norm() > 0)) Fail(path, "light " + std::to_string(li) + ": its node's transform has no direction");
-      l.direction = d.normalized().cast<float>();
-    } else if (gl.type == "point" || gl.type == "spot") {
+      l.direction = (-node_axis(2, what)).normalized().cast<float>();
+    } else if (gl.type == "point") {
       l.kind = Light::Kind::Point;
-      l.position = world_from_node.topRightCorner<3, 1>().cast<float>();
-      if (gl.type == "spot") ++stats.spot_lights_as_point;
+      l.position = node_origin;
+    } else if (gl.type == "spot") {
+      // KHR_lights_punctual: the cone points along the node's -Z; scale does not change the cone.
+      l.kind = Light::Kind::Spot;
+      l.position = node_origin;
+      l.direction = (-node_axis(2, what)).normalized().cast<float>();
+      l.inner_cone = float(gl.spot.innerConeAngle);
+      l.outer_cone = float(gl.spot.outerConeAngle);
+      if (!(gl.spot.innerConeAngle >= 0 && gl.spot.innerConeAngle < gl.spot.outerConeAngle &&
+            gl.spot.outerConeAngle <= M_PI / 2 + 1e-9))
+        Fail(path, what + ": a spot light needs 0 <= innerConeAngle < outerConeAngle <= pi/2 (has " +
+                       std::to_string(gl.spot.innerConeAngle) + ", " + std::to_string(gl.spot.outerConeAngle) + ")");
     } else {
-      Fail(path, "light " + std::to_string(li) + " has unknown type '" + gl.type + "'");
+      Fail(path, what + " has unknown type '" + gl.type + "'");
     }
-    // glTF has no shadow flag; vircam's writer (host/synth/scene_gltf.h) puts it in the node's extras.
-    if (n.extras.IsObject() && n.extras.Has("casts_shadows") && n.extras.Get("casts_shadows").IsBool())
-      l.casts_shadows = n.extras.Get("casts_shadows").Get<bool>();
-    if (!l.color.allFinite() || !std::isfinite(l.intensity) || l.intensity < 0 || !(l.range >= 0) ||
-        !l.position.allFinite())
-      Fail(path, "light " + std::to_string(li) + " has a non-finite or negative colour, intensity or range");
+    l.casts_shadows = casts_shadows;
+    check(l, what);
     scene.lights.push_back(l);
   });
   // Joined into one mesh: an attribute that some pieces lack gets a neutral value there (Mesh::Append

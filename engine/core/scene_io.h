@@ -6,9 +6,10 @@
 //               baseColorTexture (sampled with TEXCOORD_0; the sampler's wrap modes are not read:
 //               textures repeat), emissiveFactor (times KHR_materials_emissive_strength);
 //               vertex COLOR_0; textures decoded (PNG / JPEG, tinygltf's stb_image) to 8-bit RGB(A);
-//               KHR_lights_punctual directional and point lights with their node's transform
-//               (a point light at the node's origin, a directional one shining along its -Z); spot
-//               lights are read as point lights (their cone is not modelled) and counted; a light
+//               KHR_lights_punctual directional, point and spot lights with their node's transform
+//               (point and spot lights at the node's origin, directional ones shining and spot
+//               cones pointing along its -Z; the spot's inner / outer cone angles); vircam area
+//               lights from a node's extras {"vircam_area_light": {...}} (docs/rendering.md); a light
 //               node's extras {"casts_shadows": false} (as host/synth writes it) turns its shadows off.
 //               A primitive without a material gets a default white one.
 //   others      (.ply .obj ... as ReadMesh reads them): one default white material, the file's
@@ -25,9 +26,7 @@
 
 namespace vircam {
 
-struct SceneFileStats : MeshFileStats {
-  size_t spot_lights_as_point = 0;
-};
+struct SceneFileStats : MeshFileStats {};
 
 Scene ReadScene(const std::filesystem::path& path, SceneFileStats* stats = nullptr);
 

@@ -140,6 +140,94 @@ TEST(ReadScene, GltfMaterialsTexturesColoursAndLights) {
   EXPECT_EQ(stats.triangles, 3u);
 }
 
+// A spot light on a node rotated 90 degrees about x and translated, under the parent scaled by 2: at
+// 2 * the translation, its cone along the rotated -z = (0, 1, 0), the cone angles as written; the
+// extension's default cone for an empty "spot"; a cone the spec forbids is an error.
+TEST(ReadScene, SpotLightsKeepTheirConeAndDirection) {
+  testing::TempDir dir;
+  json j = WriteTestScene(dir.path());
+  const double s = std::sqrt(0.5);
+  j["nodes"][3]["children"] = {4, 5, 6};
+  j["nodes"].push_back({{"translation", {1, 0, -1}}, {"rotation", {s, 0, 0, s}},
+                        {"extensions", {{"KHR_lights_punctual", {{"light", 2}}}}}});
+  j["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 3}}}}}});
+  j["extensions"]["KHR_lights_punctual"]["lights"].push_back(
+      {{"type", "spot"}, {"intensity", 25.0}, {"range", 8.0}, {"color", {0.2, 0.4, 0.6}},
+       {"spot", {{"innerConeAngle", 0.3}, {"outerConeAngle", 0.7}}}});
+  // The spec's defaults apply to an empty "spot" (tinygltf refuses a spot light without one).
+  j["extensions"]["KHR_lights_punctual"]["lights"].push_back({{"type", "spot"}, {"spot", json::object()}});
+  WriteJson(dir / "spot.gltf", j);
+  const Scene sc = ReadScene(dir / "spot.gltf");
+  ASSERT_EQ(sc.lights.size(), 4u);
+  const Light& l = sc.lights[2];
+  EXPECT_EQ(l.kind, Light::Kind::Spot);
+  EXPECT_TRUE(l.position.isApprox(Eigen::Vector3f(2, 0, -2)));
+  EXPECT_NEAR((l.direction - Eigen::Vector3f(0, 1, 0)).norm(), 0.f, 1e-6f);
+  EXPECT_FLOAT_EQ(l.inner_cone, 0.3f);
+  EXPECT_FLOAT_EQ(l.outer_cone, 0.7f);
+  EXPECT_FLOAT_EQ(l.intensity, 25.f);
+  EXPECT_FLOAT_EQ(l.range, 8.f);
+  EXPECT_TRUE(l.color.isApprox(Eigen::Vector3f(0.2f, 0.4f, 0.6f)));
+  const Light& d = sc.lights[3];  // KHR_lights_punctual's defaults: inner 0, outer pi/4, along -z
+  EXPECT_EQ(d.kind, Light::Kind::Spot);
+  EXPECT_FLOAT_EQ(d.inner_cone, 0.f);
+  EXPECT_FLOAT_EQ(d.outer_cone, float(M_PI / 4));
+  EXPECT_NEAR((d.direction - Eigen::Vector3f(0, 0, -1)).norm(), 0.f, 1e-6f);
+  j["extensions"]["KHR_lights_punctual"]["lights"][2]["spot"]["innerConeAngle"] = 0.9;
+  WriteJson(dir / "bad_spot.gltf", j);
+  try {
+    ReadScene(dir / "bad_spot.gltf");
+    ADD_FAILURE() << "no error for inner > outer";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_spot.gltf"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("innerConeAngle"), std::string::npos) << e.what();
+  }
+}
+
+// vircam's area light in a node's extras: centred at the node's origin, its normal the node's -z,
+// width / height along its x / y times the node's scale; defaults; a bad block is named.
+TEST(ReadScene, AreaLightsFromNodeExtras) {
+  testing::TempDir dir;
+  json j = WriteTestScene(dir.path());
+  const double s = std::sqrt(0.5);
+  j["nodes"][3]["children"] = {4, 5, 6};  // under the parent scaled by 2
+  j["nodes"].push_back({{"translation", {0, 1, 0}}, {"rotation", {s, 0, 0, s}},
+                        {"extras", {{"vircam_area_light", {{"width", 1.5}, {"height", 0.5}, {"radiance", 4.0},
+                                                           {"samples", 6}, {"color", {1.0, 0.5, 0.25}}}},
+                                    {"casts_shadows", false}}}});
+  // (tinygltf drops an empty object, so the block names one key: its default colour.)
+  j["nodes"].push_back({{"extras", {{"vircam_area_light", {{"color", {1.0, 1.0, 1.0}}}}}}});
+  WriteJson(dir / "area.gltf", j);
+  const Scene sc = ReadScene(dir / "area.gltf");
+  ASSERT_EQ(sc.lights.size(), 4u);
+  const Light& a = sc.lights[2];
+  EXPECT_EQ(a.kind, Light::Kind::Area);
+  EXPECT_TRUE(a.position.isApprox(Eigen::Vector3f(0, 2, 0)));
+  EXPECT_NEAR((a.direction - Eigen::Vector3f(0, 1, 0)).norm(), 0.f, 1e-6f);  // -z turned 90 degrees about x
+  EXPECT_NEAR((a.right - Eigen::Vector3f(1, 0, 0)).norm(), 0.f, 1e-6f);
+  EXPECT_FLOAT_EQ(a.width, 3.f);
+  EXPECT_FLOAT_EQ(a.height, 1.f);
+  EXPECT_FLOAT_EQ(a.intensity, 4.f);
+  EXPECT_EQ(a.samples, 6);
+  EXPECT_TRUE(a.color.isApprox(Eigen::Vector3f(1, 0.5f, 0.25f)));
+  EXPECT_FALSE(a.casts_shadows);
+  const Light& d = sc.lights[3];  // defaults: 1 x 1 (x 2, the parent's scale), radiance 1, 4 x 4 samples
+  EXPECT_EQ(d.kind, Light::Kind::Area);
+  EXPECT_FLOAT_EQ(d.width, 2.f);
+  EXPECT_FLOAT_EQ(d.intensity, 1.f);
+  EXPECT_EQ(d.samples, 4);
+  EXPECT_TRUE(d.casts_shadows);
+  j["nodes"][6]["extras"]["vircam_area_light"]["samples"] = 0;
+  WriteJson(dir / "bad_area.gltf", j);
+  try {
+    ReadScene(dir / "bad_area.gltf");
+    ADD_FAILURE() << "no error for samples 0";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_area.gltf"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("samples"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ReadScene, BadFilesGiveClearErrors) {
   testing::TempDir dir;
   auto expect_error = [&](const json& j, const std::string& needle) {

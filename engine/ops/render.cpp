@@ -21,6 +21,7 @@ namespace vircam {
 
 namespace shared::f32 {
 #include "shaders/shared/render_math.h"
+#include "shaders/shared/render_layout.h"
 }  // namespace shared::f32
 
 std::string_view ToneCurveName(ToneCurve t) {
@@ -45,8 +46,23 @@ void CheckLight(const Light& l, const std::string& what) {
   if (!std::isfinite(l.intensity) || l.intensity < 0.f) throw std::invalid_argument(what + ": intensity must be finite and >= 0");
   if (l.kind == Light::Kind::Directional && !(l.direction.allFinite() && l.direction.norm() > 1e-6f))
     throw std::invalid_argument(what + ": a directional light needs a non-zero direction");
-  if (l.kind == Light::Kind::Point && !Finite(l.position)) throw std::invalid_argument(what + ": position must be finite");
+  if (l.kind != Light::Kind::Directional && !Finite(l.position)) throw std::invalid_argument(what + ": position must be finite");
   if (!std::isfinite(l.range) || l.range < 0.f) throw std::invalid_argument(what + ": range must be finite and >= 0");
+  if (l.kind == Light::Kind::Spot) {
+    if (!(l.direction.allFinite() && l.direction.norm() > 1e-6f)) throw std::invalid_argument(what + ": a spot light needs a non-zero direction");
+    if (!(l.inner_cone >= 0.f && l.inner_cone < l.outer_cone && l.outer_cone <= float(M_PI / 2) + 1e-6f))
+      throw std::invalid_argument(what + ": a spot light needs 0 <= inner cone < outer cone <= pi/2 (has " +
+                                  std::to_string(l.inner_cone) + ", " + std::to_string(l.outer_cone) + ")");
+  }
+  if (l.kind == Light::Kind::Area) {
+    if (!(l.direction.allFinite() && l.direction.norm() > 1e-6f)) throw std::invalid_argument(what + ": an area light needs a non-zero normal (direction)");
+    const Eigen::Vector3f n = l.direction.normalized();
+    if (!(l.right.allFinite() && (l.right - n * n.dot(l.right)).norm() > 1e-6f * l.right.norm() && l.right.norm() > 1e-6f))
+      throw std::invalid_argument(what + ": an area light's right axis must be non-zero and not along its normal");
+    if (!(std::isfinite(l.width) && std::isfinite(l.height) && l.width > 0.f && l.height > 0.f))
+      throw std::invalid_argument(what + ": an area light's width and height must be finite and > 0");
+    if (l.samples < 1 || l.samples > 16) throw std::invalid_argument(what + ": an area light's samples per side must be 1..16 (has " + std::to_string(l.samples) + ")");
+  }
 }
 }  // namespace
 
@@ -99,17 +115,43 @@ uint32_t PackUnorm4(const Eigen::Vector4f& c) {
 }
 float Unorm(uint32_t packed, int k) { return float((packed >> (8 * k)) & 0xffu) / 255.f; }
 
-// The lights a render uses, in world frame, as the kernel reads them.
+// The lights a render uses, in world frame, as the kernel reads them (render_layout.h).
 std::vector<Texel> FlattenLights(const std::vector<Light>& scene_lights, const RenderLighting& lighting) {
   std::vector<Texel> out;
   auto add = [&](const Light& l) {
-    const bool dir = l.kind == Light::Kind::Directional;
-    const Eigen::Vector3f e = l.color * l.intensity;
-    const Eigen::Vector3f v = dir ? Eigen::Vector3f(l.direction.normalized()) : l.position;
-    out.push_back({dir ? uint32_t(RENDER_LIGHT_DIRECTIONAL) : uint32_t(RENDER_LIGHT_POINT), l.casts_shadows ? 1u : 0u,
-                   Bits(l.range), 0u});
-    out.push_back({Bits(e.x()), Bits(e.y()), Bits(e.z()), 0u});
-    out.push_back({Bits(v.x()), Bits(v.y()), Bits(v.z()), 0u});
+    uint32_t kind = RENDER_LIGHT_POINT, samples = 1;
+    Eigen::Vector3f e = l.color * l.intensity;
+    Eigen::Vector3f q = l.position, axis = Eigen::Vector3f::Zero(), eu = axis, ev = axis;
+    float scale = 0.f, offset = 0.f;
+    switch (l.kind) {
+      case Light::Kind::Directional:
+        kind = RENDER_LIGHT_DIRECTIONAL;
+        q = l.direction.normalized();
+        break;
+      case Light::Kind::Point: break;
+      case Light::Kind::Spot: {
+        kind = RENDER_LIGHT_SPOT;
+        axis = l.direction.normalized();
+        const float ci = std::cos(l.inner_cone), co = std::cos(l.outer_cone);
+        scale = 1.f / std::max(0.001f, ci - co);
+        offset = -co * scale;
+        break;
+      }
+      case Light::Kind::Area: {
+        kind = RENDER_LIGHT_AREA;
+        samples = uint32_t(l.samples);
+        axis = l.direction.normalized();
+        const Eigen::Vector3f right = (l.right - axis * axis.dot(l.right)).normalized();
+        eu = right * (0.5f * l.width);
+        ev = right.cross(axis) * (0.5f * l.height);
+        e *= l.width * l.height / float(samples * samples);
+        break;
+      }
+    }
+    out.push_back({kind, l.casts_shadows ? 1u : 0u, Bits(l.range), samples});
+    out.push_back({Bits(e.x()), Bits(e.y()), Bits(e.z()), Bits(scale)});
+    out.push_back({Bits(q.x()), Bits(q.y()), Bits(q.z()), Bits(offset)});
+    for (const Eigen::Vector3f& v : {axis, eu, ev}) out.push_back({Bits(v.x()), Bits(v.y()), Bits(v.z()), 0u});
   };
   if (lighting.use_scene_lights)
     for (const Light& l : scene_lights) add(l);
@@ -324,29 +366,43 @@ struct Shader {
     const float eps = shared::f32::shadow_offset({p.x(), p.y(), p.z()}, t);
     const Eigen::Vector3f p_off = p + eps * ng;
     Eigen::Vector3f irr = o.lighting.ambient;
-    for (size_t i = 0; i + 2 < lights.size(); i += 3) {
+    auto vec = [](const Texel& t) { return shared::f32::real3(Float(t[0]), Float(t[1]), Float(t[2])); };
+    auto eig = [](shared::f32::real3 v) { return Eigen::Vector3f(v.x, v.y, v.z); };
+    for (size_t i = 0; i + RENDER_LIGHT_TEXELS <= lights.size(); i += RENDER_LIGHT_TEXELS) {
       const Texel& l0 = lights[i];
-      const Eigen::Vector3f e(Float(lights[i + 1][0]), Float(lights[i + 1][1]), Float(lights[i + 1][2]));
-      const Eigen::Vector3f q(Float(lights[i + 2][0]), Float(lights[i + 2][1]), Float(lights[i + 2][2]));
-      Eigen::Vector3f l;
-      float scale = 1.f, dist = INFINITY;
-      if (l0[0] == RENDER_LIGHT_DIRECTIONAL) {
-        l = -q;
-      } else {
-        const Eigen::Vector3f d = q - p;
-        dist = d.norm();
-        if (!(dist > 0.f)) continue;
-        l = d / dist;
-        scale = shared::f32::point_falloff(dist, Float(l0[2]));
+      const Eigen::Vector3f e = eig(vec(lights[i + 1]));
+      const shared::f32::real3 q = vec(lights[i + 2]), axis = vec(lights[i + 3]);
+      const uint32_t kind = l0[0];
+      const int n = kind == RENDER_LIGHT_AREA ? int(l0[3]) : 1;
+      for (int k = 0; k < n * n; ++k) {
+        Eigen::Vector3f l, target = eig(q);
+        float scale = 1.f;
+        if (kind == RENDER_LIGHT_DIRECTIONAL) {
+          l = -eig(q);
+        } else {
+          target = eig(kind == RENDER_LIGHT_AREA ? shared::f32::area_sample_point(q, vec(lights[i + 4]), vec(lights[i + 5]), n, k) : q);
+          const Eigen::Vector3f d = target - p;
+          const float dist = d.norm();
+          if (!(dist > 0.f)) continue;
+          l = d / dist;
+          const shared::f32::real3 l3(l.x(), l.y(), l.z());
+          if (kind == RENDER_LIGHT_AREA) {
+            scale = shared::f32::area_sample_factor(axis, l3, dist);
+          } else {
+            scale = shared::f32::point_falloff(dist, Float(l0[2]));
+            if (kind == RENDER_LIGHT_SPOT)
+              scale *= shared::f32::spot_attenuation(-dot(axis, l3), Float(lights[i + 1][3]), Float(lights[i + 2][3]));
+          }
+        }
+        if (ng.dot(l) <= 0.f) continue;  // the light is behind the surface
+        const float c = ns.dot(l);
+        if (c <= 0.f || scale <= 0.f) continue;
+        if (o.lighting.shadows && l0[1] != 0u) {
+          const float t_max = kind == RENDER_LIGHT_DIRECTIONAL ? INFINITY : (target - p_off).norm() * (1.f - 1e-5f);
+          if (Occluded(p_off, l, t_max)) continue;
+        }
+        irr += e * (c * scale);
       }
-      if (ng.dot(l) <= 0.f) continue;  // the light is behind the surface
-      const float c = ns.dot(l);
-      if (c <= 0.f || scale <= 0.f) continue;
-      if (o.lighting.shadows && l0[1] != 0u) {
-        const float t_max = std::isinf(dist) ? INFINITY : (q - p_off).norm() * (1.f - 1e-5f);
-        if (Occluded(p_off, l, t_max)) continue;
-      }
-      irr += e * (c * scale);
     }
     return Eigen::Vector3f(Float(m1[0]), Float(m1[1]), Float(m1[2])) + albedo.cwiseProduct(irr);
   }
@@ -410,9 +466,6 @@ RenderResult RenderCpu(const Scene& scene, const Bvh& bvh, const RenderJob& job,
 
 // ---- GPU ---------------------------------------------------------------------------------------
 
-namespace shared::f32 {
-#include "shaders/shared/render_layout.h"
-}  // namespace shared::f32
 using GpuRenderParams = shared::f32::RenderParams;
 static_assert(sizeof(GpuRenderParams) == 176);
 static_assert(offsetof(GpuRenderParams, r00) == 64);
@@ -532,7 +585,7 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   gpu::Context& ctx = impl_->ctx;
   const SceneData::State& st = *scene.state_;
   std::vector<Texel> lights = FlattenLights(st.lights, o.lighting);
-  const uint32_t light_count = uint32_t(lights.size() / 3);
+  const uint32_t light_count = uint32_t(lights.size() / RENDER_LIGHT_TEXELS);
   if (lights.empty()) lights.push_back({0, 0, 0, 0});
   gpu::Buffer light_buf(ctx, {.size = lights.size() * sizeof(Texel), .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                               .memory = gpu::MemoryUsage::DeviceLocal, .name = "render lights"});

@@ -10,7 +10,9 @@
 //   - albedo = material.base_color · texture(uv) · vertex colour (scene.h), linear RGB;
 //   - linear radiance = emissive + albedo · (ambient + Σ_lights E · max(0, n·l) · visible), with
 //     E = colour · intensity for a directional light and colour · intensity / d² · window(d, range)
-//     for a point light (KHR_lights_punctual's window); no 1/π: a directional light of intensity 1
+//     for a point light (KHR_lights_punctual's window), times the extension's cone falloff for a
+//     spot light; an area light is the sum over its n × n fixed stratified samples (each with
+//     its own shadow ray: soft shadows) of L · A / n² · cos θ_light / d²; no 1/π: a directional light of intensity 1
 //     straight onto an albedo-1 surface gives 1. n is the interpolated vertex normal if the mesh
 //     has normals, else the geometric normal, turned to face the ray (surfaces are two-sided);
 //     visible is 0 if a shadow ray towards the light hits anything (when shadows are on and the

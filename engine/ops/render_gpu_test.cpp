@@ -18,8 +18,9 @@ using testing::Flat;
 using Eigen::Vector3f;
 
 // A box room (floor textured with a fine checker + smooth colours, walls flat), a textured
-// sphere standing in it (smooth normals), a sun through the ceiling's opening and a lamp, so
-// every shading path runs: textures at many mip levels, shadows, both lights, vertex normals.
+// sphere standing in it (smooth normals), a sun through the ceiling's opening, a lamp, a spot
+// light and an area light, so every shading path runs: textures at many mip levels, shadows,
+// every kind of light, vertex normals.
 Scene TestRoom() {
   Scene s;
   s.textures.push_back(testing::MakeTexture(64, 64, [](float u, float v) {
@@ -55,7 +56,24 @@ Scene TestRoom() {
   lamp.intensity = 4.f;
   lamp.range = 9.f;
   lamp.color = Vector3f(1.f, 0.8f, 0.6f);
-  s.lights = {lamp};
+  Light spot;  // onto the floor and the sphere, its cone edge across both
+  spot.kind = Light::Kind::Spot;
+  spot.position = Vector3f(2.5f, -2.f, -1.f);
+  spot.direction = Vector3f(-0.4f, 1.f, 0.7f).normalized();
+  spot.inner_cone = 0.3f;
+  spot.outer_cone = 0.6f;
+  spot.intensity = 8.f;
+  spot.color = Vector3f(0.6f, 0.8f, 1.f);
+  Light panel;  // a ceiling panel over the sphere: soft shadows
+  panel.kind = Light::Kind::Area;
+  panel.position = Vector3f(0.5f, -2.4f, 1.5f);
+  panel.direction = Vector3f(0.f, 1.f, 0.f);
+  panel.right = Vector3f(1.f, 0.f, 0.f);
+  panel.width = 1.5f;
+  panel.height = 1.f;
+  panel.intensity = 2.f;
+  panel.samples = 3;
+  s.lights = {lamp, spot, panel};
   // The sun comes through: no ceiling over the room's middle is modelled, so it lights the floor.
   s.lights.push_back(sun);
   return s;
@@ -146,6 +164,57 @@ TEST_F(RenderGpu, DepthIsTheRaycastersAndColourEdgesAreDepthEdges) {
         red += is_red;
       }
     EXPECT_GT(red, 30) << "job " << j;
+  }
+}
+
+// The analytic light scenes of render_test.cpp on the GPU: a soft shadow (a 16 x 16-sample area
+// light behind a half-plane occluder) and a spot cone on one floor, the same as RenderCpu's.
+TEST_F(RenderGpu, SpotAndAreaLightsMatchTheCpuReference) {
+  Scene s;
+  s.materials = {Flat({0.8f, 0.8f, 0.8f})};
+  AddQuad(s, {-10, -10, 4}, {10, -10, 4}, {10, 10, 4}, {-10, 10, 4}, 0);
+  AddQuad(s, {-10, -10, 2.5f}, {0, -10, 2.5f}, {0, 10, 2.5f}, {-10, 10, 2.5f}, 0);
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.position = Vector3f(0, 0, 1);
+  area.direction = Vector3f(0, 0, 1);
+  area.width = area.height = 1.f;
+  area.intensity = 6.f;
+  area.samples = 16;
+  Light spot;
+  spot.kind = Light::Kind::Spot;
+  spot.position = Vector3f(1.f, 0.5f, 2.f);
+  spot.direction = Vector3f(0.1f, 0.2f, 1.f).normalized();
+  spot.inner_cone = 0.2f;
+  spot.outer_cone = 0.45f;
+  spot.intensity = 3.f;
+  s.lights = {area, spot};
+  const Bvh bvh = BuildBvh(s.mesh);
+  Eigen::Matrix3d world_from_cam;  // at (3, 0, 2) looking at (0, 0, 4), as the CPU test
+  const Eigen::Vector3d c(3, 0, 2), z = (Eigen::Vector3d(0, 0, 4) - c).normalized();
+  const Eigen::Vector3d x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
+  world_from_cam << x, z.cross(x), z;
+  Eigen::Isometry3d cam_from_world(world_from_cam.transpose());
+  cam_from_world.translation() = -(world_from_cam.transpose() * c);
+  const std::vector<RenderJob> jobs = {{Camera(128, 32, PinholeModel{240, 240, 64, 16}), cam_from_world},
+                                       {Camera::Equirect(64, 32), cam_from_world}};
+  Renderer renderer(ctx());
+  const Renderer::SceneData data = renderer.Upload(s, bvh);
+  RenderOptions o;
+  o.lighting.ambient = Vector3f::Zero();
+  o.lighting.tone = ToneCurve::Clamp;
+  const std::vector<RenderResult> gpu = renderer.Run(data, jobs, o);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const RenderResult cpu = RenderCpu(s, bvh, jobs[j], o);
+    int max_diff = 0, lit = 0;
+    for (size_t i = 0; i < cpu.rgb.byte_size(); ++i) {
+      max_diff = std::max(max_diff, std::abs(int(gpu[j].rgb.ptr<uint8_t>()[i]) - int(cpu.rgb.ptr<uint8_t>()[i])));
+      lit += cpu.rgb.ptr<uint8_t>()[i] > 0;
+    }
+    std::printf("job %zu: max diff %d over %d lit channels\n", j, max_diff, lit);
+    EXPECT_GT(lit, 300) << "job " << j;
+    EXPECT_LE(max_diff, 1) << "job " << j;  // identical on lavapipe; 1 for other drivers' last bits
+    EXPECT_EQ(gpu[j].mask.data, cpu.mask.data) << "job " << j;
   }
 }
 

@@ -18,6 +18,7 @@ namespace {
 using testing::AddQuad;
 using testing::Flat;
 using testing::LinearToSrgb;
+using testing::SrgbToLinear;
 using testing::ToU8;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
@@ -88,6 +89,189 @@ TEST(RenderCpu, PointLightFallsOffWithTheSquareOfTheDistance) {
       ++checked;
     }
   EXPECT_GT(checked, 300);
+}
+
+// A spot light (KHR_lights_punctual's cone) on a plane, against the irradiance computed here in
+// double from the cone's angles: I / d² · cos(incidence) inside the inner cone, times the
+// extension's falloff ((cos a - cos outer) / (cos inner - cos outer))² between the cones, 0 outside.
+TEST(RenderCpu, SpotLightFollowsItsConeOnAPlane) {
+  const Vector3f albedo(0.9f, 0.9f, 0.9f);
+  Scene s = FacingPlane(albedo);
+  Light spot;
+  spot.kind = Light::Kind::Spot;
+  spot.position = Vector3f(0.3f, -0.2f, 1.5f);
+  spot.direction = Vector3f(0.15f, -0.1f, 1.f).normalized();
+  spot.inner_cone = 0.25f;
+  spot.outer_cone = 0.5f;
+  spot.intensity = 6.f;
+  s.lights = {spot};
+  const Bvh bvh = BuildBvh(s.mesh);
+  RenderOptions o;
+  o.lighting.tone = ToneCurve::Clamp;
+  o.lighting.ambient = Vector3f::Zero();
+  const RenderJob job{TestPinhole(), Eigen::Isometry3d::Identity()};
+  const RenderResult r = RenderCpu(s, bvh, job, o);
+  int inside = 0, falloff = 0, outside = 0;
+  const Vector3d axis = spot.direction.cast<double>().normalized();
+  for (int y = 0; y < 48; y += 2)
+    for (int x = 0; x < 64; x += 2) {
+      const Vector3d d = WorldRay(job, x, y);
+      const Vector3d p = d * (4.0 / d.z());
+      const Vector3d to_l = spot.position.cast<double>() - p;
+      const double dist = to_l.norm();
+      const double angle = std::acos(std::clamp(-to_l.dot(axis) / dist, -1.0, 1.0));
+      double att = 0;
+      if (angle <= spot.inner_cone) {
+        att = 1, ++inside;
+      } else if (angle < spot.outer_cone) {
+        const double t = (std::cos(angle) - std::cos(double(spot.outer_cone))) /
+                         (std::cos(double(spot.inner_cone)) - std::cos(double(spot.outer_cone)));
+        att = t * t, ++falloff;
+      } else {
+        ++outside;
+      }
+      const double e = spot.intensity / (dist * dist) * (-to_l.z() / dist) * att;
+      EXPECT_NEAR(r.rgb.at<uint8_t>(x, y, 0), ToU8(LinearToSrgb(float(0.9 * e))), 1) << x << "," << y << " angle " << angle;
+    }
+  EXPECT_GT(inside, 20);
+  EXPECT_GT(falloff, 40);
+  EXPECT_GT(outside, 100);
+  std::printf("spot: %d samples inside the inner cone, %d in the falloff, %d outside\n", inside, falloff, outside);
+}
+
+// Lambert's formula for the irradiance from a uniform Lambertian polygon of radiance L at point p
+// with unit normal n (vircam's units: E = ∫ L cos θ dω, no 1/π): L/2 · Σ_edges β_i n·Γ_i, β_i
+// the angle the edge subtends at p and Γ_i the unit normal of the plane through p and the edge.
+double PolygonIrradiance(const std::vector<Vector3d>& poly, const Vector3d& p, const Vector3d& n, double radiance) {
+  double sum = 0;
+  for (size_t i = 0; i < poly.size(); ++i) {
+    const Vector3d a = (poly[i] - p).normalized(), b = (poly[(i + 1) % poly.size()] - p).normalized();
+    const Vector3d c = a.cross(b);
+    if (c.norm() < 1e-15) continue;
+    sum += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * n.dot(c.normalized());
+  }
+  return radiance * 0.5 * std::abs(sum);
+}
+
+// The rectangle x in [x0, x1], y in [y0, y1] at height z.
+std::vector<Vector3d> RectXY(double x0, double x1, double y0, double y1, double z) {
+  return {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
+}
+
+// A camera at `center` looking at `target` (image y roughly along world +y).
+Eigen::Isometry3d LookAt(const Vector3d& center, const Vector3d& target) {
+  const Vector3d z = (target - center).normalized(), x = Vector3d(0, 1, 0).cross(z).normalized(), y = z.cross(x);
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << x, y, z;
+  Eigen::Isometry3d cam_from_world(world_from_cam.transpose());
+  cam_from_world.translation() = -(world_from_cam.transpose() * center);
+  return cam_from_world;
+}
+
+// A rectangular area light parallel to a plane, 16 x 16 samples, against Lambert's closed form
+// for the rectangle over every pixel (under the light, beside it, at grazing angles).
+TEST(RenderCpu, AreaLightIrradianceIsLambertsPolygonFormula) {
+  const Vector3f albedo(0.5f, 0.5f, 0.5f);
+  Scene s = FacingPlane(albedo);  // z = 4, lit side towards -z
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.position = Vector3f(0.4f, -0.3f, 2.5f);
+  area.direction = Vector3f(0, 0, 1);  // emits towards the plane
+  area.right = Vector3f(1, 0, 0);
+  area.width = 1.2f;
+  area.height = 0.8f;
+  area.intensity = 1.5f;
+  area.samples = 16;
+  s.lights = {area};
+  const Bvh bvh = BuildBvh(s.mesh);
+  RenderOptions o;
+  o.lighting.tone = ToneCurve::Clamp;
+  o.lighting.ambient = Vector3f::Zero();
+  const RenderJob job{TestPinhole(), Eigen::Isometry3d::Identity()};
+  const RenderResult r = RenderCpu(s, bvh, job, o);
+  const std::vector<Vector3d> rect = RectXY(-0.2, 1.0, -0.7, 0.1, 2.5);
+  double worst = 0, peak = 0;
+  for (int y = 0; y < 48; y += 2)
+    for (int x = 0; x < 64; x += 2) {
+      const Vector3d d = WorldRay(job, x, y);
+      const Vector3d p = d * (4.0 / d.z());
+      const double e = PolygonIrradiance(rect, p, Vector3d(0, 0, -1), area.intensity);
+      peak = std::max(peak, e);
+      const int want = ToU8(LinearToSrgb(float(0.5 * e)));
+      worst = std::max(worst, std::abs(double(r.rgb.at<uint8_t>(x, y, 0)) - want));
+      EXPECT_NEAR(r.rgb.at<uint8_t>(x, y, 0), want, 1) << x << "," << y << " E " << e;
+    }
+  std::printf("area light vs Lambert's formula: peak E %.3f, worst difference %.0f (8-bit)\n", peak, worst);
+  EXPECT_GT(peak, 0.3);
+  // The back of the light emits nothing: turned away, the plane gets only ambient (0).
+  s.lights[0].direction = Vector3f(0, 0, -1);
+  const RenderResult back = RenderCpu(s, bvh, job, o);
+  for (int i = 0; i < 64 * 48 * 3; ++i) ASSERT_EQ(back.rgb.ptr<uint8_t>()[i], 0);
+}
+
+// Soft shadow: a 1 x 1 m light at z = 1 emitting towards a floor z = 4, a half-plane occluder
+// z = 2.5 over x < 0. From floor point x_f the light is hidden where x_s < -x_f (the segment
+// crosses z = 2.5 at (x_f + x_s) / 2), so the umbra is x_f < -0.5, full light x_f > 0.5, and the
+// penumbra in between is 1 m wide (= width · 1.5 / 1.5); the irradiance there is Lambert's formula
+// for the visible part of the rectangle, to within the 16-sample stratification (1/16 of the light).
+TEST(RenderCpu, AreaLightPenumbraMatchesTheGeometry) {
+  Scene s;
+  s.materials = {Flat({0.8f, 0.8f, 0.8f})};
+  AddQuad(s, {-10, -10, 4}, {10, -10, 4}, {10, 10, 4}, {-10, 10, 4}, 0);
+  AddQuad(s, {-10, -10, 2.5f}, {0, -10, 2.5f}, {0, 10, 2.5f}, {-10, 10, 2.5f}, 0);
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.position = Vector3f(0, 0, 1);
+  area.direction = Vector3f(0, 0, 1);
+  area.width = area.height = 1.f;
+  area.intensity = 6.f;
+  area.samples = 16;
+  s.lights = {area};
+  const Bvh bvh = BuildBvh(s.mesh);
+  RenderOptions o;
+  o.lighting.tone = ToneCurve::Clamp;
+  o.lighting.ambient = Vector3f::Zero();
+  // Seen obliquely from x = 3, under the occluder's edge: no camera ray crosses the occluder.
+  // A narrow view (a pixel covers ~3 cm of floor along x) over floor x in about [-0.9, 0.9].
+  const RenderJob job{Camera(128, 32, PinholeModel{240, 240, 64, 16}), LookAt({3, 0, 2}, {0, 0, 4})};
+  const RenderResult r = RenderCpu(s, bvh, job, o);
+  const Vector3d c = Center(job);
+  const double full = PolygonIrradiance(RectXY(-0.5, 0.5, -0.5, 0.5, 1), {0, 0, 4}, {0, 0, -1}, area.intensity);
+  int umbra = 0, penumbra = 0, lit = 0;
+  double lo_soft = INFINITY, hi_soft = -INFINITY;  // the floor's x range of partly lit pixels
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 96; ++x) {
+      if (!r.mask.at<uint8_t>(x, y, 0)) continue;
+      const Vector3d p = c + double(r.depth.at<float>(x, y, 0)) * WorldRay(job, x, y);
+      if (std::abs(p.z() - 4) > 1e-3 || std::abs(p.y()) > 1.5) continue;  // the floor near the light
+      const double x0 = std::clamp(-p.x(), -0.5, 0.5);
+      const double e = x0 >= 0.5 ? 0.0 : PolygonIrradiance(RectXY(x0, 0.5, -0.5, 0.5, 1), p, {0, 0, -1}, area.intensity);
+      const double got = SrgbToLinear(r.rgb.at<uint8_t>(x, y, 0) / 255.f) / 0.8;
+      const double tol = full / 16 + 0.01;
+      if (y == 24 && std::getenv("DBG")) std::printf("x_f %.3f got %.4f e %.4f full_p %.4f\n", p.x(), got, e, PolygonIrradiance(RectXY(-0.5, 0.5, -0.5, 0.5, 1), p, {0, 0, -1}, area.intensity));  // one column of samples, and the 8-bit rounding
+      EXPECT_NEAR(got, e, tol) << x << "," << y << " floor x " << p.x();
+      if (p.x() < -0.5) {
+        ++umbra;
+        EXPECT_EQ(r.rgb.at<uint8_t>(x, y, 0), 0) << "umbra at floor x " << p.x();
+      } else if (p.x() > 0.5) {
+        ++lit;
+      } else {
+        ++penumbra;
+      }
+      if (got > 0.002 && got < PolygonIrradiance(RectXY(-0.5, 0.5, -0.5, 0.5, 1), p, {0, 0, -1}, area.intensity) - 0.01) {
+        lo_soft = std::min(lo_soft, p.x());
+        hi_soft = std::max(hi_soft, p.x());
+      }
+    }
+  std::printf("area light penumbra: %d umbra, %d penumbra, %d lit floor pixels; partly lit floor x in [%.3f, %.3f] "
+              "(geometry: [-0.5, 0.5])\n", umbra, penumbra, lit, lo_soft, hi_soft);
+  EXPECT_GT(umbra, 200);
+  EXPECT_GT(penumbra, 500);
+  EXPECT_GT(lit, 200);
+  // The partly lit band is the geometric penumbra, to within half a sample cell (1/32 m: the
+  // outermost samples sit 1/32 m inside the light's edges) plus a pixel's footprint (~3 cm).
+  EXPECT_NEAR(lo_soft, -0.5, 0.07);
+  EXPECT_NEAR(hi_soft, 0.5, 0.07);
 }
 
 TEST(RenderCpu, VertexColoursEmissiveAndToneCurves) {
@@ -291,6 +475,26 @@ TEST(RenderCpu, BadOptionsAndScenesAreRejected) {
   o = {};
   o.background = Vector3f(2, 0, 0);
   EXPECT_THROW(RenderCpu(s, bvh, job, o), std::invalid_argument);
+  // Lights the extension or the sampler cannot take.
+  auto light_throws = [&](const Light& l) {
+    RenderOptions lo;
+    lo.lighting.extra_lights = {l};
+    EXPECT_THROW(RenderCpu(s, bvh, job, lo), std::invalid_argument);
+  };
+  Light spot;
+  spot.kind = Light::Kind::Spot;
+  spot.inner_cone = 0.5f, spot.outer_cone = 0.4f;
+  light_throws(spot);
+  spot.inner_cone = 0.f, spot.outer_cone = 2.f;  // > pi/2
+  light_throws(spot);
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.samples = 0;
+  light_throws(area);
+  area.samples = 4, area.width = 0.f;
+  light_throws(area);
+  area.width = 1.f, area.right = area.direction;  // no second axis
+  light_throws(area);
   Scene bad = s;
   bad.triangle_material[1] = 3;
   EXPECT_THROW(RenderCpu(bad, bvh, job), std::invalid_argument);

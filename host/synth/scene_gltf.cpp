@@ -196,31 +196,53 @@ void WriteSceneGltf(const Scene& scene, const fs::path& path) {
   model.nodes.push_back(mesh_node);
   tinygltf::Scene gscene;
   gscene.nodes.push_back(0);
+  auto rotation_of = [](const Eigen::Quaterniond& q) { return std::vector<double>{q.x(), q.y(), q.z(), q.w()}; };
   for (size_t i = 0; i < scene.lights.size(); ++i) {
     const Light& l = scene.lights[i];
-    tinygltf::Light gl;
-    gl.name = "light_" + std::to_string(i);
-    gl.type = l.kind == Light::Kind::Directional ? "directional" : "point";
-    gl.color = {l.color.x(), l.color.y(), l.color.z()};
-    gl.intensity = l.intensity;
-    if (l.kind == Light::Kind::Point) gl.range = l.range;
-    model.lights.push_back(gl);
     tinygltf::Node n;
-    n.name = gl.name;
-    if (l.kind == Light::Kind::Directional) {
-      const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), l.direction.cast<double>().normalized());
-      n.rotation = {q.x(), q.y(), q.z(), q.w()};
-    } else {
+    tinygltf::Value::Object extras;
+    if (!l.casts_shadows) extras["casts_shadows"] = tinygltf::Value(false);
+    n.name = "light_" + std::to_string(i);
+    const Eigen::Vector3d dir = l.direction.cast<double>().normalized();
+    if (l.kind == Light::Kind::Area) {
+      // vircam's own area light (docs/rendering.md): the node's x is `right`, -z the normal.
+      const Eigen::Vector3d x = (l.right.cast<double>() - dir * dir.dot(l.right.cast<double>())).normalized();
+      Eigen::Matrix3d r;
+      r.col(0) = x;
+      r.col(2) = -dir;
+      r.col(1) = r.col(2).cross(x);
+      n.rotation = rotation_of(Eigen::Quaterniond(r).normalized());
       n.translation = {l.position.x(), l.position.y(), l.position.z()};
+      tinygltf::Value::Object a;
+      a["width"] = tinygltf::Value(double(l.width));
+      a["height"] = tinygltf::Value(double(l.height));
+      a["radiance"] = tinygltf::Value(double(l.intensity));
+      a["samples"] = tinygltf::Value(l.samples);
+      a["color"] = tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(double(l.color.x())), tinygltf::Value(double(l.color.y())),
+                                                          tinygltf::Value(double(l.color.z()))});
+      extras["vircam_area_light"] = tinygltf::Value(a);
+    } else {
+      tinygltf::Light gl;
+      gl.name = n.name;
+      gl.type = l.kind == Light::Kind::Directional ? "directional" : (l.kind == Light::Kind::Spot ? "spot" : "point");
+      gl.color = {l.color.x(), l.color.y(), l.color.z()};
+      gl.intensity = l.intensity;
+      if (l.kind != Light::Kind::Directional) {
+        gl.range = l.range;
+        n.translation = {l.position.x(), l.position.y(), l.position.z()};
+      }
+      if (l.kind != Light::Kind::Point)
+        n.rotation = rotation_of(Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1), dir));
+      if (l.kind == Light::Kind::Spot) {
+        gl.spot.innerConeAngle = l.inner_cone;
+        gl.spot.outerConeAngle = l.outer_cone;
+      }
+      tinygltf::Value::Object ext;
+      ext["light"] = tinygltf::Value(int(model.lights.size()));
+      n.extensions["KHR_lights_punctual"] = tinygltf::Value(ext);
+      model.lights.push_back(gl);
     }
-    tinygltf::Value::Object ext;
-    ext["light"] = tinygltf::Value(int(i));
-    n.extensions["KHR_lights_punctual"] = tinygltf::Value(ext);
-    if (!l.casts_shadows) {
-      tinygltf::Value::Object extras;
-      extras["casts_shadows"] = tinygltf::Value(false);
-      n.extras = tinygltf::Value(extras);
-    }
+    if (!extras.empty()) n.extras = tinygltf::Value(extras);
     model.nodes.push_back(n);
     gscene.nodes.push_back(int(model.nodes.size() - 1));
   }

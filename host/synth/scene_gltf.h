@@ -12,9 +12,11 @@
 //     a component exceeds 1; double-sided;
 //   - textures: a REPEAT sampler with trilinear filtering, each texture's image a PNG
 //     (Texture::image as stored: U8, sRGB-encoded, 3 or 4 channels);
-//   - lights: KHR_lights_punctual, one node each (a directional light's node rotates -z onto its
-//     direction; a point light's node is at its position); casts_shadows = false goes in the
-//     node's extras (glTF has no such field).
+//   - lights: one node each; directional, point and spot lights as KHR_lights_punctual (the node
+//     at the light's position, rotating -z onto its direction; a spot's cone angles); area lights
+//     as vircam's node extras "vircam_area_light" (docs/rendering.md; the node's x along `right`,
+//     -z along the normal); casts_shadows = false goes in the node's extras (glTF has no such
+//     field). ReadScene reads all of it back.
 // Throws std::runtime_error naming the file on a write failure, std::invalid_argument for a scene
 // that is not consistent (a triangle_material per triangle, indices in range).
 #include <filesystem>

@@ -11,6 +11,17 @@
 #define RENDER_TILE_X 8
 #define RENDER_TILE_Y 8
 
+// The lights of a Run: a uniform texel buffer (RGBA32UI), RENDER_LIGHT_TEXELS texels per light,
+// floats as their bits (engine/ops/render.cpp FlattenLights writes it, render.comp and RenderCpu
+// read it through the same offsets):
+//   +0 (kind RENDER_LIGHT_*, casts shadows 0/1, range, samples per side (area; else 1))
+//   +1 (E rgb, spot angle scale): colour · intensity; area: radiance · area / samples²
+//   +2 (position, or a directional light's unit travel direction; spot angle offset)
+//   +3 (spot axis / area normal, unit; 0)
+//   +4 (area half edge along its width; 0)
+//   +5 (area half edge along its height; 0)
+#define RENDER_LIGHT_TEXELS 6
+
 struct RenderParams {
   CameraParams cam;
   // world_from_cam rows, padded with the camera centre (raycast_layout.h's RaycastParams).

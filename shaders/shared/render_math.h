@@ -12,6 +12,8 @@
 
 #define RENDER_LIGHT_DIRECTIONAL 0
 #define RENDER_LIGHT_POINT 1
+#define RENDER_LIGHT_SPOT 2
+#define RENDER_LIGHT_AREA 3
 
 // IEC 61966-2-1 sRGB transfer functions on one channel in [0, 1].
 VC_INLINE real srgb_to_linear(real c) {
@@ -39,6 +41,34 @@ VC_INLINE real point_falloff(real d, real range) {
   real q = d / range;
   real w = clamp(real(1) - q * q * q * q, real(0), real(1));
   return inv * w * w;
+}
+
+// KHR_lights_punctual's spot cone (the extension's reference code): cd = cos of the angle between
+// the spot's axis and the direction from the light to the point; scale = 1 / max(0.001, cos inner
+// - cos outer), offset = -cos outer · scale (computed once on the host). 1 inside the inner cone,
+// 0 outside the outer one, the square of the linear ramp in cosine between them.
+VC_INLINE real spot_attenuation(real cd, real angle_scale, real angle_offset) {
+  real a = clamp(cd * angle_scale + angle_offset, real(0), real(1));
+  return a * a;
+}
+
+// Sample s (0 .. n² - 1) of an area light: the centre of stratum (s mod n, s div n) of the n × n
+// grid on the rectangle c ± eu ± ev (eu, ev its half edges). A fixed pattern: every shading point
+// uses the same samples, so renders are deterministic (a penumbra shows n steps).
+VC_INLINE real3 area_sample_point(real3 c, real3 eu, real3 ev, int n, int s) {
+  int i = s % n;
+  int j = s / n;
+  real su = real(2 * i + 1) / real(n) - real(1);
+  real sv = real(2 * j + 1) / real(n) - real(1);
+  return c + su * eu + sv * ev;
+}
+
+// One sample's share of an area light's irradiance, without the receiver's cosine: cos at the
+// emitter (0 on its back side) / d². The light's E carries radiance · area / n², so that
+// Σ_samples E · area_sample_factor · cos_receiver -> ∫ L cos θ_light cos θ_receiver / d² dA.
+VC_INLINE real area_sample_factor(real3 normal, real3 l, real dist) {
+  real cl = -dot(normal, l);
+  return cl > real(0) ? cl / max(dist * dist, real(1e-12)) : real(0);
 }
 
 // Mip level of a ray cone (Akenine-Moller et al., "Improved Shader and Texture Level of Detail

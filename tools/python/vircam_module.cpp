@@ -913,8 +913,9 @@ Eigen::Vector3f Vec3fArg(const py::handle& obj, const char* what) {
   return {a.data()[0], a.data()[1], a.data()[2]};
 }
 
-// A light from a dict: kind "directional" (direction) or "point" (position, range), color,
-// intensity, casts_shadows.
+// A light from a dict: kind "directional" (direction), "point" (position, range), "spot"
+// (position, direction, range, inner_cone, outer_cone) or "area" (position, direction, right,
+// width, height, samples), color, intensity, casts_shadows (engine/core/scene.h's Light).
 Light LightArg(const py::handle& obj) {
   if (!py::isinstance<py::dict>(obj)) throw py::type_error("lights must be dicts (kind, color, intensity, direction | position, ...)");
   const py::dict d = obj.cast<py::dict>();
@@ -925,25 +926,39 @@ Light LightArg(const py::handle& obj) {
       const std::string kind = value.cast<std::string>();
       if (kind == "directional") l.kind = Light::Kind::Directional;
       else if (kind == "point") l.kind = Light::Kind::Point;
-      else throw py::value_error("light kind '" + kind + "': use directional or point");
+      else if (kind == "spot") l.kind = Light::Kind::Spot;
+      else if (kind == "area") l.kind = Light::Kind::Area;
+      else throw py::value_error("light kind '" + kind + "': use directional, point, spot or area");
     } else if (k == "color") l.color = Vec3fArg(value, "light color");
     else if (k == "intensity") l.intensity = value.cast<float>();
     else if (k == "direction") l.direction = Vec3fArg(value, "light direction");
     else if (k == "position") l.position = Vec3fArg(value, "light position");
     else if (k == "range") l.range = value.cast<float>();
     else if (k == "casts_shadows") l.casts_shadows = value.cast<bool>();
-    else throw py::value_error("light key '" + k + "': use kind, color, intensity, direction, position, range, casts_shadows");
+    else if (k == "inner_cone") l.inner_cone = value.cast<float>();
+    else if (k == "outer_cone") l.outer_cone = value.cast<float>();
+    else if (k == "right") l.right = Vec3fArg(value, "light right");
+    else if (k == "width") l.width = value.cast<float>();
+    else if (k == "height") l.height = value.cast<float>();
+    else if (k == "samples") l.samples = value.cast<int>();
+    else throw py::value_error("light key '" + k + "': use kind, color, intensity, direction, position, range, "
+                               "inner_cone, outer_cone, right, width, height, samples, casts_shadows");
   }
   return l;
 }
 
 py::dict LightDict(const Light& l) {
   py::dict d;
-  d["kind"] = l.kind == Light::Kind::Point ? "point" : "directional";
+  const char* kinds[] = {"directional", "point", "spot", "area"};
+  d["kind"] = kinds[int(l.kind)];
   d["color"] = Eigen::Vector3f(l.color);
   d["intensity"] = l.intensity;
-  if (l.kind == Light::Kind::Point) d["position"] = Eigen::Vector3f(l.position), d["range"] = l.range;
-  else d["direction"] = Eigen::Vector3f(l.direction);
+  if (l.kind != Light::Kind::Point) d["direction"] = Eigen::Vector3f(l.direction);
+  if (l.kind != Light::Kind::Directional) d["position"] = Eigen::Vector3f(l.position);
+  if (l.kind == Light::Kind::Point || l.kind == Light::Kind::Spot) d["range"] = l.range;
+  if (l.kind == Light::Kind::Spot) d["inner_cone"] = l.inner_cone, d["outer_cone"] = l.outer_cone;
+  if (l.kind == Light::Kind::Area)
+    d["right"] = Eigen::Vector3f(l.right), d["width"] = l.width, d["height"] = l.height, d["samples"] = l.samples;
   d["casts_shadows"] = l.casts_shadows;
   return d;
 }
@@ -1859,7 +1874,6 @@ emissive) wraps a vircam.Mesh with one material. Colours are linear RGB in 0..1.
         for (const Light& l : s.scene.lights) out.append(LightDict(l));
         return out;
       }, "The scene file's lights, as the dicts render's lights= takes.")
-      .def_property_readonly("spot_lights_as_point", [](const PyScene& s) { return s.stats.spot_lights_as_point; })
       .def("__repr__", [](const PyScene& s) {
         return "<vircam.Scene " + std::to_string(s.scene.mesh.triangle_count()) + " triangles, " +
                std::to_string(s.scene.materials.size()) + " materials, " + std::to_string(s.scene.textures.size()) +

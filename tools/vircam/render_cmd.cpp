@@ -146,7 +146,6 @@ Runner AddRenderCommand(CLI::App& app) {
                 ss.triangles, scene.materials.size(), scene.textures.size(), scene.lights.size());
     if (ss.degenerate_removed) std::printf(" (warning: %zu degenerate triangles removed)", ss.degenerate_removed);
     if (ss.skipped_primitives) std::printf(" (%zu point/line primitives skipped)", ss.skipped_primitives);
-    if (ss.spot_lights_as_point) std::printf(" (%zu spot lights read as point lights)", ss.spot_lights_as_point);
     std::printf("\n");
     const Bvh bvh = BuildBvh(scene.mesh);
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
