@@ -203,6 +203,7 @@ tinygltf::Model Load(const std::filesystem::path& path, bool decode_images) {
   const bool binary = Lower(path.extension().string()) == ".glb";
   tinygltf::TinyGLTF loader;
   if (!decode_images) loader.SetImageLoader(&SkipImage, nullptr);
+  loader.SetPreserveImageChannels(true);  // an RGB PNG stays RGB (tinygltf would make it RGBA)
   tinygltf::Model model;
   std::string err, warn;
   const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())

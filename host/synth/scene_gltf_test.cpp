@@ -1,12 +1,17 @@
 // glTF writing: what WriteSceneGltf writes reads back through the project's own mesh reader
 // (engine/core/mesh_io.h) and through tinygltf's loader (a third party: materials, textures,
-// lights) with the same geometry, materials, texture pixels and lights.
+// lights) with the same geometry, materials, texture pixels and lights; and through ReadScene
+// (engine/core/scene_io.h) as the same Scene: triangles with their vertex attributes and
+// materials, materials, texture pixels, and every kind of light.
 #include "host/synth/scene_gltf.h"
+
+#include <set>
 
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
 #include "engine/core/mesh_io.h"
+#include "engine/core/scene_io.h"
 #include "host/image_io.h"
 #include "host/synth/scenes.h"
 #include "tests/support/test_support.h"
@@ -82,6 +87,127 @@ TEST(SceneGltf, RoundTripsGeometryMaterialsTexturesAndLights) {
   // No temp files left.
   for (const auto& e : fs::recursive_directory_iterator(dir.path()))
     EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+// Every kind of light, with values that are not the defaults.
+std::vector<Light> AllKindsOfLights(const SynthScene& s) {
+  std::vector<Light> out = s.scene.lights;  // the sun
+  Light lamp = s.night_lights[0];
+  lamp.casts_shadows = false;
+  out.push_back(lamp);
+  Light spot;
+  spot.kind = Light::Kind::Spot;
+  spot.position = Eigen::Vector3f(3.f, 6.f, -2.f);
+  spot.direction = Eigen::Vector3f(0.2f, -1.f, 0.3f).normalized();
+  spot.inner_cone = 0.2f;
+  spot.outer_cone = 0.55f;
+  spot.intensity = 120.f;
+  spot.range = 20.f;
+  spot.color = Eigen::Vector3f(1.f, 0.7f, 0.4f);
+  out.push_back(spot);
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.position = Eigen::Vector3f(-4.f, 9.5f, 1.f);
+  area.direction = Eigen::Vector3f(0.1f, -1.f, 0.f).normalized();
+  area.right = Eigen::Vector3f(0.f, 0.f, 1.f);
+  area.width = 2.5f;
+  area.height = 0.75f;
+  area.intensity = 7.f;
+  area.samples = 3;
+  area.color = Eigen::Vector3f(0.9f, 0.95f, 1.f);
+  out.push_back(area);
+  return out;
+}
+
+TEST(SceneGltf, ReadSceneReadsBackTheSceneItWrote) {
+  testing::TempDir dir;
+  SynthScene s = MakeHall(5);
+  s.scene.lights = AllKindsOfLights(s);
+  s.scene.materials[1].emissive = Eigen::Vector3f(3.f, 2.f, 0.5f);  // > 1: KHR_materials_emissive_strength
+  const fs::path path = dir / "hall.gltf";
+  WriteSceneGltf(s.scene, path);
+  SceneFileStats stats;
+  const Scene back = ReadScene(path, &stats);
+  const Scene& want = s.scene;
+
+  // Triangles: the same corners with the same normals, uvs and colours, each with its material
+  // (the writer groups triangles by material, so compare as multisets).
+  ASSERT_EQ(back.mesh.triangle_count(), want.mesh.triangle_count());
+  ASSERT_EQ(stats.degenerate_removed, 0u);
+  EXPECT_EQ(back.mesh.normals.empty(), want.mesh.normals.empty());
+  EXPECT_EQ(back.mesh.uvs.empty(), want.mesh.uvs.empty());
+  EXPECT_EQ(back.mesh.colors.empty(), want.mesh.colors.empty());
+  auto key = [](const Scene& sc, size_t t) {
+    std::vector<float> k;
+    for (uint32_t i : sc.mesh.triangles[t]) {
+      for (int d = 0; d < 3; ++d) k.push_back(sc.mesh.positions[i][d]);
+      if (!sc.mesh.normals.empty())
+        for (int d = 0; d < 3; ++d) k.push_back(sc.mesh.normals[i][d]);
+      if (!sc.mesh.uvs.empty())
+        for (int d = 0; d < 2; ++d) k.push_back(sc.mesh.uvs[i][d]);
+      if (!sc.mesh.colors.empty())
+        for (int d = 0; d < 4; ++d) k.push_back(sc.mesh.colors[i][d]);
+    }
+    k.push_back(float(sc.triangle_material[t]));
+    return k;
+  };
+  std::multiset<std::vector<float>> want_tris, got_tris;
+  for (size_t t = 0; t < want.mesh.triangle_count(); ++t) {
+    want_tris.insert(key(want, t));
+    got_tris.insert(key(back, t));
+  }
+  EXPECT_TRUE(want_tris == got_tris);
+
+  // Materials in order; textures by what each material samples (the reader numbers textures in
+  // the order materials first use them).
+  ASSERT_EQ(back.materials.size(), want.materials.size());
+  ASSERT_EQ(back.textures.size(), want.textures.size());
+  for (size_t i = 0; i < want.materials.size(); ++i) {
+    const Material& a = want.materials[i];
+    const Material& b = back.materials[i];
+    EXPECT_EQ(b.name, a.name);
+    EXPECT_TRUE(b.base_color.isApprox(a.base_color, 1e-6f)) << a.name;
+    EXPECT_LT((b.emissive - a.emissive).norm(), 1e-6f * (1 + a.emissive.norm())) << a.name;
+    ASSERT_EQ(b.base_color_texture < 0, a.base_color_texture < 0) << a.name;
+    if (a.base_color_texture < 0) continue;
+    const Image& ta = want.textures[size_t(a.base_color_texture)].image;
+    const Image& tb = back.textures[size_t(b.base_color_texture)].image;
+    EXPECT_EQ(tb.width, ta.width);
+    EXPECT_EQ(tb.height, ta.height);
+    EXPECT_EQ(tb.channels, ta.channels);
+    EXPECT_EQ(tb.data, ta.data) << a.name;
+  }
+
+  // Lights in order, each kind with its own fields.
+  ASSERT_EQ(back.lights.size(), want.lights.size());
+  for (size_t i = 0; i < want.lights.size(); ++i) {
+    const Light& a = want.lights[i];
+    const Light& b = back.lights[i];
+    SCOPED_TRACE("light " + std::to_string(i));
+    EXPECT_EQ(b.kind, a.kind);
+    EXPECT_TRUE(b.color.isApprox(a.color, 1e-6f));
+    EXPECT_FLOAT_EQ(b.intensity, a.intensity);
+    EXPECT_EQ(b.casts_shadows, a.casts_shadows);
+    if (a.kind != Light::Kind::Point) {
+      EXPECT_LT((b.direction - a.direction.normalized()).norm(), 1e-6f);
+    }
+    if (a.kind != Light::Kind::Directional) {
+      EXPECT_LT((b.position - a.position).norm(), 1e-5f);
+    }
+    if (a.kind == Light::Kind::Point || a.kind == Light::Kind::Spot) {
+      EXPECT_FLOAT_EQ(b.range, a.range);
+    }
+    if (a.kind == Light::Kind::Spot) {
+      EXPECT_FLOAT_EQ(b.inner_cone, a.inner_cone);
+      EXPECT_FLOAT_EQ(b.outer_cone, a.outer_cone);
+    }
+    if (a.kind == Light::Kind::Area) {
+      EXPECT_LT((b.right - a.right.normalized()).norm(), 1e-6f);
+      EXPECT_NEAR(b.width, a.width, 1e-6f);
+      EXPECT_NEAR(b.height, a.height, 1e-6f);
+      EXPECT_EQ(b.samples, a.samples);
+    }
+  }
 }
 
 TEST(SceneGltf, InconsistentSceneIsRefusedBeforeWriting) {
