@@ -1,6 +1,7 @@
 #include "host/synth/scenes.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -13,11 +14,11 @@ using V3 = Eigen::Vector3f;
 
 // Adds geometry and materials to a Scene. Faces are given by a centre, a half-extent `right` and a
 // half-extent `up` vector; their front (normal right x up) faces the viewer. Texture coordinates
-// are in metres / `tile` (a texture repeats every `tile` metres) or, with tile <= 0, 0..1 across
+// are in metres / `tile` (a texture cell every `tile` metres, see Face) or, with tile <= 0, 0..1 across
 // the face (posters, signs): glTF's uv (0, 0) is the image's top-left corner.
 class Builder {
  public:
-  explicit Builder(Scene& scene) : s_(scene) {}
+  Builder(Scene& scene, uint64_t seed) : s_(scene), seed_(MixSeed(seed, 0xce11)) {}
 
   uint32_t Material(const std::string& name, Image texture, const V3& color = V3::Ones(),
                     const V3& emissive = V3::Zero()) {
@@ -35,22 +36,45 @@ class Builder {
 
   void Face(const V3& c, const V3& right, const V3& up, uint32_t mat, float tile) {
     const V3 n = right.cross(up).normalized();
-    const V3 p[4] = {c - right + up, c + right + up, c + right - up, c - right - up};  // TL TR BR BL
-    const float w = 2 * right.norm(), h = 2 * up.norm();
-    const float su = tile > 0 ? w / tile : 1.f, sv = tile > 0 ? h / tile : 1.f;
-    // Tiled faces start their texture at a world-aligned offset so neighbouring faces line up.
-    const float ou = tile > 0 ? Offset(p[0], right) / tile : 0.f, ov = tile > 0 ? -p[0].y() / tile : 0.f;
-    const Eigen::Vector2f uv[4] = {{ou, ov}, {ou + su, ov}, {ou + su, ov + sv}, {ou, ov + sv}};
-    const uint32_t base = uint32_t(s_.mesh.positions.size());
-    for (int i = 0; i < 4; ++i) {
-      s_.mesh.positions.push_back(p[i]);
-      s_.mesh.normals.push_back(n);
-      s_.mesh.uvs.push_back(uv[i]);
+    const V3 tl = c - right + up;  // the face's top-left corner
+    if (tile <= 0) {               // posters, signs: the texture once across the face
+      Quad(tl, right * 2, -up * 2, n, mat, {{{0, 0}, {1, 0}, {1, 1}, {0, 1}}});
+      return;
     }
-    s_.mesh.triangles.push_back({base, base + 3, base + 2});
-    s_.mesh.triangles.push_back({base, base + 2, base + 1});
-    s_.triangle_material.push_back(mat);
-    s_.triangle_material.push_back(mat);
+    // Tiled faces: cut on the world-aligned grid of `tile` metres, so neighbouring faces line up,
+    // and each cell's texture turned / mirrored / shifted by quarters, chosen by a hash of the cell.
+    // A texture repeated unchanged would make the scene exactly translation-symmetric (a floor
+    // shifted by a multiple of the tile looks the same from every viewpoint), and localization
+    // then finds poses off by whole tiles with many inliers; real floors and walls are not that
+    // regular. Horizontal faces (floors, ceilings) turn by any quarter; walls keep their up.
+    const V3 ru = right.normalized(), dv = -up.normalized();
+    const float w = 2 * right.norm(), h = 2 * up.norm();
+    const float u0 = Offset(tl, ru) / tile, v0 = tl.dot(dv) / tile;  // grid coordinates of the corner
+    const bool horizontal = std::abs(n.y()) > 0.5f;
+    const float u1 = u0 + w / tile, v1 = v0 + h / tile;
+    for (float cv = std::floor(v0); cv < v1 - 1e-4f; cv += 1) {
+      for (float cu = std::floor(u0); cu < u1 - 1e-4f; cu += 1) {
+        const float a0 = std::max(u0, cu), a1 = std::min(u1, cu + 1);
+        const float b0 = std::max(v0, cv), b1 = std::min(v1, cv + 1);
+        if (a1 - a0 < 1e-4f || b1 - b0 < 1e-4f) continue;
+        // The cell's key: its grid index, the plane it lies in and the material.
+        const float plane = horizontal ? tl.y() : n.x() * tl.x() + n.z() * tl.z();
+        uint64_t key = MixSeed(seed_, mat);
+        for (float k : {cu, cv, std::round(plane * 100.f), std::round(n.x() * 2 + n.y() * 4 + n.z() * 8)})
+          key = MixSeed(key, uint64_t(int64_t(k)));
+        const uint32_t turn = horizontal ? uint32_t(key & 3) : 0, mirror = uint32_t(key >> 2) & 1;
+        const Eigen::Vector2f shift(float((key >> 3) & 3) / 4, float((key >> 5) & 3) / 4);
+        auto uv = [&](float a, float b) {  // cell-local (0..1) -> texture coordinates
+          Eigen::Vector2f f(a - cu, b - cv);
+          if (mirror) f.x() = 1 - f.x();
+          for (uint32_t t = 0; t < turn; ++t) f = Eigen::Vector2f(1 - f.y(), f.x());
+          return Eigen::Vector2f(f + shift);
+        };
+        const V3 p0 = tl + ru * ((a0 - u0) * tile) + dv * ((b0 - v0) * tile);
+        Quad(p0, ru * ((a1 - a0) * tile), dv * ((b1 - b0) * tile), n, mat,
+             {{uv(a0, b0), uv(a1, b0), uv(a1, b1), uv(a0, b1)}});
+      }
+    }
   }
 
   // A face with outward normal n (axis-aligned), centred at c, half sizes along its two axes.
@@ -111,12 +135,29 @@ class Builder {
   }
 
  private:
+  // A quad from corner p0 spanning `right` and `down` (front = right x -down), texture coordinates
+  // at its TL TR BR BL corners.
+  void Quad(const V3& p0, const V3& right, const V3& down, const V3& n, uint32_t mat,
+            const std::array<Eigen::Vector2f, 4>& uv) {
+    const V3 p[4] = {p0, p0 + right, p0 + right + down, p0 + down};
+    const uint32_t base = uint32_t(s_.mesh.positions.size());
+    for (int i = 0; i < 4; ++i) {
+      s_.mesh.positions.push_back(p[i]);
+      s_.mesh.normals.push_back(n);
+      s_.mesh.uvs.push_back(uv[i]);
+    }
+    s_.mesh.triangles.push_back({base, base + 3, base + 2});
+    s_.mesh.triangles.push_back({base, base + 2, base + 1});
+    s_.triangle_material.push_back(mat);
+    s_.triangle_material.push_back(mat);
+  }
   // The horizontal coordinate of p along `right` (world-aligned texture offset).
   static float Offset(const V3& p, const V3& right) {
     const V3 r = right.normalized();
     return p.x() * r.x() + p.z() * r.z() + (std::abs(r.y()) > 0.5f ? p.y() * r.y() : 0.f);
   }
   Scene& s_;
+  uint64_t seed_;  // for the cells' texture transforms
 };
 
 // Bay labels: a letter per side / row and a number per bay, plus a word that differs per seed.
@@ -186,7 +227,7 @@ bool WalkableArea::Contains(const Vec2f& p, float clearance) const {
 SynthScene MakeAtrium(uint64_t seed) {
   SynthScene out;
   out.name = "atrium";
-  Builder b(out.scene);
+  Builder b(out.scene, seed);
   Rng rng(MixSeed(seed, 100));
   const float C = 14.f, W = 19.f, kRoof = 6.2f, kTop = 12.f, kColumnTop = 5.5f, kSpacing = 3.5f;
 
@@ -288,7 +329,7 @@ SynthScene MakeAtrium(uint64_t seed) {
 SynthScene MakeConcourse(uint64_t seed) {
   SynthScene out;
   out.name = "concourse";
-  Builder b(out.scene);
+  Builder b(out.scene, seed);
   Rng rng(MixSeed(seed, 200));
   const float L = 40.f, Wd = 7.f, H = 7.f, kBay = 8.f, kSky = 2.f;
   const int bays = int(2 * L / kBay);
@@ -367,7 +408,7 @@ SynthScene MakeConcourse(uint64_t seed) {
 SynthScene MakeHall(uint64_t seed) {
   SynthScene out;
   out.name = "hall";
-  Builder b(out.scene);
+  Builder b(out.scene, seed);
   Rng rng(MixSeed(seed, 300));
   const float X = 21.f, Z = 15.f, H = 10.f;
 
