@@ -17,27 +17,12 @@
 #include "host/dataset/pose.h"
 #include "host/image_io.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/pose_jobs.h"
 
 namespace vircam::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The pose file's format from --format: 360loc (json or txt by the file's extension, the two
-// forms 360Loc ships), or any PoseFormatName.
-PoseFormat FormatFor(const std::string& name, const fs::path& poses) {
-  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
-  return PoseFormatFromName(name);
-}
-
-// "seq/00012.jpg" -> DIR/seq/00012<suffix>. Names that would leave DIR are refused.
-fs::path OutputPath(const fs::path& dir, const std::string& name, const std::string& suffix) {
-  fs::path rel = fs::path(name).lexically_normal();
-  if (rel.empty() || rel.is_absolute() || *rel.begin() == "..")
-    throw std::runtime_error("pose name \"" + name + "\" is not a relative path inside the output folder");
-  rel.replace_extension();
-  return dir / (rel.string() + suffix);
-}
 
 // A .npy file (NumPy's format: np.load reads it): uint32, shape (height, width).
 void WriteNpyU32(const fs::path& path, const std::vector<uint32_t>& v, int width, int height) {
@@ -91,7 +76,7 @@ Runner AddDepthCommand(CLI::App& app) {
   return [o]() -> int {
     const auto t0 = std::chrono::steady_clock::now();
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses, FormatFor(o->format, o->poses));
+    const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
     MeshFileStats ms;
     const Mesh mesh = ReadMesh(o->mesh, &ms);
     std::printf("%s: %zu vertices, %zu triangles", o->mesh.c_str(), ms.vertices, ms.triangles);
@@ -104,63 +89,36 @@ Runner AddDepthCommand(CLI::App& app) {
     opt.kind = *DepthKindFromName(o->kind);
     opt.want_normals = o->normals;
 
-    const fs::path out_dir = o->out;
-    struct Todo {
-      const NamedPose* pose;
-      fs::path exr, png, normal, ids;
-    };
-    std::vector<Todo> todo;
-    size_t skipped = 0, failed = 0, written = 0;
-    for (const NamedPose& p : poses) {
-      Todo t{&p, {}, {}, {}, {}};
-      try {
-        t.exr = OutputPath(out_dir, p.name, ".exr");
-        if (o->png_mm) t.png = OutputPath(out_dir, p.name, ".png");
-        if (o->normals) t.normal = OutputPath(out_dir, p.name, "_normal.exr");
-        if (o->ids) t.ids = OutputPath(out_dir, p.name, "_ids.npy");
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "vircam depth: error: %s: %s\n", o->poses.c_str(), e.what());
-        ++failed;
-        continue;
-      }
-      bool done = !o->force;
-      for (const fs::path& f : {t.exr, t.png, t.normal, t.ids})
-        if (!f.empty() && !fs::exists(f)) done = false;
-      if (done) {
-        ++skipped;
-        continue;
-      }
-      todo.push_back(std::move(t));
-    }
-
+    PoseJobPlan plan = PlanPoseJobs(poses, o->out,
+                                    {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
+                                     o->ids ? "_ids.npy" : ""},
+                                    o->force, "vircam depth", o->poses);
+    PoseRunCounts counts{.skipped = plan.skipped, .failed = plan.failed};
     gpu::Context ctx({.device = o->device});
     Raycaster rc(ctx);
     const Raycaster::Scene scene = rc.Upload(bvh);
-    for (size_t b = 0; b < todo.size(); b += size_t(o->batch)) {
-      const size_t e = std::min(todo.size(), b + size_t(o->batch));
+    ForEachBatch(plan.todo.size(), size_t(o->batch), [&](size_t b, size_t e) {
       std::vector<RaycastJob> jobs;
-      for (size_t i = b; i < e; ++i) jobs.push_back({camera, todo[i].pose->pose.cam_from_world()});
+      for (size_t i = b; i < e; ++i) jobs.push_back({camera, plan.todo[i].pose->pose.cam_from_world()});
       const std::vector<RaycastResult> results = rc.Run(scene, jobs, opt);
       for (size_t i = b; i < e; ++i) {
         const RaycastResult& r = results[i - b];
+        const std::vector<fs::path>& f = plan.todo[i].outputs;  // exr, png, normal, ids
         try {
-          WriteImage(todo[i].exr, r.depth);
-          if (!todo[i].png.empty()) WriteImage(todo[i].png, MillimetrePng(r.depth));
-          if (!todo[i].normal.empty()) WriteImage(todo[i].normal, r.normals);
-          if (!todo[i].ids.empty()) WriteNpyU32(todo[i].ids, r.triangle, camera.width(), camera.height());
-          ++written;
+          WriteImage(f[0], r.depth);
+          if (!f[1].empty()) WriteImage(f[1], MillimetrePng(r.depth));
+          if (!f[2].empty()) WriteImage(f[2], r.normals);
+          if (!f[3].empty()) WriteNpyU32(f[3], r.triangle, camera.width(), camera.height());
+          ++counts.written;
         } catch (const std::exception& ex) {
-          std::fprintf(stderr, "vircam depth: error: pose \"%s\": %s\n", todo[i].pose->name.c_str(), ex.what());
-          ++failed;
+          std::fprintf(stderr, "vircam depth: error: pose \"%s\": %s\n", plan.todo[i].pose->name.c_str(), ex.what());
+          ++counts.failed;
         }
       }
-      std::printf("%zu/%zu poses\n", e, todo.size());
-      std::fflush(stdout);
-    }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s: %zu poses: %zu written, %zu skipped, %zu failed in %.1f s on %s\n", o->poses.c_str(), poses.size(),
-                written, skipped, failed, s, ctx.info().name.c_str());
-    return failed == 0 ? kExitOk : kExitFailure;
+    });
+    PrintPoseRunSummary(o->poses, poses.size(), counts,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), ctx.info().name);
+    return counts.failed == 0 ? kExitOk : kExitFailure;
   };
 }
 

@@ -19,25 +19,12 @@
 #include "host/dataset/pose.h"
 #include "host/image_io.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/pose_jobs.h"
 
 namespace vircam::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-PoseFormat FormatFor(const std::string& name, const fs::path& poses) {
-  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
-  return PoseFormatFromName(name);
-}
-
-// "seq/00012.jpg" -> DIR/seq/00012<suffix>. Names that would leave DIR are refused.
-fs::path OutputPath(const fs::path& dir, const std::string& name, const std::string& suffix) {
-  fs::path rel = fs::path(name).lexically_normal();
-  if (rel.empty() || rel.is_absolute() || *rel.begin() == "..")
-    throw std::runtime_error("pose name \"" + name + "\" is not a relative path inside the output folder");
-  rel.replace_extension();
-  return dir / (rel.string() + suffix);
-}
 
 // "a" or "a,b,c" (what: the option, for the message) -> n floats.
 std::vector<float> ParseFloats(const std::string& text, const std::string& what) {
@@ -139,7 +126,7 @@ Runner AddRenderCommand(CLI::App& app) {
     }
     const RenderOptions& opt = *parsed;
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses, FormatFor(o->format, o->poses));
+    const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
     SceneFileStats ss;
     const Scene scene = ReadScene(o->scene, &ss);
     std::printf("%s: %zu vertices, %zu triangles, %zu materials, %zu textures, %zu lights", o->scene.c_str(), ss.vertices,
@@ -150,71 +137,41 @@ Runner AddRenderCommand(CLI::App& app) {
     const Bvh bvh = BuildBvh(scene.mesh);
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
 
-    const fs::path out_dir = o->out;
-    struct Todo {
-      const NamedPose* pose;
-      fs::path image, depth, mask;
-    };
-    std::vector<Todo> todo;
-    size_t skipped = 0, failed = 0, written = 0;
-    for (const NamedPose& p : poses) {
-      Todo t{&p, {}, {}, {}};
+    PoseJobPlan plan = PlanPoseJobs(poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""},
+                                    o->force, "vircam render", o->poses);
+    PoseRunCounts counts{.skipped = plan.skipped, .failed = plan.failed};
+    auto write = [&](const PoseJob& job, const RenderResult& r) {
+      const std::vector<fs::path>& f = job.outputs;  // image, depth, mask
       try {
-        t.image = OutputPath(out_dir, p.name, "." + o->ext);
-        if (o->depth) t.depth = OutputPath(out_dir, p.name, ".exr");
-        if (o->mask) t.mask = OutputPath(out_dir, p.name, "_mask.png");
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "vircam render: error: %s: %s\n", o->poses.c_str(), e.what());
-        ++failed;
-        continue;
-      }
-      bool done = !o->force;
-      for (const fs::path& f : {t.image, t.depth, t.mask})
-        if (!f.empty() && !fs::exists(f)) done = false;
-      if (done) {
-        ++skipped;
-        continue;
-      }
-      todo.push_back(std::move(t));
-    }
-
-    auto write = [&](const Todo& t, const RenderResult& r) {
-      try {
-        WriteImage(t.image, r.rgb);
-        if (!t.depth.empty()) WriteImage(t.depth, r.depth);
-        if (!t.mask.empty()) WriteImage(t.mask, r.mask);
-        ++written;
+        WriteImage(f[0], r.rgb);
+        if (!f[1].empty()) WriteImage(f[1], r.depth);
+        if (!f[2].empty()) WriteImage(f[2], r.mask);
+        ++counts.written;
       } catch (const std::exception& ex) {
-        std::fprintf(stderr, "vircam render: error: pose \"%s\": %s\n", t.pose->name.c_str(), ex.what());
-        ++failed;
+        std::fprintf(stderr, "vircam render: error: pose \"%s\": %s\n", job.pose->name.c_str(), ex.what());
+        ++counts.failed;
       }
     };
     std::string device_name = "the CPU reference";
     if (o->cpu) {
-      for (size_t i = 0; i < todo.size(); ++i) {
-        write(todo[i], RenderCpu(scene, bvh, {camera, todo[i].pose->pose.cam_from_world()}, opt));
-        std::printf("%zu/%zu poses\n", i + 1, todo.size());
-        std::fflush(stdout);
-      }
-    } else if (!todo.empty()) {
+      ForEachBatch(plan.todo.size(), 1, [&](size_t i, size_t) {
+        write(plan.todo[i], RenderCpu(scene, bvh, {camera, plan.todo[i].pose->pose.cam_from_world()}, opt));
+      });
+    } else if (!plan.todo.empty()) {
       gpu::Context ctx({.device = o->device});
       device_name = ctx.info().name;
       Renderer renderer(ctx);
       const Renderer::SceneData data = renderer.Upload(scene, bvh);
-      for (size_t b = 0; b < todo.size(); b += size_t(o->batch)) {
-        const size_t e = std::min(todo.size(), b + size_t(o->batch));
+      ForEachBatch(plan.todo.size(), size_t(o->batch), [&](size_t b, size_t e) {
         std::vector<RenderJob> jobs;
-        for (size_t i = b; i < e; ++i) jobs.push_back({camera, todo[i].pose->pose.cam_from_world()});
+        for (size_t i = b; i < e; ++i) jobs.push_back({camera, plan.todo[i].pose->pose.cam_from_world()});
         const std::vector<RenderResult> results = renderer.Run(data, jobs, opt);
-        for (size_t i = b; i < e; ++i) write(todo[i], results[i - b]);
-        std::printf("%zu/%zu poses\n", e, todo.size());
-        std::fflush(stdout);
-      }
+        for (size_t i = b; i < e; ++i) write(plan.todo[i], results[i - b]);
+      });
     }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s: %zu poses: %zu written, %zu skipped, %zu failed in %.1f s on %s\n", o->poses.c_str(), poses.size(),
-                written, skipped, failed, s, device_name.c_str());
-    return failed == 0 ? kExitOk : kExitFailure;
+    PrintPoseRunSummary(o->poses, poses.size(), counts,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), device_name);
+    return counts.failed == 0 ? kExitOk : kExitFailure;
   };
 }
 
