@@ -60,9 +60,83 @@ std::string SafeName(const std::string& s) {
 // Never let tinygltf write or embed images: the PNGs are written by us, atomically.
 bool KeepUri(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*) { return false; }
 
+tinygltf::Value Numbers(std::initializer_list<double> v) {
+  tinygltf::Value::Array a;
+  for (double x : v) a.emplace_back(x);
+  return tinygltf::Value(a);
+}
+
+tinygltf::Value WalkValue(const SceneWalk& w) {
+  tinygltf::Value::Object o;
+  tinygltf::Value::Array route, walkable, blocked, discs;
+  for (const Vec2f& p : w.route) route.push_back(Numbers({p.x(), p.y()}));
+  for (const auto& r : w.walkable.regions) walkable.push_back(Numbers({r.lo.x(), r.lo.y(), r.hi.x(), r.hi.y()}));
+  for (const auto& r : w.walkable.blocked_rects) blocked.push_back(Numbers({r.lo.x(), r.lo.y(), r.hi.x(), r.hi.y()}));
+  for (const auto& d : w.walkable.blocked_discs) discs.push_back(Numbers({d.center.x(), d.center.y(), d.radius}));
+  o["route"] = tinygltf::Value(route);
+  o["eye_height"] = tinygltf::Value(double(w.eye_height));
+  o["walkable"] = tinygltf::Value(walkable);
+  o["blocked"] = tinygltf::Value(blocked);
+  o["blocked_discs"] = tinygltf::Value(discs);
+  return tinygltf::Value(o);
+}
+
 }  // namespace
 
-void WriteSceneGltf(const Scene& scene, const fs::path& path) {
+std::optional<SceneWalk> ReadSceneWalk(const fs::path& path) {
+  auto fail = [&](const std::string& why) -> void { throw std::runtime_error(path.string() + ": " + why); };
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".gltf" && ext != ".glb") return std::nullopt;
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                           void*) { return true; },
+                        nullptr);
+  std::string err, warn;
+  const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())
+                                : loader.LoadASCIIFromFile(&model, &err, &warn, path.string());
+  if (!ok) fail("cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
+  if (model.scenes.empty()) return std::nullopt;
+  const tinygltf::Scene& gs = model.scenes[size_t(std::clamp(model.defaultScene, 0, int(model.scenes.size()) - 1))];
+  if (!gs.extras.IsObject() || !gs.extras.Has("vircam_synth")) return std::nullopt;
+  const tinygltf::Value& b = gs.extras.Get("vircam_synth");
+  if (!b.IsObject()) fail("the scene's vircam_synth extras are not an object");
+  // A list of number tuples of `n` each.
+  auto tuples = [&](const char* key, size_t n) {
+    std::vector<std::vector<float>> out;
+    if (!b.Has(key)) return out;
+    const tinygltf::Value& a = b.Get(key);
+    if (!a.IsArray()) fail(std::string("vircam_synth: '") + key + "' is not a list");
+    for (size_t i = 0; i < a.ArrayLen(); ++i) {
+      const tinygltf::Value& t = a.Get(int(i));
+      std::vector<float> v;
+      for (size_t k = 0; t.IsArray() && k < t.ArrayLen(); ++k)
+        if (t.Get(int(k)).IsNumber()) v.push_back(float(t.Get(int(k)).GetNumberAsDouble()));
+      bool finite = true;
+      for (float x : v) finite &= std::isfinite(x);
+      if (!t.IsArray() || t.ArrayLen() != n || v.size() != n || !finite)
+        fail(std::string("vircam_synth: '") + key + "' entry " + std::to_string(i) + " is not " + std::to_string(n) +
+             " finite numbers");
+      out.push_back(v);
+    }
+    return out;
+  };
+  SceneWalk w;
+  for (const auto& p : tuples("route", 2)) w.route.emplace_back(p[0], p[1]);
+  if (w.route.size() < 2) fail("vircam_synth: 'route' needs at least 2 points [x, z]");
+  if (b.Has("eye_height")) {
+    const tinygltf::Value& h = b.Get("eye_height");
+    if (!h.IsNumber() || !std::isfinite(h.GetNumberAsDouble())) fail("vircam_synth: 'eye_height' is not a number");
+    w.eye_height = float(h.GetNumberAsDouble());
+  }
+  for (const auto& r : tuples("walkable", 4)) w.walkable.regions.push_back({{r[0], r[1]}, {r[2], r[3]}});
+  for (const auto& r : tuples("blocked", 4)) w.walkable.blocked_rects.push_back({{r[0], r[1]}, {r[2], r[3]}});
+  for (const auto& d : tuples("blocked_discs", 3)) w.walkable.blocked_discs.push_back({{d[0], d[1]}, d[2]});
+  return w;
+}
+
+void WriteSceneGltf(const Scene& scene, const fs::path& path, const SceneWalk* walk) {
   const Mesh& mesh = scene.mesh;
   const size_t nv = mesh.positions.size();
   if (scene.triangle_material.size() != mesh.triangles.size())
@@ -245,6 +319,11 @@ void WriteSceneGltf(const Scene& scene, const fs::path& path) {
     if (!extras.empty()) n.extras = tinygltf::Value(extras);
     model.nodes.push_back(n);
     gscene.nodes.push_back(int(model.nodes.size() - 1));
+  }
+  if (walk) {
+    tinygltf::Value::Object extras;
+    extras["vircam_synth"] = WalkValue(*walk);
+    gscene.extras = tinygltf::Value(extras);
   }
   model.scenes.push_back(gscene);
   model.defaultScene = 0;

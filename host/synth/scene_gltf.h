@@ -20,11 +20,33 @@
 // Throws std::runtime_error naming the file on a write failure, std::invalid_argument for a scene
 // that is not consistent (a triangle_material per triangle, indices in range).
 #include <filesystem>
+#include <optional>
+#include <vector>
 
 #include "engine/core/scene.h"
+#include "host/synth/scenes.h"
 
 namespace vircam::synth {
 
-void WriteSceneGltf(const Scene& scene, const std::filesystem::path& path);
+// Where `vircam synth --scene FILE` walks (docs/synth.md): the default scene's extras
+//   {"vircam_synth": {"route": [[x, z], ...], "eye_height": y,
+//                     "walkable": [[x0, z0, x1, z1], ...], "blocked": [[x0, z0, x1, z1], ...],
+//                     "blocked_discs": [[x, z, radius], ...]}}
+// route: a closed loop on the ground plane (world x, z; at least 2 points) that references follow;
+// eye_height: the cameras' world y; walkable / blocked / blocked_discs: WalkableArea (where the
+// queries, off to the route's sides, may stand; empty walkable: the scene's bounds).
+struct SceneWalk {
+  std::vector<Vec2f> route;
+  float eye_height = 1.6f;
+  WalkableArea walkable;
+};
+
+// `walk`, if given, goes into the default scene's extras (what `vircam synth --gltf` writes, so
+// that synthesising from the file walks the same route).
+void WriteSceneGltf(const Scene& scene, const std::filesystem::path& path, const SceneWalk* walk = nullptr);
+
+// The "vircam_synth" block of a .gltf / .glb, or nullopt if it has none. Throws
+// std::runtime_error "<path>: <reason>" for a file tinygltf cannot read or a malformed block.
+std::optional<SceneWalk> ReadSceneWalk(const std::filesystem::path& path);
 
 }  // namespace vircam::synth

@@ -204,6 +204,7 @@ SynthScene LoadSynthScene(const SynthOptions& options) {
   const fs::path path(options.scene);
   if (!fs::exists(path))
     throw std::runtime_error(options.scene + ": no such scene file (and not a procedural scene: atrium, concourse, hall)");
+  auto fail = [&](const std::string& why) -> void { throw std::runtime_error(options.scene + ": " + why); };
   SynthScene s;
   s.name = path.stem().string();
   s.scene = ReadScene(path);
@@ -212,15 +213,37 @@ SynthScene LoadSynthScene(const SynthOptions& options) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  // A file says nothing about where to walk: a rectangle around the centre at a quarter of the
-  // extent, eye height above the lowest point (a floor, y up as glTF's), the bounds as the area.
-  const Vec2f c((lo.x() + hi.x()) / 2, (lo.z() + hi.z()) / 2), e((hi.x() - lo.x()) / 4, (hi.z() - lo.z()) / 4);
-  s.route = {{c.x() - e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() + e.y()},
-             {c.x() - e.x(), c.y() + e.y()}};
-  s.walkable.regions.push_back({{lo.x(), lo.z()}, {hi.x(), hi.z()}});
-  s.eye_height = lo.y() + 1.6f;
+  const WalkableArea::Rect bounds{{lo.x(), lo.z()}, {hi.x(), hi.z()}};
+  auto inside = [&](const Vec2f& p) {
+    return p.x() >= bounds.lo.x() && p.x() <= bounds.hi.x() && p.y() >= bounds.lo.y() && p.y() <= bounds.hi.y();
+  };
+  if (const std::optional<SceneWalk> walk = ReadSceneWalk(path)) {
+    // The file says where to walk (what `vircam synth --gltf` writes): it must be inside the scene.
+    for (const Vec2f& p : walk->route)
+      if (!inside(p))
+        fail("vircam_synth route point (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) +
+             ") is outside the scene's bounds (x " + std::to_string(lo.x()) + ".." + std::to_string(hi.x()) + ", z " +
+             std::to_string(lo.z()) + ".." + std::to_string(hi.z()) + ")");
+    if (!(walk->eye_height >= lo.y() && walk->eye_height <= hi.y()))
+      fail("vircam_synth eye_height " + std::to_string(walk->eye_height) + " is outside the scene's heights (" +
+           std::to_string(lo.y()) + ".." + std::to_string(hi.y()) + ")");
+    s.route = walk->route;
+    s.eye_height = walk->eye_height;
+    s.walkable = walk->walkable;
+    if (s.walkable.regions.empty()) s.walkable.regions.push_back(bounds);
+  } else {
+    // A file that says nothing about where to walk: a rectangle around the centre at a quarter of
+    // the extent, eye height (1.6 m, or half the height of a lower scene) above the lowest point
+    // (a floor, y up as glTF's); queries anywhere inside the bounds.
+    const Vec2f c((lo.x() + hi.x()) / 2, (lo.z() + hi.z()) / 2), e((hi.x() - lo.x()) / 4, (hi.z() - lo.z()) / 4);
+    s.route = {{c.x() - e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() - e.y()}, {c.x() + e.x(), c.y() + e.y()},
+               {c.x() - e.x(), c.y() + e.y()}};
+    s.walkable.regions.push_back(bounds);
+    s.eye_height = lo.y() + std::min(1.6f, 0.5f * (hi.y() - lo.y()));
+  }
+  // Day: every light of the file; night: its lamps (point, spot and area lights), no sun.
   for (const Light& l : s.scene.lights)
-    if (l.kind == Light::Kind::Point) s.night_lights.push_back(l);
+    if (l.kind != Light::Kind::Directional) s.night_lights.push_back(l);
   return s;
 }
 
@@ -345,7 +368,14 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
                  PoseFormat::Loc360Txt);
     }
   }
-  if (o.write_gltf) WriteSceneGltf(scene.scene, o.out / "scene" / (scene.name + ".gltf"));
+  if (o.write_gltf) {
+    // The scene with its night lamps too, and where to walk, so that `--scene` on this file
+    // synthesises along the same route (docs/synth.md).
+    Scene file = scene.scene;
+    file.lights.insert(file.lights.end(), scene.night_lights.begin(), scene.night_lights.end());
+    const SceneWalk walk{scene.route, scene.eye_height, scene.walkable};
+    WriteSceneGltf(file, o.out / "scene" / (scene.name + ".gltf"), &walk);
+  }
 
   // The crops, through the streaming crop path (what `vircam crop` runs on this folder).
   if (!o.cameras.empty() && o.crops_per_frame > 0) {

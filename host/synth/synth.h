@@ -110,9 +110,11 @@ SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
 // row 2: day 360° query 0 and the first day crop of every camera; row 3: the same by night.
 Image SynthContactSheet(const std::filesystem::path& dataset, int tile_height = 192);
 
-// The scene `options.scene` names: a procedural one, or a file read with ReadScene, with a route
-// (a rectangle around the centre of the mesh's bounds, at a quarter of its extent), walkable area
-// (the bounds) and night lights (its point lights; dim ambient) made up for it.
+// The scene `options.scene` names: a procedural one, or a file read with ReadScene, walked as its
+// "vircam_synth" block says (ReadSceneWalk, host/synth/scene_gltf.h; it must lie inside the
+// mesh's bounds), else along a rectangle around the centre of the bounds at a quarter of their
+// extent, eye height min(1.6, half the height) above the lowest point, walkable area the bounds;
+// night lights: its point, spot and area lights. Throws std::runtime_error naming the file.
 SynthScene LoadSynthScene(const SynthOptions& options);
 
 }  // namespace synth

@@ -5,9 +5,11 @@
 // poses satisfy crop_from_world = crop_from_frame · frame_from_world with the sampler's rotations;
 // `vircam crop` on the dataset regenerates the very same crop bytes.
 #include <cmath>
+#include <fstream>
 #include <map>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/core/camera_file.h"
 #include "host/dataset/loc360.h"
@@ -249,6 +251,175 @@ TEST(SynthCliErrors, BadOptionsAreUsageErrors) {
   r = RunCommand(testing::VircamCommand("synth --scene hall --cameras pinhole,kinect --out " + ShellQuote((dir / "x").string())));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("kinect"), std::string::npos) << r.err;
+}
+
+// ---- vircam synth --scene FILE ----------------------------------------------------------------
+
+// A closed box room x in [-3, 3], y in [0, 2.5], z in [-2, 2] (faces towards the inside, one grey
+// material, a lamp under the ceiling), written by hand as glTF JSON + .bin; `synth` is put in the
+// scene's extras as "vircam_synth" when given. Returns the .gltf's path.
+constexpr double kRoomX = 3, kRoomY = 2.5, kRoomZ = 2;
+fs::path WriteBoxRoom(const fs::path& dir, const nlohmann::json& synth = nullptr) {
+  std::vector<float> pos;
+  std::vector<uint32_t> idx;
+  auto quad = [&](std::array<float, 12> v) {
+    const uint32_t b = uint32_t(pos.size() / 3);
+    pos.insert(pos.end(), v.begin(), v.end());
+    idx.insert(idx.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+  };
+  const float X = float(kRoomX), Y = float(kRoomY), Z = float(kRoomZ);
+  quad({-X, 0, -Z, -X, 0, Z, X, 0, Z, X, 0, -Z});   // floor
+  quad({-X, Y, -Z, X, Y, -Z, X, Y, Z, -X, Y, Z});   // ceiling
+  quad({-X, 0, -Z, X, 0, -Z, X, Y, -Z, -X, Y, -Z});  // z = -Z
+  quad({-X, 0, Z, -X, Y, Z, X, Y, Z, X, 0, Z});     // z = +Z
+  quad({-X, 0, -Z, -X, Y, -Z, -X, Y, Z, -X, 0, Z});  // x = -X
+  quad({X, 0, -Z, X, 0, Z, X, Y, Z, X, Y, -Z});     // x = +X
+  std::string bin(reinterpret_cast<const char*>(pos.data()), pos.size() * 4);
+  bin.append(reinterpret_cast<const char*>(idx.data()), idx.size() * 4);
+  std::ofstream(dir / "room.bin", std::ios::binary) << bin;
+  nlohmann::json j = {
+      {"asset", {{"version", "2.0"}}},
+      {"extensionsUsed", {"KHR_lights_punctual"}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0, 1}}}}},
+      {"nodes", {{{"mesh", 0}}, {{"translation", {0.5, 2.3, 0.2}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}, {"material", 0}}}}}}},
+      {"materials", {{{"name", "grey"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.6, 0.6, 0.6, 1.0}}}}}}},
+      {"buffers", {{{"uri", "room.bin"}, {"byteLength", bin.size()}}}},
+      {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", pos.size() * 4}},
+                       {{"buffer", 0}, {"byteOffset", pos.size() * 4}, {"byteLength", idx.size() * 4}}}},
+      {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"type", "VEC3"}, {"count", pos.size() / 3},
+                      {"min", {-X, 0, -Z}}, {"max", {X, Y, Z}}},
+                     {{"bufferView", 1}, {"componentType", 5125}, {"type", "SCALAR"}, {"count", idx.size()}}}},
+  };
+  j["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 3.0}}};
+  if (!synth.is_null()) j["scenes"][0]["extras"]["vircam_synth"] = synth;
+  testing::WriteTextFile(dir / "room.gltf", j.dump(1));
+  return dir / "room.gltf";
+}
+
+std::string SynthFile(const fs::path& scene, const fs::path& out) {
+  return testing::VircamCommand("synth --scene " + ShellQuote(scene.string()) + " --frames 3 --width 64 --cameras pinhole --out " +
+                                ShellQuote(out.string()));
+}
+
+// Distance from p to the closed polyline `loop` in the ground plane (x, z).
+double ToLoop(const std::vector<Eigen::Vector2d>& loop, const Eigen::Vector2d& p) {
+  double best = INFINITY;
+  for (size_t i = 0; i < loop.size(); ++i) {
+    const Eigen::Vector2d a = loop[i], b = loop[(i + 1) % loop.size()];
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + t * (b - a) - p).norm());
+  }
+  return best;
+}
+
+// The references of a dataset from the box room: every pixel has a depth (the room is closed), its
+// back-projection lies on one of the room's six planes (1e-4 m) within the room; the cameras stand
+// on `route` at `eye` height, upright; the queries stand inside the room.
+void CheckBoxRoomDataset(const fs::path& root, const std::vector<Eigen::Vector2d>& route, double eye) {
+  const PoseList poses = ReadPoses(root / "mapping/daytime_360_0/camera_pose.json", PoseFormat::Loc360Json);
+  ASSERT_EQ(poses.size(), 3u);
+  const Camera cam = Camera::Equirect(64, 32);
+  double worst = 0;
+  size_t hits = 0;
+  for (const NamedPose& np : poses) {
+    const V3 c = np.pose.center_in_world();
+    EXPECT_NEAR(c.y(), eye, 1e-6) << np.name;
+    EXPECT_LT(ToLoop(route, {c.x(), c.z()}), 1e-5) << np.name << " at " << c.transpose();
+    EXPECT_LT((np.pose.world_from_cam().linear().col(1) - V3(0, -1, 0)).norm(), 1e-9);
+    const Image depth = ReadImage(root / "mapping/daytime_360_0/depth" / (fs::path(np.name).stem().string() + ".exr"));
+    ASSERT_EQ(depth.width, 64);
+    for (int y = 0; y < depth.height; ++y)
+      for (int x = 0; x < depth.width; ++x) {
+        const float d = depth.at<float>(x, y, 0);
+        ASSERT_GT(d, 0.f) << "a ray left the closed room at " << x << "," << y;
+        const V3 p = np.pose.world_from_cam() * (*cam.unproject({x + 0.5, y + 0.5}) * double(d));
+        const double off_plane = std::min({std::abs(p.y()), std::abs(p.y() - kRoomY), std::abs(std::abs(p.x()) - kRoomX),
+                                           std::abs(std::abs(p.z()) - kRoomZ)});
+        const double outside = std::max({std::abs(p.x()) - kRoomX, std::abs(p.z()) - kRoomZ, -p.y(), p.y() - kRoomY, 0.0});
+        worst = std::max({worst, off_plane, outside});
+        ++hits;
+      }
+  }
+  EXPECT_EQ(hits, 3u * 64 * 32);
+  EXPECT_LE(worst, 1e-4);
+  for (const char* seq : {"daytime_360_1", "nighttime_360_1"}) {
+    const PoseList q = ReadPoses(root / "query_360" / seq / "camera_pose.json", PoseFormat::Loc360Json);
+    ASSERT_FALSE(q.empty()) << seq;
+    for (const NamedPose& np : q) {
+      const V3 c = np.pose.center_in_world();
+      EXPECT_LT(std::abs(c.x()), kRoomX - 0.3) << seq << " " << np.name;
+      EXPECT_LT(std::abs(c.z()), kRoomZ - 0.3) << seq << " " << np.name;
+      EXPECT_GT(c.y(), 0.5);
+      EXPECT_LT(c.y(), kRoomY);
+    }
+  }
+  EXPECT_EQ(ReadImage(root / "query_pinhole/daytime_pinhole_1/image/00000_0.jpg").channels, 3);
+}
+
+TEST(SynthCliFile, AGltfRoomWithoutAWalkGetsTheDefaultRoute) {
+  testing::TempDir dir;
+  const fs::path room = WriteBoxRoom(dir.path());
+  const auto r = RunCommand(SynthFile(room, dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("room"), std::string::npos) << r.out;
+  // The default: the rectangle at a quarter of the extent around the centre, eye height half the
+  // room's 2.5 m (a scene lower than 3.2 m) above the floor.
+  CheckBoxRoomDataset(dir / "out", {{-1.5, -1}, {1.5, -1}, {1.5, 1}, {-1.5, 1}}, 1.25);
+}
+
+TEST(SynthCliFile, AGltfRoomWithAWalkFollowsIt) {
+  testing::TempDir dir;
+  const std::vector<Eigen::Vector2d> route = {{-2, -1.2}, {2, -1.2}, {2, 1.2}, {-2, 1.2}};
+  const fs::path room = WriteBoxRoom(dir.path(), {{"route", {{-2, -1.2}, {2, -1.2}, {2, 1.2}, {-2, 1.2}}},
+                                                  {"eye_height", 1.0},
+                                                  {"walkable", {{-2.6, -1.6, 2.6, 1.6}}}});
+  const auto r = RunCommand(SynthFile(room, dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  CheckBoxRoomDataset(dir / "out", route, 1.0);
+}
+
+TEST(SynthCliFile, BadScenesAreClearErrorsAndWriteNothing) {
+  testing::TempDir dir;
+  auto expect_error = [&](const fs::path& scene, const std::string& needle) {
+    SCOPED_TRACE(scene.filename().string());
+    const auto r = RunCommand(SynthFile(scene, dir / "out"));
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find(scene.filename().string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out")) << "output written for a bad scene";
+  };
+  expect_error(dir / "missing.gltf", "no such scene file");
+  testing::WriteTextFile(dir / "notes.gltf", "these are my notes, not glTF\n");
+  expect_error(dir / "notes.gltf", "glTF");
+  testing::WriteTextFile(dir / "empty.glb", "");
+  expect_error(dir / "empty.glb", "empty");
+  // A walk outside the scene is refused rather than rendered from outside the walls.
+  fs::create_directories(dir / "far");
+  const fs::path far = WriteBoxRoom(dir / "far", {{"route", {{0, 0}, {10, 0}}}});
+  expect_error(far, "outside the scene's bounds");
+  fs::create_directories(dir / "nopoints");
+  const fs::path bad_route = WriteBoxRoom(dir / "nopoints", {{"route", {{0, 0}}}});
+  expect_error(bad_route, "at least 2 points");
+}
+
+// --gltf writes the scene with its walk: synthesising from that file follows the same route at
+// the same height (the references' poses are the procedural scene's, bit for bit in the files).
+TEST(SynthCliFile, TheWrittenGltfWalksTheSameRoute) {
+  testing::TempDir dir;
+  auto r = RunCommand(testing::VircamCommand("synth --scene hall --frames 2 --width 32 --cameras '' --gltf --out " +
+                                             ShellQuote((dir / "a").string())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCommand(testing::VircamCommand("synth --scene " + ShellQuote((dir / "a/scene/hall.gltf").string()) +
+                                        " --frames 2 --width 32 --cameras '' --out " + ShellQuote((dir / "b").string())));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"mapping/daytime_360_0/camera_pose.json", "query_360/daytime_360_1/camera_pose.json",
+                        "query_360/nighttime_360_1/camera_pose.json"})
+    EXPECT_EQ(ReadTextFile(dir / "b" / f), ReadTextFile(dir / "a" / f)) << f;
+  // The same geometry, so the same depth maps.
+  EXPECT_EQ(ReadTextFile(dir / "b/mapping/daytime_360_0/depth/00000.exr"),
+            ReadTextFile(dir / "a/mapping/daytime_360_0/depth/00000.exr"));
 }
 
 }  // namespace
