@@ -4,14 +4,18 @@
 // pose still matches it.
 #include "host/synth/synth.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "engine/core/bvh.h"
 #include "engine/core/camera_file.h"
+#include "engine/ops/raycast.h"
 #include "host/localize/features.h"
 
 namespace vircam::synth {
@@ -127,6 +131,74 @@ std::vector<std::string> FeatureScenes() {
   return {"atrium"};
 }
 INSTANTIATE_TEST_SUITE_P(Default, SynthFeatures, ::testing::ValuesIn(FeatureScenes()));
+
+// Every reference of each default scene (the default 8 frames, seed 0) at 1024 x 512 by day: SIFT
+// finds >= 500 keypoints in each. About 6 CPU-seconds per scene (26 s for the three on 2 busy
+// cores), more than ctest can spend, so it runs only when asked:
+//   VIRCAM_SYNTH_EVERY_REFERENCE=1 build/tests/vircam_unit_tests --gtest_filter='*SynthFeaturesEveryReference*'
+// (docs/synth.md has the numbers). ctest runs the cheap guard below instead.
+class SynthFeaturesEveryReference : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SynthFeaturesEveryReference, EachHasAtLeast500SiftKeypoints) {
+  const char* on = std::getenv("VIRCAM_SYNTH_EVERY_REFERENCE");
+  if (!on || std::string(on) != "1") GTEST_SKIP() << "slow: set VIRCAM_SYNTH_EVERY_REFERENCE=1 to run";
+  const SynthScene s = MakeSynthScene(GetParam(), 0);
+  SynthOptions o;
+  o.out = "unused";
+  const SynthPlan plan = PlanTrajectories(s, o);
+  const Bvh bvh = BuildBvh(s.scene.mesh);
+  RenderOptions day = DayRenderOptions(s);
+  day.want_depth = false;
+  const size_t n = plan.mapping.poses.size();
+  std::vector<size_t> counts(n);
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t i; (i = next++) < n;) {
+      const RenderJob job{Camera::Equirect(1024, 512), plan.mapping.poses[i].pose.cam_from_world()};
+      counts[i] = ExtractFeatures(RenderCpu(s.scene, bvh, job, day).rgb, FeatureOptions{}).size();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < std::max(1u, std::thread::hardware_concurrency()); ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  std::vector<size_t> sorted = counts;
+  std::sort(sorted.begin(), sorted.end());
+  std::string list;
+  for (size_t c : counts) list.append(" ").append(std::to_string(c));
+  std::printf("[ synth    ] %s: %zu references at 1024x512, SIFT keypoints min %zu, median %.1f, max %zu (each:%s)\n",
+              GetParam().c_str(), n, sorted.front(), n % 2 ? double(sorted[n / 2]) : 0.5 * double(sorted[n / 2 - 1] + sorted[n / 2]),
+              sorted.back(), list.c_str());
+  for (size_t i = 0; i < n; ++i) EXPECT_GE(counts[i], 500u) << plan.mapping.poses[i].name;
+}
+INSTANTIATE_TEST_SUITE_P(Default, SynthFeaturesEveryReference, ::testing::ValuesIn(SynthSceneNames()));
+
+// The cheap guard ctest runs for every reference of every default scene: what makes SIFT come up
+// short is a view of sky or of untextured surfaces, so each reference (ray cast at 256 x 128 with
+// the CPU BVH) must see textured surfaces in at least 60% of its pixels (measured minima: atrium
+// 71.3%, under its open sky; concourse 88.8%; hall 91.5%).
+TEST(SynthFeatures, EveryReferenceSeesMostlyTexturedSurfaces) {
+  for (const std::string& name : SynthSceneNames()) {
+    const SynthScene s = MakeSynthScene(name, 0);
+    SynthOptions o;
+    o.out = "unused";
+    const SynthPlan plan = PlanTrajectories(s, o);
+    const Bvh bvh = BuildBvh(s.scene.mesh);
+    double lowest = 1;
+    for (const NamedPose& np : plan.mapping.poses) {
+      const RaycastResult r = RaycastCpu(bvh, RaycastJob{Camera::Equirect(256, 128), np.pose.cam_from_world()});
+      size_t textured = 0;
+      for (uint32_t t : r.triangle)
+        textured += t < s.scene.triangle_material.size() &&
+                    s.scene.materials[s.scene.triangle_material[t]].base_color_texture >= 0;
+      const double f = double(textured) / double(r.triangle.size());
+      lowest = std::min(lowest, f);
+      EXPECT_GE(f, 0.6) << name << " " << np.name;
+    }
+    std::printf("[ synth    ] %s: the least textured of %zu references has textured surfaces in %.1f%% of its pixels\n",
+                name.c_str(), plan.mapping.poses.size(), 100 * lowest);
+  }
+}
 
 }  // namespace
 }  // namespace vircam::synth
