@@ -119,5 +119,33 @@ TEST_F(RetrieveCli, LocalizeWithoutPairsRetrievesItself) {
   EXPECT_EQ(bad.exit_code, 2);
 }
 
+// Bad input: a corrupt reference image fails the run naming the file and writes no pairs file; a
+// folder without references is a usage error; an unknown camera too.
+TEST(RetrieveCliErrors, ACorruptImageOrNoReferencesAreClearErrors) {
+  testing::TempDir dir;
+  const fs::path s = dir / "scene";
+  Image grey(64, 32, 3, PixelType::U8);
+  for (size_t i = 0; i < grey.data.size(); ++i) grey.data[i] = std::byte(uint8_t(i * 37 % 251));
+  WriteImage(s / "mapping/daytime_360_0/image/r0.png", grey);
+  WriteImage(s / "query_360/daytime_360_1/image/q0.png", grey);
+  testing::WriteTextFile(s / "mapping/daytime_360_0/image/r1.png", "not a png");
+  const PoseList refs = {{"r0.png", testing::PoseAt(0, {0, 0, 0})}, {"r1.png", testing::PoseAt(0, {0, 0, 1})}};
+  WritePoses(s / "mapping/daytime_360_0/camera_pose.json", refs, PoseFormat::Loc360Json);
+  WritePoses(s / "query_360/daytime_360_1/camera_pose.json", {{"q0.png", testing::PoseAt(0, {0, 0, 0})}},
+             PoseFormat::Loc360Json);
+  const fs::path out = dir / "pairs.txt";
+  auto r = RunCommand(testing::VircamCommand("retrieve " + ShellQuote(s) + " --out " + ShellQuote(out) + " --width 64"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("r1.png"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  r = RunCommand(testing::VircamCommand("retrieve " + ShellQuote(s) + " --out " + ShellQuote(out) + " --cameras kinect"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("kinect"), std::string::npos) << r.err;
+  fs::remove_all(s / "mapping");
+  r = RunCommand(testing::VircamCommand("retrieve " + ShellQuote(s) + " --out " + ShellQuote(out)));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace vircam
