@@ -9,6 +9,10 @@
 // RTC_INTERSECT_CONTEXT_FLAG_COHERENT and mask = 0xFFFFFFFF (Debian builds Embree with ray masks:
 // a mask of 0 misses everything), rows of tiles split between 2 std::threads. vircam: one
 // Raycaster::Run for all poses (one submission), the scene uploaded before timing.
+// --variant DIR (repeatable) also times DIR/raycast.spv, a kernel variant compiled with
+// glslangValidator, in the same run (each side in turn within every repetition), and checks it too:
+// kernel changes compare within one process. Beside the wall time it prints this process's CPU
+// time, which moves much less with the shared machine's load.
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -22,6 +26,7 @@
 #include <random>
 #include <string>
 #include <thread>
+#include <ctime>
 #include <vector>
 
 #include "engine/core/bvh.h"
@@ -37,6 +42,14 @@ namespace {
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
+// This process's CPU time, every thread (lavapipe's and Embree's included): on a shared machine it
+// moves less with other processes' load than the wall time does.
+double CpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 std::string LoadAvg() {
   std::ifstream f("/proc/loadavg");
   std::string a, b, c;
@@ -49,6 +62,7 @@ struct Config {
   int threads = 2;
   int leaf = BvhBuildOptions{}.max_leaf_size;  // --leaf: BVH variants
   std::string device;
+  std::vector<std::string> variants;  // --variant DIR: kernels from DIR/raycast.spv, timed beside the built-in one
 };
 
 Mesh MakeScene(const Config& c, std::vector<Eigen::Vector3d>& centers) {
@@ -167,10 +181,12 @@ int main(int argc, char** argv) {
       c.device = next();
     } else if (a == "--leaf") {
       c.leaf = std::stoi(next());
+    } else if (a == "--variant") {
+      c.variants.push_back(next());
     } else {
       std::fprintf(stderr,
                    "usage: vircam_bench_depth [--quick] [--width W] [--height H] [--poses N] [--spheres N] [--reps N] "
-                   "[--device D] [--leaf N]\n");
+                   "[--device D] [--leaf N] [--variant SHADER_DIR]...\n");
       return 2;
     }
   }
@@ -209,6 +225,8 @@ int main(int argc, char** argv) {
   auto tv0 = Clock::now();
   const Bvh bvh = BuildBvh(mesh, {.max_leaf_size = c.leaf, .threads = c.threads});
   const double vircam_build = Seconds(tv0, Clock::now());
+  std::printf("bvh:     %zu nodes (4-wide), %zu triangles, binary depth %d\n", bvh.nodes.size(), bvh.triangles.size(),
+              bvh.depth);
   gpu::Context ctx({.device = c.device});
   Raycaster rc(ctx);
   auto tu0 = Clock::now();
@@ -230,35 +248,61 @@ int main(int argc, char** argv) {
   }
 
   rc.Run(scene, std::span(jobs.data(), 1));  // warm-up: the pipeline is compiled on first use
-  // Best of reps; the two run alternately so a change in the machine's load hits both.
-  double embree_best = INFINITY, vircam_best = INFINITY;
-  std::vector<std::vector<float>> edepth(size_t(c.poses));
-  std::vector<RaycastResult> vres;
-  for (int r = 0; r < c.reps; ++r) {
-    auto a = Clock::now();
-    for (int p = 0; p < c.poses; ++p)
-      EmbreeTrace(escene, rays[size_t(p)], centers[size_t(p)].cast<float>(), c.width, c.height, c.threads, edepth[size_t(p)]);
-    embree_best = std::min(embree_best, Seconds(a, Clock::now()));
-    a = Clock::now();
-    vres = rc.Run(scene, jobs);
-    vircam_best = std::min(vircam_best, Seconds(a, Clock::now()));
+  // --variant: one Raycaster per kernel variant, each compiling DIR/raycast.spv in its warm-up
+  // (a Raycaster keeps the pipelines it made, so VIRCAM_SHADER_DIR only matters there).
+  std::vector<Raycaster> variant_rc;
+  const char* env_dir = std::getenv("VIRCAM_SHADER_DIR");
+  const std::string saved_dir = env_dir ? env_dir : "";
+  for (const std::string& dir : c.variants) {
+    setenv("VIRCAM_SHADER_DIR", dir.c_str(), 1);
+    variant_rc.emplace_back(ctx);
+    variant_rc.back().Run(scene, std::span(jobs.data(), 1));
   }
+  if (env_dir) setenv("VIRCAM_SHADER_DIR", saved_dir.c_str(), 1);
+  else unsetenv("VIRCAM_SHADER_DIR");
+  // Best of reps; all sides run in turn within each repetition so a change in the machine's load
+  // hits them alike.
+  const size_t sides = 2 + variant_rc.size();  // Embree, vircam, variants
+  std::vector<double> best(sides, INFINITY), best_cpu(sides, INFINITY);
+  std::vector<std::vector<float>> edepth(size_t(c.poses));
+  std::vector<std::vector<RaycastResult>> vres(sides);
+  for (int r = 0; r < c.reps; ++r) {
+    for (size_t k = 0; k < sides; ++k) {
+      const auto a = Clock::now();
+      const double ca = CpuSeconds();
+      if (k == 0) {
+        for (int p = 0; p < c.poses; ++p)
+          EmbreeTrace(escene, rays[size_t(p)], centers[size_t(p)].cast<float>(), c.width, c.height, c.threads,
+                      edepth[size_t(p)]);
+      } else {
+        vres[k] = (k == 1 ? rc : variant_rc[k - 2]).Run(scene, jobs);
+      }
+      best[k] = std::min(best[k], Seconds(a, Clock::now()));
+      best_cpu[k] = std::min(best_cpu[k], CpuSeconds() - ca);
+    }
+  }
+  const double embree_best = best[0], vircam_best = best[1];
   const double mrays = double(c.width) * c.height * c.poses / 1e6;
 
-  // Check: the same hits, the same depth.
-  size_t disagree = 0, hits = 0, far = 0;
-  for (int p = 0; p < c.poses; ++p)
-    for (size_t i = 0; i < edepth[size_t(p)].size(); ++i) {
-      const float e = edepth[size_t(p)][i], v = vres[size_t(p)].depth.ptr<float>()[i];
-      if ((e > 0) != (v > 0)) {
-        ++disagree;
-        continue;
+  // Check: the same hits, the same depth (the built-in kernel and every variant).
+  struct Agreement {
+    size_t disagree = 0, hits = 0, far = 0;
+  };
+  std::vector<Agreement> agree(sides);
+  for (size_t k = 1; k < sides; ++k)
+    for (int p = 0; p < c.poses; ++p)
+      for (size_t i = 0; i < edepth[size_t(p)].size(); ++i) {
+        const float e = edepth[size_t(p)][i], v = vres[k][size_t(p)].depth.ptr<float>()[i];
+        if ((e > 0) != (v > 0)) {
+          ++agree[k].disagree;
+          continue;
+        }
+        if (e > 0) {
+          ++agree[k].hits;
+          if (std::abs(e - v) > 1e-4f * e) ++agree[k].far;
+        }
       }
-      if (e > 0) {
-        ++hits;
-        if (std::abs(e - v) > 1e-4f * e) ++far;
-      }
-    }
+  const size_t disagree = agree[1].disagree, hits = agree[1].hits, far = agree[1].far;
   const double total = double(c.width) * c.height * c.poses;
 
   std::printf("vulkan:  %s (%s)\n", ctx.info().name.c_str(), ctx.info().driver.c_str());
@@ -268,8 +312,17 @@ int main(int argc, char** argv) {
   std::printf("%-34s %12.3f %12.3f   (vircam: BuildBvh on %d threads; upload %.3f s more)\n", "BVH build s", embree_build,
               vircam_build, c.threads, upload);
   std::printf("%-34s %12.3f %12.3f\n", "trace s (all poses)", embree_best, vircam_best);
+  std::printf("%-34s %12.3f %12.3f   (this process, all threads)\n", "trace cpu s", best_cpu[0], best_cpu[1]);
   std::printf("%-34s %12.2f %12.2f\n", "Mrays/s", mrays / embree_best, mrays / vircam_best);
   std::printf("%-34s %25.3fx\n", "vircam / Embree (Mrays/s)", embree_best / vircam_best);
+  std::printf("%-34s %25.3fx\n", "vircam / Embree (cpu time)", best_cpu[0] / best_cpu[1]);
+  for (size_t k = 2; k < sides; ++k) {
+    const Agreement& g = agree[k];
+    std::printf("variant %s: trace %.3f s (cpu %.3f s), %.2f Mrays/s, %.3fx Embree (cpu %.3fx), %.3fx the built-in "
+                "kernel (cpu %.3fx); %zu rays hit in one and not the other, %zu hits differ by > 1e-4\n",
+                c.variants[k - 2].c_str(), best[k], best_cpu[k], mrays / best[k], embree_best / best[k],
+                best_cpu[0] / best_cpu[k], vircam_best / best[k], best_cpu[1] / best_cpu[k], g.disagree, g.far);
+  }
   std::printf("\ncheck: %zu of %.0f rays hit in one and not the other (%.4f%%), %zu of %zu common hits differ by > 1e-4 "
               "relative\n",
               disagree, total, 100.0 * disagree / total, far, hits);
