@@ -1,6 +1,8 @@
 #include "engine/gpu/buffer.h"
 
+#include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "engine/gpu/check.h"
 #include "engine/gpu/context.h"
@@ -146,6 +148,23 @@ void RequireTexelBufferElements(const Context& context, uint64_t texels, std::st
                              " texels of a texel buffer, more than this device's maxTexelBufferElements (" +
                              std::to_string(limit) + ")");
   }
+}
+
+UniformBlocks UploadUniformBlocks(Context& context, std::span<const std::byte> blocks, size_t block_size,
+                                  std::string name) {
+  if (block_size == 0 || blocks.size() % block_size != 0)
+    throw std::invalid_argument("uniform blocks \"" + name + "\": " + std::to_string(blocks.size()) +
+                                " bytes are not a whole number of " + std::to_string(block_size) + "-byte blocks");
+  const VkDeviceSize align = std::max<VkDeviceSize>(context.limits().minUniformBufferOffsetAlignment, 16);
+  const size_t count = blocks.size() / block_size;
+  UniformBlocks u;
+  u.stride = (block_size + align - 1) / align * align;
+  std::vector<std::byte> bytes(u.stride * std::max<size_t>(count, 1));
+  for (size_t i = 0; i < count; ++i) std::memcpy(bytes.data() + i * u.stride, blocks.data() + i * block_size, block_size);
+  u.buffer = Buffer(context, {.size = bytes.size(), .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                              .memory = MemoryUsage::DeviceLocal, .name = std::move(name)});
+  UploadToBuffer(context, u.buffer, bytes);
+  return u;
 }
 
 }  // namespace vircam::gpu

@@ -132,4 +132,21 @@ void UploadToBuffer(Context& context, const Buffer& dst, std::span<const std::by
 void DownloadFromBuffer(Context& context, const Buffer& src, std::span<std::byte> dst,
                         VkDeviceSize src_offset = 0, TransferPath path = TransferPath::Auto);
 
+// One uniform block per job (remap, raycast, render: one descriptor set each) in one buffer, each at
+// a multiple of `stride`: the block's size rounded up to minUniformBufferOffsetAlignment (at least
+// 16), as vkUpdateDescriptorSets requires of uniform-buffer offsets.
+struct UniformBlocks {
+  Buffer buffer;
+  VkDeviceSize stride = 0;
+  VkDeviceSize offset(size_t i) const noexcept { return stride * i; }
+};
+// `count` blocks of `block_size` bytes each, packed in `blocks`; zero blocks give one stride of
+// zeros (a buffer may not be empty).
+UniformBlocks UploadUniformBlocks(Context& context, std::span<const std::byte> blocks, size_t block_size,
+                                  std::string name);
+template <class T>
+UniformBlocks UploadUniformBlocks(Context& context, std::span<const T> blocks, std::string name) {
+  return UploadUniformBlocks(context, std::as_bytes(blocks), sizeof(T), std::move(name));
+}
+
 }  // namespace vircam::gpu

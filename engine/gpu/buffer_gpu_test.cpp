@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -143,6 +144,31 @@ TEST_F(BufferTest, BuffersLargerThanTheStorageRangeCanExist) {
   const VkDeviceSize size = ctx().info().max_storage_buffer_range + (1 << 20);
   Buffer buffer(ctx(), {.size = size, .name = "bigger than one binding"});
   EXPECT_EQ(buffer.size(), size);
+}
+
+// Per-job uniform blocks: each block at a multiple of the device's uniform offset alignment, its
+// bytes as given, the padding zero; no blocks still make a (one-stride) buffer.
+TEST_F(BufferTest, UniformBlocksSitAtAlignedOffsets) {
+  struct Block {
+    float a[5];
+  };
+  const std::vector<Block> blocks = {{{1, 2, 3, 4, 5}}, {{6, 7, 8, 9, 10}}, {{11, 12, 13, 14, 15}}};
+  const UniformBlocks u = UploadUniformBlocks(ctx(), std::span<const Block>(blocks), "test blocks");
+  const VkDeviceSize align = std::max<VkDeviceSize>(ctx().limits().minUniformBufferOffsetAlignment, 16);
+  EXPECT_EQ(u.stride % align, 0u);
+  EXPECT_GE(u.stride, sizeof(Block));
+  EXPECT_LT(u.stride, sizeof(Block) + align);
+  ASSERT_EQ(u.buffer.size(), 3 * u.stride);
+  std::vector<std::byte> back(u.buffer.size());
+  DownloadFromBuffer(ctx(), u.buffer, back);
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    EXPECT_EQ(std::memcmp(back.data() + u.offset(i), &blocks[i], sizeof(Block)), 0) << i;
+    for (size_t k = sizeof(Block); k < u.stride; ++k) EXPECT_EQ(back[u.offset(i) + k], std::byte{0});
+  }
+  const UniformBlocks none = UploadUniformBlocks(ctx(), std::span<const Block>(), "no blocks");
+  EXPECT_EQ(none.buffer.size(), none.stride);
+  const std::byte odd[7] = {};
+  EXPECT_THROW(UploadUniformBlocks(ctx(), std::span<const std::byte>(odd), 4, "odd"), std::invalid_argument);
 }
 
 }  // namespace

@@ -292,7 +292,6 @@ RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const 
 
 std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<const Job> jobs) {
   gpu::Context& ctx = impl_->ctx;
-  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
 
   // Check everything before any GPU work, so a bad job fails the whole call cleanly.
   struct Shape {
@@ -349,21 +348,11 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   for (const Job& job : jobs)
     if (job.output.interp == Interp::Aa) impl_->EnsurePyramid(*in_states[job.input]);
 
-  const uint64_t params_stride = RoundUp(sizeof(GpuRemapParams), align);
-  gpu::Buffer params_buf(ctx, {.size = std::max<uint64_t>(params_stride * jobs.size(), params_stride),
-                               .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                               .memory = gpu::MemoryUsage::DeviceLocal,
-                               .name = "remap params"});
-  {
-    std::vector<std::byte> bytes(params_buf.size());
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      const bool aa = jobs[j].output.interp == Interp::Aa;
-      GpuRemapParams p = MakeParams(inputs[jobs[j].input].camera, jobs[j].output,
-                                    aa ? &in_states[jobs[j].input]->pyramid->layout : nullptr);
-      std::memcpy(bytes.data() + j * params_stride, &p, sizeof p);
-    }
-    gpu::UploadToBuffer(ctx, params_buf, bytes);
-  }
+  std::vector<GpuRemapParams> blocks;
+  for (const Job& job : jobs)
+    blocks.push_back(MakeParams(inputs[job.input].camera, job.output,
+                                job.output.interp == Interp::Aa ? &in_states[job.input]->pyramid->layout : nullptr));
+  const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRemapParams>(blocks), "remap params");
   gpu::Buffer dummy_mask(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                .memory = gpu::MemoryUsage::DeviceLocal, .name = "remap no mask"});
   gpu::BufferView dummy_mask_view(ctx, dummy_mask, VK_FORMAT_R32_UINT, 4);
@@ -394,7 +383,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     pipes.push_back(&impl_->Pipeline(inputs[job.input].camera, oc, job.output.interp, im.channels, im.type,
                                      job.want_mask));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
-    set.Bind(0, params_buf, j * params_stride, sizeof(GpuRemapParams));
+    set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRemapParams));
     set.Bind(1, job.output.interp == Interp::Aa ? in_states[job.input]->pyramid->view : in_states[job.input]->view);
     set.Bind(2, out_views.back());
     set.Bind(3, job.want_mask ? mask_views.back() : dummy_mask_view);

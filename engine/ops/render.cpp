@@ -592,24 +592,13 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   gpu::UploadToBuffer(ctx, light_buf, std::as_bytes(std::span(lights)));
   gpu::BufferView light_view(ctx, light_buf, VK_FORMAT_R32G32B32A32_UINT, 16);
 
-  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
-  const uint64_t stride = (sizeof(GpuRenderParams) + align - 1) / align * align;
   for (const RenderJob& j : jobs)
     gpu::RequireTexelBufferElements(ctx, uint64_t(j.camera.width()) * j.camera.height(),
                                     "render output " + std::to_string(j.camera.width()) + "x" +
                                         std::to_string(j.camera.height()));
-  gpu::Buffer params(ctx, {.size = std::max<uint64_t>(stride * jobs.size(), stride),
-                           .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                           .memory = gpu::MemoryUsage::DeviceLocal,
-                           .name = "render params"});
-  {
-    std::vector<std::byte> bytes(params.size());
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      const GpuRenderParams p = MakeParams(jobs[j], o, light_count, st.has_normals);
-      std::memcpy(bytes.data() + j * stride, &p, sizeof p);
-    }
-    gpu::UploadToBuffer(ctx, params, bytes);
-  }
+  std::vector<GpuRenderParams> blocks;
+  for (const RenderJob& j : jobs) blocks.push_back(MakeParams(j, o, light_count, st.has_normals));
+  const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRenderParams>(blocks), "render params");
   struct Out {
     gpu::Buffer rgba, depth;
     gpu::BufferView rgba_v, depth_v;
@@ -630,7 +619,7 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
     make(outs[j].depth, outs[j].depth_v, px, "render depth " + std::to_string(j));
     pipes.push_back(&impl_->Pipeline(cam.model_id(), cam.fov_limit_deg().has_value(), st.bvh));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
-    set.Bind(0, params, j * stride, sizeof(GpuRenderParams));
+    set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRenderParams));
     for (uint32_t b = 0; b < 5; ++b) set.Bind(1 + b, st.views[b]);
     set.Bind(6, light_view);
     st.bvh.Bind(set, kFirstBvhBinding);
