@@ -228,8 +228,6 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
   if (scene.empty()) throw std::invalid_argument("raycast: the scene was not uploaded");
   gpu::Context& ctx = impl_->ctx;
   const std::vector<std::pair<uint32_t, uint32_t>> bvh_spec = scene.specialization();
-  const uint64_t align = std::max<uint64_t>(ctx.limits().minUniformBufferOffsetAlignment, 16);
-  const uint64_t stride = (sizeof(GpuRaycastParams) + align - 1) / align * align;
   for (size_t n = 0; n < jobs.size(); ++n) {
     const RaycastJob& j = jobs[n];
     const uint64_t px = uint64_t(j.camera.width()) * j.camera.height();
@@ -249,18 +247,9 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     check(j.into.barycentrics, px * 8, o.want_barycentrics, "barycentrics");
     check(j.into.normals, px * 12, o.want_normals, "normals");
   }
-  gpu::Buffer params(ctx, {.size = std::max<uint64_t>(stride * jobs.size(), stride),
-                           .usage = VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                           .memory = gpu::MemoryUsage::DeviceLocal,
-                           .name = "raycast params"});
-  {
-    std::vector<std::byte> bytes(params.size());
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      const GpuRaycastParams p = MakeParams(jobs[j], o);
-      std::memcpy(bytes.data() + j * stride, &p, sizeof p);
-    }
-    gpu::UploadToBuffer(ctx, params, bytes);
-  }
+  std::vector<GpuRaycastParams> blocks;
+  for (const RaycastJob& j : jobs) blocks.push_back(MakeParams(j, o));
+  const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRaycastParams>(blocks), "raycast params");
   gpu::Buffer dummy(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                           .memory = gpu::MemoryUsage::DeviceLocal, .name = "raycast unused output"});
   gpu::BufferView dummy_view(ctx, dummy, VK_FORMAT_R32_UINT, 4);
@@ -291,7 +280,7 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     pipes.push_back(&impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
                                       int(o.want_barycentrics), int(o.want_normals), bvh_spec}));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
-    set.Bind(0, params, j * stride, sizeof(GpuRaycastParams));
+    set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRaycastParams));
     scene.Bind(set, 1);
     constexpr uint32_t kOut = 1 + BVH_BINDING_COUNT;  // after the BVH, as in raycast.comp
     set.Bind(kOut + 0, out.depth_v);
