@@ -104,9 +104,9 @@ struct Builder {
         }
       }
     }
-    // Costs relative to one triangle test; a traversal step costs about as much as one.
+    // Costs relative to one triangle test; a traversal step costs opt.traversal_cost of them.
     const float leaf_cost = box.HalfArea() * float(count);
-    const float split_cost = box.HalfArea() + best_cost;
+    const float split_cost = box.HalfArea() * opt.traversal_cost + best_cost;
     if (count <= uint32_t(opt.max_leaf_size) && (best_axis < 0 || leaf_cost <= split_cost)) return make_leaf();
 
     uint32_t mid;
@@ -218,6 +218,8 @@ shared::BvhNode MakeNode(const Box& box, const Child (&kids)[BVH_WIDTH]) {
 void BvhBuildOptions::Check() const {
   if (max_leaf_size < 1 || max_leaf_size > 64) throw std::invalid_argument("bvh: max_leaf_size must be in 1..64");
   if (bins < 2 || bins > 256) throw std::invalid_argument("bvh: bins must be in 2..256");
+  if (!(traversal_cost > 0.f && traversal_cost <= 1000.f))
+    throw std::invalid_argument("bvh: traversal_cost must be in (0, 1000]");
   if (threads < 1) throw std::invalid_argument("bvh: threads must be >= 1");
 }
 

@@ -37,6 +37,8 @@ static_assert(offsetof(shared::BvhTriangle, v1) == 16 && offsetof(shared::BvhTri
 
 struct BvhBuildOptions {
   int max_leaf_size = 4;  // 1..64
+  // SAH cost of a traversal step relative to one triangle test (a binary split costs this much).
+  float traversal_cost = 1.f;  // > 0, <= 1000
   int bins = 16;          // 2..256
   int threads = 2;        // >= 1
   // Throws std::invalid_argument saying what is out of range.

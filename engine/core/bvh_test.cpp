@@ -102,6 +102,31 @@ TEST(Bvh, AnyHitEqualsBruteForceOverSegments) {
   }
 }
 
+// A higher traversal cost makes the SAH stop earlier: fewer nodes, the same closest hits.
+TEST(Bvh, TraversalCostTradesNodesForLeaves) {
+  const Mesh m = RandomSoup(3000, 9);
+  const Bvh a = BuildBvh(m, {.max_leaf_size = 8});
+  const Bvh b = BuildBvh(m, {.max_leaf_size = 8, .traversal_cost = 4.f});
+  EXPECT_LT(b.nodes.size() * 3, a.nodes.size() * 2);
+  std::mt19937_64 rng(19);
+  std::normal_distribution<float> g;
+  int hits = 0;
+  for (int r = 0; r < 1000; ++r) {
+    const Eigen::Vector3f o(g(rng) * 3, g(rng) * 3, g(rng) * 3);
+    const Eigen::Vector3f d = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
+    const auto x = Intersect(b, o, d);
+    const auto y = BruteForce(m, o, d);
+    ASSERT_EQ(x.has_value(), y.has_value()) << "ray " << r;
+    if (!x) continue;
+    ++hits;
+    EXPECT_EQ(x->t, y->t) << "ray " << r;
+    EXPECT_EQ(x->triangle, y->triangle) << "ray " << r;
+  }
+  EXPECT_GT(hits, 300);
+  EXPECT_THROW(BuildBvh(m, {.traversal_cost = 0.f}), std::invalid_argument);
+  EXPECT_THROW(BuildBvh(m, {.traversal_cost = NAN}), std::invalid_argument);
+}
+
 TEST(Bvh, SingleTriangleIsARootLeaf) {
   Mesh m;
   m.positions = {{0, 0, 5}, {1, 0, 5}, {0, 1, 5}};

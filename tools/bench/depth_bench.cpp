@@ -61,6 +61,7 @@ struct Config {
   int width = 2048, height = 1024, poses = 4, spheres = 200, rings = 40, segments = 64, room_grid = 100, reps = 3;
   int threads = 2;
   int leaf = BvhBuildOptions{}.max_leaf_size;  // --leaf: BVH variants
+  float traversal_cost = BvhBuildOptions{}.traversal_cost;  // --traversal-cost
   std::string device;
   std::vector<std::string> variants;  // --variant DIR: kernels from DIR/raycast.spv, timed beside the built-in one
 };
@@ -181,12 +182,14 @@ int main(int argc, char** argv) {
       c.device = next();
     } else if (a == "--leaf") {
       c.leaf = std::stoi(next());
+    } else if (a == "--traversal-cost") {
+      c.traversal_cost = std::stof(next());
     } else if (a == "--variant") {
       c.variants.push_back(next());
     } else {
       std::fprintf(stderr,
                    "usage: vircam_bench_depth [--quick] [--width W] [--height H] [--poses N] [--spheres N] [--reps N] "
-                   "[--device D] [--leaf N] [--variant SHADER_DIR]...\n");
+                   "[--device D] [--leaf N] [--traversal-cost C] [--variant SHADER_DIR]...\n");
       return 2;
     }
   }
@@ -223,10 +226,10 @@ int main(int argc, char** argv) {
 
   // ---- vircam ----
   auto tv0 = Clock::now();
-  const Bvh bvh = BuildBvh(mesh, {.max_leaf_size = c.leaf, .threads = c.threads});
+  const Bvh bvh = BuildBvh(mesh, {.max_leaf_size = c.leaf, .traversal_cost = c.traversal_cost, .threads = c.threads});
   const double vircam_build = Seconds(tv0, Clock::now());
-  std::printf("bvh:     %zu nodes (4-wide), %zu triangles, binary depth %d\n", bvh.nodes.size(), bvh.triangles.size(),
-              bvh.depth);
+  std::printf("bvh:     %zu nodes (4-wide), %zu triangles, binary depth %d (max leaf %d, traversal cost %g)\n",
+              bvh.nodes.size(), bvh.triangles.size(), bvh.depth, c.leaf, double(c.traversal_cost));
   gpu::Context ctx({.device = c.device});
   Raycaster rc(ctx);
   auto tu0 = Clock::now();
