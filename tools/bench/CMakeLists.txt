@@ -63,3 +63,10 @@ endif()
 # an analytic ground truth, temporal stability, and the figures of docs/images/aa_*.png.
 add_executable(vircam_quality_aa aa_quality.cpp)
 target_link_libraries(vircam_quality_aa PRIVATE vircam_host Threads::Threads vircam_warnings)
+
+# vircam crop against FFmpeg's v360 filter on the same crops (Debian's ffmpeg, a benchmark-only
+# dependency in tools/setup.sh); the smoke run fails if the two outputs are not the same views.
+if(VIRCAM_BUILD_TESTS)
+  add_test(NAME bench_v360_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/v360_bench.sh --quick --vircam $<TARGET_FILE:vircam>)
+  set_tests_properties(bench_v360_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
