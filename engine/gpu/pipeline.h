@@ -166,6 +166,8 @@ void ComputeToComputeBarrier(VkCommandBuffer cmd);
 void ComputeToTransferBarrier(VkCommandBuffer cmd);
 // Kernel writes -> the host reading mapped memory after the fence.
 void ComputeToHostBarrier(VkCommandBuffer cmd);
+// Kernel writes -> DownloadFromBuffer, whichever path it takes (mapped reads or a staging copy).
+void ComputeToDownloadBarrier(VkCommandBuffer cmd);
 // vkCmdCopyBuffer / vkCmdFillBuffer writes -> kernel reads.
 void TransferToComputeBarrier(VkCommandBuffer cmd);
 

@@ -63,9 +63,7 @@ std::vector<uint32_t> RunQueries(gpu::Context& ctx, const BvhScene& scene, const
   const uint32_t count = uint32_t(rays.size());
   ctx.Submit([&](VkCommandBuffer cmd) {
     gpu::Dispatch(cmd, pipe, set, count, gpu::DivUp(count, 64), 1, 1);
-    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+    gpu::ComputeToDownloadBarrier(cmd);
   });
   std::vector<uint32_t> out(rays.size() * 16);
   gpu::DownloadFromBuffer(ctx, out_buf, std::as_writable_bytes(std::span(out)));

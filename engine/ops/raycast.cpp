@@ -295,9 +295,7 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
       gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RAYCAST_TILE_X),
                     gpu::DivUp(cam.height(), RAYCAST_TILE_Y), 1);
     }
-    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+    gpu::ComputeToDownloadBarrier(cmd);
   });
 
   std::vector<RaycastResult> results;

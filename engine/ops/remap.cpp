@@ -398,9 +398,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       const uint32_t gx = std::min<uint32_t>(groups, 32768);
       gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gx, gpu::DivUp(groups, gx), 1);
     }
-    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+    gpu::ComputeToDownloadBarrier(cmd);
   });
 
   std::vector<RemapResult> results;

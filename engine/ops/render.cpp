@@ -633,9 +633,7 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
       gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RENDER_TILE_X),
                     gpu::DivUp(cam.height(), RENDER_TILE_Y), 1);
     }
-    gpu::PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
+    gpu::ComputeToDownloadBarrier(cmd);
   });
   std::vector<RenderResult> results;
   results.reserve(jobs.size());
