@@ -33,6 +33,8 @@ command -v ffmpeg >/dev/null || { echo "v360_bench: ffmpeg not installed (apt-ge
 work="${keep:-$(mktemp -d /tmp/v360_bench.XXXXXX)}"
 [[ -n "$keep" ]] || trap 'rm -rf "$work"' EXIT
 mkdir -p "$work"
+# A kept folder from an earlier run: start from nothing (other --frames / --width would mix in).
+rm -rf "$work/synth" "$work/template" "$work/fixed" "$work/turning" "$work/ff_fixed" "$work/ff_turning"
 
 # The job, scaled with --width (the presets are for 4096-wide panoramas).
 scale=$(awk -v w="$width" 'BEGIN { print w / 4096 }')
@@ -111,7 +113,8 @@ poses 0,0,0 "" > "$scene/query_360/daytime_360_1/camera_pose.json"
 fixed="$work/fixed" turning="$work/turning"
 for d in "$fixed" "$turning"; do
   mkdir -p "$d" && cp -r "$scene/camera_config" "$d/" && mkdir -p "$d/query_360/daytime_360_1/image"
-  ln "$src"/*.jpg "$d/query_360/daytime_360_1/image/" && cp "$scene/query_360/daytime_360_1/camera_pose.json" "$d/query_360/daytime_360_1/"
+  ln "$src"/*.jpg "$d/query_360/daytime_360_1/image/"
+  cp "$scene/query_360/daytime_360_1/camera_pose.json" "$d/query_360/daytime_360_1/"
   mkdir -p "$d/query_pinhole/daytime_pinhole_1" "$d/query_equidistant/daytime_equidistant_1"
 done
 step=41
