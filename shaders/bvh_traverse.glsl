@@ -1,7 +1,7 @@
 // BVH traversal for any compute shader: closest hit, any hit (shadow rays) and the triangle data,
 // over the arrays of engine/core/bvh.h (layout: shaders/shared/bvh_layout.h). The CPU reference
-// is engine/core/bvh.cpp (Intersect, AnyHit): the same loop and the same tests
-// (shaders/shared/bvh_math.h), and the GPU tests check both agree.
+// is engine/core/bvh.cpp (Intersect, AnyHit): the same tests (shaders/shared/bvh_math.h) and the
+// same node order (bvh_trace_ says where the loops differ), and the GPU tests check both agree.
 //
 // Use:
 //   #extension GL_GOOGLE_include_directive : require
@@ -117,10 +117,28 @@ void bvh_order_(inout float ka, inout uint va, inout float kb, inout uint vb) {
 
 uint bvh_byte_(uint word, uint c) { return (word >> (8u * c)) & 0xffu; }
 
-// One loop for both queries; `any` is a constant at each call, so the driver's inliner folds it.
-// Per node: the four child boxes against the ray; the triangles of the leaves hit, in child order,
-// in one loop; the inner children hit, nearest first (the others pushed); else pop. The CPU
-// reference (engine/core/bvh.cpp Traverse) is the same loop.
+// Stack entries (shaders/shared/bvh_layout.h): first << 8 | count << 6 | offsets, 2 bits each.
+uint bvh_entry_(uint first, uint count, uint o1, uint o2, uint o3) {
+  return (first << 8) | (count << 6) | (o1 & 3u) | ((o2 & 3u) << 2) | ((o3 & 3u) << 4);
+}
+uint bvh_entry_count_(uint e) { return (e >> 6) & 3u; }
+uint bvh_entry_next_(uint e) { return (e >> 8) + (e & 3u); }  // the node to visit next
+uint bvh_entry_pop_(uint e) { return (e & 0xffffff00u) | ((bvh_entry_count_(e) - 1u) << 6) | ((e & 0x3fu) >> 2); }
+
+// One function for both queries; `any` is a constant at each call, so the driver's inliner folds it.
+// The loop is shaped for SIMD drivers (lavapipe runs 8 invocations in step, and an `if` there is a
+// change of the execution mask, not a branch: only a loop's exit skips code), measured in
+// docs/performance.md, "Fourth round":
+// - node steps run in an inner loop until the lane meets leaves (or has nothing left to visit);
+//   the leaf loop below it then runs once for all lanes that stopped, instead of once per node
+//   step; the leaves' triangles are tested later than the CPU reference tests them, which finds
+//   the same closest hit (a tie between two triangles at exactly the same t may pick the other);
+// - the inner children left to visit after the nearest go into one stack entry, as node + 2-bit
+//   offsets (a node's inner children are consecutive nodes, shaders/shared/bvh_layout.h); the
+//   entry being consumed stays in a register, so a step writes memory at most once.
+// Nodes are visited in the CPU reference's order (engine/core/bvh.cpp Traverse: nearest inner
+// child first, the same sorting network); as the closest t shrinks later, a lane may visit nodes
+// the CPU culls, never fewer.
 bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhHit hit) {
   vec3 inv = safe_inverse(dir);
   WoopRay ray = woop_setup(dir);
@@ -128,34 +146,68 @@ bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhH
   hit.tri = BVH_NO_HIT;
   hit.u = 0.0;
   hit.v = 0.0;
-  uint stack[BVH_STACK_SIZE];
+  const float inf = uintBitsToFloat(0x7f800000u);
+  uint stack[BVH_MAX_DEPTH + 1];  // entries (bvh_layout.h, "Stack entries") below `top`
   int sp = 0;
+  uint top = 0u;                  // the entry being consumed; count 0: none
   uint node = 0u;
+  bool alive = true;              // `node` is still to visit
+  uint leaves = 0u;               // bit c: child c of the node last visited is a leaf the ray enters
+  uvec4 leaf_first = uvec4(0u);   // that node's children and kinds
+  uint leaf_kinds = 0u;
   for (;;) {
-    uvec4 w0 = bvh_node_texel(node, 0u);
-    uvec4 child = bvh_node_texel(node, 1u);
-    uvec4 qx = bvh_node_texel(node, 2u);  // qlo.x, qhi.x, qlo.y, qhi.y
-    uvec4 qz = bvh_node_texel(node, 3u);  // qlo.z, qhi.z, kinds, 0
-    vec3 origin = uintBitsToFloat(w0.xyz);
-    vec3 step = vec3(uintBitsToFloat(bvh_byte_(w0.w, 0u) << 23), uintBitsToFloat(bvh_byte_(w0.w, 1u) << 23),
-                     uintBitsToFloat(bvh_byte_(w0.w, 2u) << 23));
-    uint leaves = 0u;  // bit c: child c is a leaf the ray enters
-    float key[4];
-    uint kids = 0u;    // inner children the ray enters
-    for (uint c = 0u; c < 4u; ++c) {
-      vec3 lo = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.x, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.z, c)),
-                     bvh_plane(origin.z, step.z, bvh_byte_(qz.x, c)));
-      vec3 hi = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.y, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.w, c)),
-                     bvh_plane(origin.z, step.z, bvh_byte_(qz.y, c)));
-      uint kind = bvh_byte_(qz.z, c);
-      float tn;
-      bool h = box_hit(lo, hi, org, inv, hit.t, tn) && kind != BVH_EMPTY_CHILD;
-      leaves |= (h && kind != 0u) ? (1u << c) : 0u;
-      bool inner = h && kind == 0u;
-      key[c] = inner ? tn : uintBitsToFloat(0x7f800000u);
-      kids += inner ? 1u : 0u;
+    while (alive && leaves == 0u) {
+      uvec4 w0 = bvh_node_texel(node, 0u);
+      uvec4 child = bvh_node_texel(node, 1u);
+      uvec4 qx = bvh_node_texel(node, 2u);  // qlo.x, qhi.x, qlo.y, qhi.y
+      uvec4 qz = bvh_node_texel(node, 3u);  // qlo.z, qhi.z, kinds, 0
+      vec3 origin = uintBitsToFloat(w0.xyz);
+      vec3 step = vec3(uintBitsToFloat(bvh_byte_(w0.w, 0u) << 23), uintBitsToFloat(bvh_byte_(w0.w, 1u) << 23),
+                       uintBitsToFloat(bvh_byte_(w0.w, 2u) << 23));
+      float key[4];
+      uint kids = 0u;  // inner children the ray enters
+      for (uint c = 0u; c < 4u; ++c) {
+        vec3 lo = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.x, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.z, c)),
+                       bvh_plane(origin.z, step.z, bvh_byte_(qz.x, c)));
+        vec3 hi = vec3(bvh_plane(origin.x, step.x, bvh_byte_(qx.y, c)), bvh_plane(origin.y, step.y, bvh_byte_(qx.w, c)),
+                       bvh_plane(origin.z, step.z, bvh_byte_(qz.y, c)));
+        uint kind = bvh_byte_(qz.z, c);
+        float tn;
+        bool h = box_hit(lo, hi, org, inv, hit.t, tn) && kind != BVH_EMPTY_CHILD;
+        leaves |= (h && kind != 0u) ? (1u << c) : 0u;
+        bool inner = h && kind == 0u;
+        key[c] = inner ? tn : inf;
+        kids += inner ? 1u : 0u;
+      }
+      leaf_first = child;
+      leaf_kinds = qz.z;
+      uint v0 = child.x, v1 = child.y, v2 = child.z, v3 = child.w;
+      uint first = min(min(key[0] < inf ? v0 : ~0u, key[1] < inf ? v1 : ~0u),
+                       min(key[2] < inf ? v2 : ~0u, key[3] < inf ? v3 : ~0u));  // the first inner child entered
+      float k0 = key[0], k1 = key[1], k2 = key[2], k3 = key[3];
+      bvh_order_(k0, v0, k1, v1);
+      bvh_order_(k2, v2, k3, v3);
+      bvh_order_(k0, v0, k2, v2);
+      bvh_order_(k1, v1, k3, v3);
+      bvh_order_(k1, v1, k2, v2);
+      if (kids > 1u) {
+        if (bvh_entry_count_(top) != 0u) stack[sp++] = top;
+        top = bvh_entry_(first, kids - 1u, v1 - first, v2 - first, v3 - first);
+      }
+      if (kids > 0u) {
+        node = v0;
+      } else {
+        if (bvh_entry_count_(top) == 0u && sp > 0) top = stack[--sp];
+        if (bvh_entry_count_(top) == 0u) {
+          alive = false;
+        } else {
+          node = bvh_entry_next_(top);
+          top = bvh_entry_pop_(top);
+        }
+      }
     }
-    // Leaf triangles, one loop over every leaf hit.
+    if (leaves == 0u) break;  // nothing to test and nothing left to visit
+    // The triangles of the leaves met, one loop over all of them.
     uint cur = 0u;
     uint end = 0u;
     for (;;) {
@@ -163,8 +215,8 @@ bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhH
         if (leaves == 0u) break;
         uint c = uint(findLSB(leaves));
         leaves &= leaves - 1u;
-        cur = child[c];
-        end = cur + bvh_byte_(qz.z, c);
+        cur = leaf_first[c];
+        end = cur + bvh_byte_(leaf_kinds, c);
       }
       vec3 p0, p1, p2;
       bvh_triangle_vertices(cur, p0, p1, p2);
@@ -178,23 +230,7 @@ bool bvh_trace_(vec3 org, vec3 dir, float t_min, float t_max, bool any, out BvhH
       }
       ++cur;
     }
-    // Inner children, nearest first.
-    uint v0 = child.x, v1 = child.y, v2 = child.z, v3 = child.w;
-    float k0 = key[0], k1 = key[1], k2 = key[2], k3 = key[3];
-    bvh_order_(k0, v0, k1, v1);
-    bvh_order_(k2, v2, k3, v3);
-    bvh_order_(k0, v0, k2, v2);
-    bvh_order_(k1, v1, k3, v3);
-    bvh_order_(k1, v1, k2, v2);
-    if (kids > 3u) stack[sp++] = v3;
-    if (kids > 2u) stack[sp++] = v2;
-    if (kids > 1u) stack[sp++] = v1;
-    if (kids > 0u) {
-      node = v0;
-    } else {
-      if (sp == 0) break;
-      node = stack[--sp];
-    }
+    if (!alive) break;
   }
   return hit.tri != BVH_NO_HIT;
 }

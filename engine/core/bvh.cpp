@@ -319,9 +319,10 @@ Bvh BuildBvh(const Mesh& mesh, const BvhBuildOptions& opt) {
 
 namespace {
 
-// The traversal of shaders/bvh_traverse.glsl (bvh_trace_), step for step: closest hit, or with
-// `any` the first hit found. Leaves of a node are tested in child order, then the inner children
-// entered are visited nearest first.
+// The traversal of shaders/bvh_traverse.glsl (bvh_trace_) for one ray: closest hit, or with `any`
+// the first hit found. Leaves of a node are tested in child order as the node is visited (the
+// kernel tests them later, once the SIMD group's lanes have all stopped: the same closest hit),
+// then the inner children entered are visited nearest first, in the kernel's order.
 std::optional<RayHit> Traverse(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e, float t_min,
                                float t_max, bool any) {
   namespace s = shared::f32;
@@ -402,6 +403,12 @@ std::optional<RayHit> Intersect(const Bvh& bvh, const Eigen::Vector3f& org, cons
 
 bool AnyHit(const Bvh& bvh, const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float t_min, float t_max) {
   return Traverse(bvh, org, dir, t_min, t_max, true).has_value();
+}
+
+void CheckKernelNodeCount(uint64_t nodes) {
+  if (nodes > BVH_MAX_NODES)
+    throw std::runtime_error("BVH of " + std::to_string(nodes) + " nodes: the ray-cast kernel addresses at most " +
+                             std::to_string(BVH_MAX_NODES) + " (2^24); split the mesh into parts");
 }
 
 ChunkPlan PlanChunks(uint64_t count, uint64_t element_bytes, uint64_t max_binding_bytes, const std::string& what) {

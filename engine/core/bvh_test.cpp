@@ -185,6 +185,30 @@ TEST(Bvh, IdenticalTrianglesStayWithinTheStack) {
   EXPECT_FLOAT_EQ(h->t, 1.f);
 }
 
+// The kernel's stack entries name a node's inner children by the first one's index and 2-bit
+// offsets (bvh_layout.h): they must be consecutive nodes, in slot order.
+TEST(Bvh, InnerChildrenAreConsecutiveNodes) {
+  for (int leaf : {1, 4}) {
+    const Bvh bvh = BuildBvh(RandomSoup(3000, 7), {.max_leaf_size = leaf});
+    int checked = 0;
+    for (const shared::BvhNode& n : bvh.nodes) {
+      uint32_t next = 0;
+      bool first = true;
+      for (int c = 0; c < BVH_WIDTH; ++c) {
+        if (((n.kinds >> (8 * c)) & 0xffu) != 0) continue;  // a leaf or an empty slot
+        if (!first) {
+          EXPECT_EQ(n.child[c], next);
+        }
+        ASSERT_LT(n.child[c], bvh.nodes.size());
+        next = n.child[c] + 1, first = false, ++checked;
+      }
+    }
+    EXPECT_EQ(checked + 1, int(bvh.nodes.size())) << "every node but the root is some node's inner child";
+  }
+  EXPECT_NO_THROW(CheckKernelNodeCount(BVH_MAX_NODES));
+  EXPECT_THROW(CheckKernelNodeCount(uint64_t(BVH_MAX_NODES) + 1), std::runtime_error);
+}
+
 TEST(Bvh, PlanChunks) {
   // 64-byte nodes, 1 MiB bindings: 2^14 per chunk.
   ChunkPlan p = PlanChunks(100, 64, 1 << 20, "nodes");

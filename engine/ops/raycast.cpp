@@ -133,6 +133,7 @@ BvhScene::BvhScene(gpu::Context& ctx, const Bvh& bvh, const RaycastSceneOptions&
   if (bvh.nodes.empty() || bvh.triangles.empty()) throw std::invalid_argument("raycast: empty BVH");
   uint64_t limit = std::min<uint64_t>(ctx.info().max_storage_buffer_range, ctx.info().max_texel_buffer_elements * 16);
   if (options.max_binding_bytes > 0) limit = std::min(limit, options.max_binding_bytes);
+  CheckKernelNodeCount(bvh.nodes.size());
   auto state = std::make_unique<State>();
   state->node_plan = PlanChunks(bvh.nodes.size(), sizeof(shared::BvhNode), limit, "BVH nodes");
   state->tri_plan = PlanChunks(bvh.triangles.size(), sizeof(shared::BvhTriangle), limit, "BVH triangles");

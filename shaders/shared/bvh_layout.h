@@ -12,7 +12,12 @@
 //          the plane at origin + q * step (the builder checks the float sum lies outside the box)
 //   w14    byte c: child c's kind: 0 inner node, 1..254 a leaf of that many triangles
 //          [index, index + count), BVH_EMPTY_CHILD an unused slot       w15  0
-// Node 0 is the root; a mesh that is one leaf has it as the root's only child.
+// Node 0 is the root; a mesh that is one leaf has it as the root's only child. A node's inner
+// children are consecutive nodes (in slot order), so the kernel's stack entries can name them by
+// the first one's index and small offsets.
+// Stack entries (shaders/bvh_traverse.glsl): the inner children of one node still to visit,
+// first << 8 | count << 6 | o1 | o2 << 2 | o3 << 4: node first + o1 is next, then first + o2, ...
+// (count 1..3; 0: no entry). So the kernel addresses at most BVH_MAX_NODES nodes.
 // Triangle (in leaf order), 3 texels: (v0 xyz, original triangle index), (v1 xyz, 0), (v2 xyz, 0).
 //
 // Arrays larger than one binding may hold are split into up to BVH_MAX_CHUNKS buffers of
@@ -33,11 +38,12 @@
 #define BVH_SPEC_TRI_CHUNKS 101
 #define BVH_SPEC_NODE_SHIFT 102
 #define BVH_SPEC_TRI_SHIFT 103
-// Traversal stack entries: the build keeps the tree's depth below this (SAH splits down to a
-// depth limit, then median splits, which halve).
-// A BVH4 node pushes at most 3 children, and has at most BVH_MAX_DEPTH nodes above it.
+// The build keeps the tree's depth below BVH_MAX_DEPTH (SAH splits down to a depth limit, then
+// median splits, which halve). The kernel's stack holds at most one entry per level (BVH_MAX_DEPTH
+// + 1); the CPU reference's pushes up to 3 nodes per level.
 #define BVH_MAX_DEPTH 62
-#define BVH_STACK_SIZE (3 * BVH_MAX_DEPTH + 2)
+#define BVH_STACK_SIZE (3 * BVH_MAX_DEPTH + 2)  // the CPU reference's stack (one node per entry)
+#define BVH_MAX_NODES (1u << 24)
 #define BVH_WIDTH 4
 #define BVH_EMPTY_CHILD 255u
 

@@ -80,6 +80,11 @@ VC_INLINE bool woop_intersect(WoopRay r, real3 org, real3 a, real3 b, real3 c, r
   return ok;
 }
 
+// min and max as selects: one instruction each on x86 (minps/maxps), where GLSL's min/max compile
+// to three on lavapipe (a NaN check and a blend); no NaN reaches the slab test (safe_inverse).
+VC_INLINE real vc_min_(real a, real b) { return a < b ? a : b; }
+VC_INLINE real vc_max_(real a, real b) { return a > b ? a : b; }
+
 // Entry distance of the ray into the box [lo, hi] if it enters before t_max (and leaves after 0).
 VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max, VC_OUT(real) t_near) {
   real3 t0 = (lo - org);
@@ -90,8 +95,8 @@ VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max,
   real ty1 = t1.y * inv_dir.y;
   real tz0 = t0.z * inv_dir.z;
   real tz1 = t1.z * inv_dir.z;
-  real tn = max(max(min(tx0, tx1), min(ty0, ty1)), min(tz0, tz1));
-  real tf = min(min(max(tx0, tx1), max(ty0, ty1)), max(tz0, tz1));
+  real tn = vc_max_(vc_max_(vc_min_(tx0, tx1), vc_min_(ty0, ty1)), vc_min_(tz0, tz1));
+  real tf = vc_min_(vc_min_(vc_max_(tx0, tx1), vc_max_(ty0, ty1)), vc_max_(tz0, tz1));
   tf *= real(1) + real(6) * epsilon_(real(0));  // 1 + 2 gamma(3), gamma(n) = n eps/2 / (1 - n eps/2)
   t_near = tn;
   return tn <= tf && tf >= real(0) && tn <= t_max;

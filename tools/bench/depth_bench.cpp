@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -186,6 +187,12 @@ int main(int argc, char** argv) {
       c.traversal_cost = std::stof(next());
     } else if (a == "--variant") {
       c.variants.push_back(next());
+      // VIRCAM_SHADER_DIR falls back to the built-in shader for a file it lacks: a variant
+      // folder without raycast.spv would time the built-in kernel twice.
+      if (!std::filesystem::is_regular_file(std::filesystem::path(c.variants.back()) / "raycast.spv")) {
+        std::fprintf(stderr, "--variant %s: no raycast.spv in that folder\n", c.variants.back().c_str());
+        return 2;
+      }
     } else {
       std::fprintf(stderr,
                    "usage: vircam_bench_depth [--quick] [--width W] [--height H] [--poses N] [--spheres N] [--reps N] "
