@@ -10,6 +10,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared/shim.h"
 #include "shared/camera_math.h"
+#include "shared/tile_order.h"
 #include "shared/raycast_layout.h"
 
 #define BVH_SET 0
@@ -45,7 +46,8 @@ bool cam_unproject_px(vec2 px, out vec3 ray) {
 
 void main() {
   uint x = gl_GlobalInvocationID.x;
-  uint y = gl_GlobalInvocationID.y;
+  uint y = spread_tile_row(gl_WorkGroupID.y, job.tile_row_stride, gl_NumWorkGroups.y) * uint(RAYCAST_TILE_Y) +
+           gl_LocalInvocationID.y;
   uint w = uint(job.cam.width);
   if (x >= w || y >= uint(job.cam.height)) return;
   uint pixel = y * w + x;

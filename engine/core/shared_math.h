@@ -11,6 +11,7 @@ using real3 = Vec3<float>;
 #include "shaders/shared/camera_math.h"
 #include "shaders/shared/bvh_math.h"
 #include "shaders/shared/aa_filter.h"
+#include "shaders/shared/tile_order.h"
 }  // namespace vircam::shared::f32
 
 namespace vircam::shared::f64 {

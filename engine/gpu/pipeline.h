@@ -157,6 +157,23 @@ constexpr uint32_t DivUp(uint64_t items, uint32_t local_size) {
   return static_cast<uint32_t>((items + local_size - 1) / local_size);
 }
 
+// The stride of shaders/shared/tile_order.h for `rows` rows of workgroups: the first integer at or
+// above rows / golden ratio that is coprime with rows (1 for rows <= 2), so g -> g * stride mod rows
+// is a permutation whose runs of consecutive g fall evenly over [0, rows).
+constexpr uint32_t SpreadStride(uint32_t rows) {
+  if (rows <= 2) return 1;
+  auto gcd = [](uint32_t a, uint32_t b) {
+    while (b != 0) {
+      const uint32_t t = a % b;
+      a = b, b = t;
+    }
+    return a;
+  };
+  uint32_t s = static_cast<uint32_t>(rows * 0.6180339887);
+  while (gcd(s, rows) != 1) ++s;
+  return s;
+}
+
 // A global memory barrier: writes in src_stage/src_access become visible to dst_stage/dst_access.
 void PipelineBarrier(VkCommandBuffer cmd, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
                      VkPipelineStageFlags dst_stage, VkAccessFlags dst_access);

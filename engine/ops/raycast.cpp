@@ -23,6 +23,7 @@ using GpuRaycastParams = shared::f32::RaycastParams;
 static_assert(sizeof(GpuRaycastParams) == 128);
 static_assert(offsetof(GpuRaycastParams, r00) == 64);
 static_assert(offsetof(GpuRaycastParams, t_min) == 112);
+static_assert(offsetof(GpuRaycastParams, tile_row_stride) == 120);
 static_assert(offsetof(GpuRaycastParams, pad1) == 124);
 
 std::string_view DepthKindName(DepthKind k) { return k == DepthKind::Z ? "z" : "range"; }
@@ -68,6 +69,7 @@ GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o) {
   p.r20 = r(2, 0), p.r21 = r(2, 1), p.r22 = r(2, 2), p.cz = f.center.z();
   p.t_min = o.t_min;
   p.t_max = o.t_max;
+  p.tile_row_stride = gpu::SpreadStride(gpu::DivUp(job.camera.height(), RAYCAST_TILE_Y));
   return p;
 }
 

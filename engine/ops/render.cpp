@@ -472,6 +472,7 @@ static_assert(offsetof(GpuRenderParams, r00) == 64);
 static_assert(offsetof(GpuRenderParams, ambient_r) == 112);
 static_assert(offsetof(GpuRenderParams, light_count) == 140);
 static_assert(offsetof(GpuRenderParams, depth_z) == 160);
+static_assert(offsetof(GpuRenderParams, tile_row_stride) == 164);
 
 namespace {
 constexpr uint32_t kFirstBvhBinding = 7;  // render.comp's BVH_BINDING
@@ -495,6 +496,7 @@ GpuRenderParams MakeParams(const RenderJob& job, const RenderOptions& o, uint32_
   p.mipmaps = o.mipmaps ? 1u : 0u;
   p.has_normals = has_normals ? 1u : 0u;
   p.depth_z = o.depth_kind == DepthKind::Z ? 1u : 0u;
+  p.tile_row_stride = gpu::SpreadStride(gpu::DivUp(job.camera.height(), RENDER_TILE_Y));
   return p;
 }
 }  // namespace

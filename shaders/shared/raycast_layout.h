@@ -23,7 +23,7 @@ struct RaycastParams {
   real r20, r21, r22, cz;
   real t_min;          // hits nearer than this are ignored (metres along the ray)
   real t_max;          // and farther than this
-  uint32_t pad0;       // (the BVH's chunking is specialization constants, bvh_traverse.glsl)
+  uint32_t tile_row_stride;  // tile_order.h (the BVH's chunking is specialization constants)
   uint32_t pad1;
 };
 

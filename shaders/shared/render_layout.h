@@ -36,7 +36,8 @@ struct RenderParams {
   uint32_t mipmaps;      // 0: level 0 only
   uint32_t has_normals;  // the mesh has vertex normals
   uint32_t depth_z;      // 0: range, 1: z
-  uint32_t pad0, pad1, pad2;
+  uint32_t tile_row_stride;  // tile_order.h
+  uint32_t pad1, pad2;
 };
 
 #endif
