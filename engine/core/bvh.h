@@ -85,7 +85,7 @@ ChunkPlan PlanChunks(uint64_t count, uint64_t element_bytes, uint64_t max_bindin
 
 // The kernel's stack entries name a node in 24 bits (shaders/shared/bvh_layout.h, "Stack
 // entries"): throws std::runtime_error for a BVH of more than BVH_MAX_NODES (2^24) nodes, about
-// 100 M triangles with the default leaves.
+// 66 M triangles with the default options (the depth benchmark's scene: 3.96 triangles per node).
 void CheckKernelNodeCount(uint64_t nodes);
 
 }  // namespace vircam
