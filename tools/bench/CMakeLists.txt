@@ -54,6 +54,9 @@ if(embree_FOUND)
     # Smoke test: a small scene and image; fails if vircam and Embree see different depth.
     add_test(NAME bench_depth_smoke COMMAND vircam_bench_depth --quick)
     set_tests_properties(bench_depth_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300)
+    # A --variant folder without raycast.spv is refused (it would time the built-in kernel twice).
+    add_test(NAME bench_depth_variant_missing COMMAND vircam_bench_depth --quick --variant ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(bench_depth_variant_missing PROPERTIES LABELS "bench" PASS_REGULAR_EXPRESSION "no raycast.spv in that folder")
   endif()
 else()
   message(STATUS "Embree 3 not found: vircam_bench_depth is not built (apt-get install libembree-dev)")
