@@ -141,6 +141,14 @@ BufferView::BufferView(Context& context, const Buffer& buffer, VkFormat format, 
   view_ = UniqueBufferView(context.device(), view);
 }
 
+OutputTexels MakeOutputTexels(Context& context, uint64_t words, const std::string& name) {
+  OutputTexels t;
+  t.buffer = Buffer(context, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                              .memory = MemoryUsage::DeviceLocal, .name = name});
+  t.view = BufferView(context, t.buffer, VK_FORMAT_R32_UINT, 4);
+  return t;
+}
+
 void RequireTexelBufferElements(const Context& context, uint64_t texels, std::string_view what) {
   const uint64_t limit = context.limits().maxTexelBufferElements;
   if (texels > limit) {

@@ -107,6 +107,14 @@ class BufferView {
   std::string name_;
 };
 
+// A device-local buffer of `words` 32-bit words and its R32_UINT view: a kernel's per-pixel output
+// (a storage texel buffer), read back with DownloadFromBuffer(ctx, buffer, ...).
+struct OutputTexels {
+  Buffer buffer;
+  BufferView view;
+};
+OutputTexels MakeOutputTexels(Context& context, uint64_t words, const std::string& name);
+
 // Throws std::runtime_error("<what> needs N texels of a texel buffer, more than this device's
 // maxTexelBufferElements (M)") when `texels` cannot be viewed as one texel buffer.
 void RequireTexelBufferElements(const Context& context, uint64_t texels, std::string_view what);

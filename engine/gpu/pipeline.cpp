@@ -324,6 +324,11 @@ void ComputeToDownloadBarrier(VkCommandBuffer cmd) {
                   VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
 }
 
+void DispatchPixelJobs(VkCommandBuffer cmd, std::span<const PixelJob> jobs, uint32_t tile_x, uint32_t tile_y) {
+  for (const PixelJob& j : jobs) Dispatch(cmd, *j.pipeline, j.set, nullptr, 0, DivUp(j.width, tile_x), DivUp(j.height, tile_y), 1);
+  ComputeToDownloadBarrier(cmd);
+}
+
 void TransferToComputeBarrier(VkCommandBuffer cmd) {
   PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                   VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,

@@ -185,6 +185,16 @@ void ComputeToTransferBarrier(VkCommandBuffer cmd);
 void ComputeToHostBarrier(VkCommandBuffer cmd);
 // Kernel writes -> DownloadFromBuffer, whichever path it takes (mapped reads or a staging copy).
 void ComputeToDownloadBarrier(VkCommandBuffer cmd);
+
+// One job of a per-pixel kernel: its pipeline and descriptor set, and the pixels it covers.
+struct PixelJob {
+  const ComputePipeline* pipeline = nullptr;
+  DescriptorSet set;
+  uint32_t width = 0, height = 0;
+};
+// Records every job's dispatch, in workgroups of tile_x x tile_y pixels, then
+// ComputeToDownloadBarrier: a batch of the per-pixel ray kernels (engine/ops/raycast.cpp, render.cpp).
+void DispatchPixelJobs(VkCommandBuffer cmd, std::span<const PixelJob> jobs, uint32_t tile_x, uint32_t tile_y);
 // vkCmdCopyBuffer / vkCmdFillBuffer writes -> kernel reads.
 void TransferToComputeBarrier(VkCommandBuffer cmd);
 

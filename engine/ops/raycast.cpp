@@ -259,47 +259,33 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
 
   // Per job: depth, triangle id, then optional barycentrics and normals.
   struct Out {
-    gpu::Buffer depth, id, bary, normal;
-    gpu::BufferView depth_v, id_v, bary_v, normal_v;
+    gpu::OutputTexels depth, id, bary, normal;
   };
   std::vector<Out> outs(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
-  std::vector<gpu::DescriptorSet> sets;
-  std::vector<const gpu::ComputePipeline*> pipes;
-  auto make = [&](gpu::Buffer& b, gpu::BufferView& v, uint64_t words, const std::string& name) {
-    b = gpu::Buffer(ctx, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                          .memory = gpu::MemoryUsage::DeviceLocal, .name = name});
-    v = gpu::BufferView(ctx, b, VK_FORMAT_R32_UINT, 4);
-  };
+  std::vector<gpu::PixelJob> dispatches;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
     const uint64_t px = uint64_t(cam.width()) * cam.height();
     Out& out = outs[j];
     const std::string n = std::to_string(j);
-    make(out.depth, out.depth_v, px, "raycast depth " + n);
-    make(out.id, out.id_v, px, "raycast triangle " + n);
-    if (o.want_barycentrics) make(out.bary, out.bary_v, 2 * px, "raycast barycentrics " + n);
-    if (o.want_normals) make(out.normal, out.normal_v, 3 * px, "raycast normals " + n);
-    pipes.push_back(&impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
-                                      int(o.want_barycentrics), int(o.want_normals), bvh_spec}));
-    gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+    out.depth = gpu::MakeOutputTexels(ctx, px, "raycast depth " + n);
+    out.id = gpu::MakeOutputTexels(ctx, px, "raycast triangle " + n);
+    if (o.want_barycentrics) out.bary = gpu::MakeOutputTexels(ctx, 2 * px, "raycast barycentrics " + n);
+    if (o.want_normals) out.normal = gpu::MakeOutputTexels(ctx, 3 * px, "raycast normals " + n);
+    const gpu::ComputePipeline& pipe = impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
+                                                        int(o.want_barycentrics), int(o.want_normals), bvh_spec});
+    gpu::DescriptorSet set = arena.Allocate(pipe);
     set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRaycastParams));
     scene.Bind(set, 1);
     constexpr uint32_t kOut = 1 + BVH_BINDING_COUNT;  // after the BVH, as in raycast.comp
-    set.Bind(kOut + 0, out.depth_v);
-    set.Bind(kOut + 1, out.id_v);
-    set.Bind(kOut + 2, o.want_barycentrics ? out.bary_v : dummy_view);
-    set.Bind(kOut + 3, o.want_normals ? out.normal_v : dummy_view);
-    sets.push_back(set);
+    set.Bind(kOut + 0, out.depth.view);
+    set.Bind(kOut + 1, out.id.view);
+    set.Bind(kOut + 2, o.want_barycentrics ? out.bary.view : dummy_view);
+    set.Bind(kOut + 3, o.want_normals ? out.normal.view : dummy_view);
+    dispatches.push_back({&pipe, set, uint32_t(cam.width()), uint32_t(cam.height())});
   }
-  ctx.Submit([&](VkCommandBuffer cmd) {
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      const Camera& cam = jobs[j].camera;
-      gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RAYCAST_TILE_X),
-                    gpu::DivUp(cam.height(), RAYCAST_TILE_Y), 1);
-    }
-    gpu::ComputeToDownloadBarrier(cmd);
-  });
+  ctx.Submit([&](VkCommandBuffer cmd) { gpu::DispatchPixelJobs(cmd, dispatches, RAYCAST_TILE_X, RAYCAST_TILE_Y); });
 
   std::vector<RaycastResult> results;
   results.reserve(jobs.size());
@@ -316,17 +302,17 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     if (o.want_normals && into.normals.empty()) r.normals = Image(cam.width(), cam.height(), 3, PixelType::F32);
     const std::span<std::byte> tri = into.triangle.empty() ? std::as_writable_bytes(std::span(r.triangle)) : into.triangle;
     const std::span<std::byte> mask = into.mask.empty() ? std::span<std::byte>(r.mask.data) : into.mask;
-    gpu::DownloadFromBuffer(ctx, outs[j].depth, into.depth.empty() ? std::span<std::byte>(r.depth.data) : into.depth);
-    gpu::DownloadFromBuffer(ctx, outs[j].id, tri);
+    gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, into.depth.empty() ? std::span<std::byte>(r.depth.data) : into.depth);
+    gpu::DownloadFromBuffer(ctx, outs[j].id.buffer, tri);
     for (size_t i = 0; i < px; ++i) {
       uint32_t id;
       std::memcpy(&id, tri.data() + 4 * i, 4);  // caller memory need not be 4-byte aligned
       mask[i] = std::byte(id == kNoHit ? 0 : 255);
     }
     if (o.want_barycentrics)
-      gpu::DownloadFromBuffer(ctx, outs[j].bary, into.barycentrics.empty() ? std::span<std::byte>(r.barycentrics.data) : into.barycentrics);
+      gpu::DownloadFromBuffer(ctx, outs[j].bary.buffer, into.barycentrics.empty() ? std::span<std::byte>(r.barycentrics.data) : into.barycentrics);
     if (o.want_normals)
-      gpu::DownloadFromBuffer(ctx, outs[j].normal, into.normals.empty() ? std::span<std::byte>(r.normals.data) : into.normals);
+      gpu::DownloadFromBuffer(ctx, outs[j].normal.buffer, into.normals.empty() ? std::span<std::byte>(r.normals.data) : into.normals);
     results.push_back(std::move(r));
   }
   return results;

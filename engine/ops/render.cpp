@@ -602,48 +602,34 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   for (const RenderJob& j : jobs) blocks.push_back(MakeParams(j, o, light_count, st.has_normals));
   const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRenderParams>(blocks), "render params");
   struct Out {
-    gpu::Buffer rgba, depth;
-    gpu::BufferView rgba_v, depth_v;
+    gpu::OutputTexels rgba, depth;
   };
   std::vector<Out> outs(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
-  std::vector<gpu::DescriptorSet> sets;
-  std::vector<const gpu::ComputePipeline*> pipes;
-  auto make = [&](gpu::Buffer& b, gpu::BufferView& v, uint64_t words, const std::string& name) {
-    b = gpu::Buffer(ctx, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                          .memory = gpu::MemoryUsage::DeviceLocal, .name = name});
-    v = gpu::BufferView(ctx, b, VK_FORMAT_R32_UINT, 4);
-  };
+  std::vector<gpu::PixelJob> dispatches;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
     const uint64_t px = uint64_t(cam.width()) * cam.height();
-    make(outs[j].rgba, outs[j].rgba_v, px, "render rgba " + std::to_string(j));
-    make(outs[j].depth, outs[j].depth_v, px, "render depth " + std::to_string(j));
-    pipes.push_back(&impl_->Pipeline(cam.model_id(), cam.fov_limit_deg().has_value(), st.bvh));
-    gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+    outs[j].rgba = gpu::MakeOutputTexels(ctx, px, "render rgba " + std::to_string(j));
+    outs[j].depth = gpu::MakeOutputTexels(ctx, px, "render depth " + std::to_string(j));
+    const gpu::ComputePipeline& pipe = impl_->Pipeline(cam.model_id(), cam.fov_limit_deg().has_value(), st.bvh);
+    gpu::DescriptorSet set = arena.Allocate(pipe);
     set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRenderParams));
     for (uint32_t b = 0; b < 5; ++b) set.Bind(1 + b, st.views[b]);
     set.Bind(6, light_view);
     st.bvh.Bind(set, kFirstBvhBinding);
-    set.Bind(kOutRgba, outs[j].rgba_v);
-    set.Bind(kOutDepth, outs[j].depth_v);
-    sets.push_back(set);
+    set.Bind(kOutRgba, outs[j].rgba.view);
+    set.Bind(kOutDepth, outs[j].depth.view);
+    dispatches.push_back({&pipe, set, uint32_t(cam.width()), uint32_t(cam.height())});
   }
-  ctx.Submit([&](VkCommandBuffer cmd) {
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      const Camera& cam = jobs[j].camera;
-      gpu::Dispatch(cmd, *pipes[j], sets[j], nullptr, 0, gpu::DivUp(cam.width(), RENDER_TILE_X),
-                    gpu::DivUp(cam.height(), RENDER_TILE_Y), 1);
-    }
-    gpu::ComputeToDownloadBarrier(cmd);
-  });
+  ctx.Submit([&](VkCommandBuffer cmd) { gpu::DispatchPixelJobs(cmd, dispatches, RENDER_TILE_X, RENDER_TILE_Y); });
   std::vector<RenderResult> results;
   results.reserve(jobs.size());
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
     const size_t px = size_t(cam.width()) * cam.height();
     std::vector<uint32_t> rgba(px);
-    gpu::DownloadFromBuffer(ctx, outs[j].rgba, std::as_writable_bytes(std::span(rgba)));
+    gpu::DownloadFromBuffer(ctx, outs[j].rgba.buffer, std::as_writable_bytes(std::span(rgba)));
     RenderResult r;
     r.rgb = Image(cam.width(), cam.height(), 3, PixelType::U8);
     r.mask = Image(cam.width(), cam.height(), 1, PixelType::U8);
@@ -655,7 +641,7 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
     }
     if (o.want_depth) {
       r.depth = Image(cam.width(), cam.height(), 1, PixelType::F32);
-      gpu::DownloadFromBuffer(ctx, outs[j].depth, r.depth.data);
+      gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, r.depth.data);
     }
     results.push_back(std::move(r));
   }
