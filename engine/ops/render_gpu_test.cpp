@@ -170,17 +170,7 @@ TEST_F(RenderGpu, DepthIsTheRaycastersAndColourEdgesAreDepthEdges) {
 // The analytic light scenes of render_test.cpp on the GPU: a soft shadow (a 16 x 16-sample area
 // light behind a half-plane occluder) and a spot cone on one floor, the same as RenderCpu's.
 TEST_F(RenderGpu, SpotAndAreaLightsMatchTheCpuReference) {
-  Scene s;
-  s.materials = {Flat({0.8f, 0.8f, 0.8f})};
-  AddQuad(s, {-10, -10, 4}, {10, -10, 4}, {10, 10, 4}, {-10, 10, 4}, 0);
-  AddQuad(s, {-10, -10, 2.5f}, {0, -10, 2.5f}, {0, 10, 2.5f}, {-10, 10, 2.5f}, 0);
-  Light area;
-  area.kind = Light::Kind::Area;
-  area.position = Vector3f(0, 0, 1);
-  area.direction = Vector3f(0, 0, 1);
-  area.width = area.height = 1.f;
-  area.intensity = 6.f;
-  area.samples = 16;
+  Scene s = testing::PenumbraScene();
   Light spot;
   spot.kind = Light::Kind::Spot;
   spot.position = Vector3f(1.f, 0.5f, 2.f);
@@ -188,21 +178,14 @@ TEST_F(RenderGpu, SpotAndAreaLightsMatchTheCpuReference) {
   spot.inner_cone = 0.2f;
   spot.outer_cone = 0.45f;
   spot.intensity = 3.f;
-  s.lights = {area, spot};
+  s.lights.push_back(spot);
   const Bvh bvh = BuildBvh(s.mesh);
-  Eigen::Matrix3d world_from_cam;  // at (3, 0, 2) looking at (0, 0, 4), as the CPU test
-  const Eigen::Vector3d c(3, 0, 2), z = (Eigen::Vector3d(0, 0, 4) - c).normalized();
-  const Eigen::Vector3d x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
-  world_from_cam << x, z.cross(x), z;
-  Eigen::Isometry3d cam_from_world(world_from_cam.transpose());
-  cam_from_world.translation() = -(world_from_cam.transpose() * c);
+  const Eigen::Isometry3d cam_from_world = testing::LookAt({3, 0, 2}, {0, 0, 4});  // as the CPU test
   const std::vector<RenderJob> jobs = {{Camera(128, 32, PinholeModel{240, 240, 64, 16}), cam_from_world},
                                        {Camera::Equirect(64, 32), cam_from_world}};
   Renderer renderer(ctx());
   const Renderer::SceneData data = renderer.Upload(s, bvh);
-  RenderOptions o;
-  o.lighting.ambient = Vector3f::Zero();
-  o.lighting.tone = ToneCurve::Clamp;
+  const RenderOptions o = testing::LitOptions();
   const std::vector<RenderResult> gpu = renderer.Run(data, jobs, o);
   for (size_t j = 0; j < jobs.size(); ++j) {
     const RenderResult cpu = RenderCpu(s, bvh, jobs[j], o);

@@ -18,6 +18,9 @@ namespace {
 using testing::AddQuad;
 using testing::Flat;
 using testing::LinearToSrgb;
+using testing::LitOptions;
+using testing::LookAt;
+using testing::PenumbraScene;
 using testing::SrgbToLinear;
 using testing::ToU8;
 using Eigen::Vector3d;
@@ -72,9 +75,7 @@ TEST(RenderCpu, PointLightFallsOffWithTheSquareOfTheDistance) {
   lamp.intensity = 3.f;
   s.lights = {lamp};  // the scene's own light this time
   const Bvh bvh = BuildBvh(s.mesh);
-  RenderOptions o;
-  o.lighting.tone = ToneCurve::Clamp;
-  o.lighting.ambient = Vector3f::Zero();
+  const RenderOptions o = LitOptions();
   const RenderJob job{TestPinhole(), Eigen::Isometry3d::Identity()};
   const RenderResult r = RenderCpu(s, bvh, job, o);
   int checked = 0;
@@ -106,9 +107,7 @@ TEST(RenderCpu, SpotLightFollowsItsConeOnAPlane) {
   spot.intensity = 6.f;
   s.lights = {spot};
   const Bvh bvh = BuildBvh(s.mesh);
-  RenderOptions o;
-  o.lighting.tone = ToneCurve::Clamp;
-  o.lighting.ambient = Vector3f::Zero();
+  const RenderOptions o = LitOptions();
   const RenderJob job{TestPinhole(), Eigen::Isometry3d::Identity()};
   const RenderResult r = RenderCpu(s, bvh, job, o);
   int inside = 0, falloff = 0, outside = 0;
@@ -158,16 +157,6 @@ std::vector<Vector3d> RectXY(double x0, double x1, double y0, double y1, double 
   return {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
 }
 
-// A camera at `center` looking at `target` (image y roughly along world +y).
-Eigen::Isometry3d LookAt(const Vector3d& center, const Vector3d& target) {
-  const Vector3d z = (target - center).normalized(), x = Vector3d(0, 1, 0).cross(z).normalized(), y = z.cross(x);
-  Eigen::Matrix3d world_from_cam;
-  world_from_cam << x, y, z;
-  Eigen::Isometry3d cam_from_world(world_from_cam.transpose());
-  cam_from_world.translation() = -(world_from_cam.transpose() * center);
-  return cam_from_world;
-}
-
 // A rectangular area light parallel to a plane, 16 x 16 samples, against Lambert's closed form
 // for the rectangle over every pixel (under the light, beside it, at grazing angles).
 TEST(RenderCpu, AreaLightIrradianceIsLambertsPolygonFormula) {
@@ -184,9 +173,7 @@ TEST(RenderCpu, AreaLightIrradianceIsLambertsPolygonFormula) {
   area.samples = 16;
   s.lights = {area};
   const Bvh bvh = BuildBvh(s.mesh);
-  RenderOptions o;
-  o.lighting.tone = ToneCurve::Clamp;
-  o.lighting.ambient = Vector3f::Zero();
+  const RenderOptions o = LitOptions();
   const RenderJob job{TestPinhole(), Eigen::Isometry3d::Identity()};
   const RenderResult r = RenderCpu(s, bvh, job, o);
   const std::vector<Vector3d> rect = RectXY(-0.2, 1.0, -0.7, 0.1, 2.5);
@@ -215,22 +202,10 @@ TEST(RenderCpu, AreaLightIrradianceIsLambertsPolygonFormula) {
 // penumbra in between is 1 m wide (= width · 1.5 / 1.5); the irradiance there is Lambert's formula
 // for the visible part of the rectangle, to within the 16-sample stratification (1/16 of the light).
 TEST(RenderCpu, AreaLightPenumbraMatchesTheGeometry) {
-  Scene s;
-  s.materials = {Flat({0.8f, 0.8f, 0.8f})};
-  AddQuad(s, {-10, -10, 4}, {10, -10, 4}, {10, 10, 4}, {-10, 10, 4}, 0);
-  AddQuad(s, {-10, -10, 2.5f}, {0, -10, 2.5f}, {0, 10, 2.5f}, {-10, 10, 2.5f}, 0);
-  Light area;
-  area.kind = Light::Kind::Area;
-  area.position = Vector3f(0, 0, 1);
-  area.direction = Vector3f(0, 0, 1);
-  area.width = area.height = 1.f;
-  area.intensity = 6.f;
-  area.samples = 16;
-  s.lights = {area};
+  const Scene s = PenumbraScene();
+  const Light& area = s.lights[0];
   const Bvh bvh = BuildBvh(s.mesh);
-  RenderOptions o;
-  o.lighting.tone = ToneCurve::Clamp;
-  o.lighting.ambient = Vector3f::Zero();
+  const RenderOptions o = LitOptions();
   // Seen obliquely from x = 3, under the occluder's edge: no camera ray crosses the occluder.
   // A narrow view (a pixel covers ~3 cm of floor along x) over floor x in about [-0.9, 0.9].
   const RenderJob job{Camera(128, 32, PinholeModel{240, 240, 64, 16}), LookAt({3, 0, 2}, {0, 0, 4})};

@@ -76,6 +76,43 @@ inline RenderOptions UnlitOptions() {
   return o;
 }
 
+// Lighting by the scene's (or the test's) lights alone: no ambient, clamp tone curve, shadows on.
+inline RenderOptions LitOptions() {
+  RenderOptions o;
+  o.lighting.tone = ToneCurve::Clamp;
+  o.lighting.ambient = Eigen::Vector3f::Zero();
+  return o;
+}
+
+// A camera at `center` looking at `target` (image y roughly along world +y).
+inline Eigen::Isometry3d LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - center).normalized(), x = Eigen::Vector3d(0, 1, 0).cross(z).normalized();
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << x, z.cross(x), z;
+  Eigen::Isometry3d cam_from_world(world_from_cam.transpose());
+  cam_from_world.translation() = -(world_from_cam.transpose() * center);
+  return cam_from_world;
+}
+
+// The soft-shadow scene: a floor z = 4, a half-plane occluder z = 2.5 over x < 0, and a 1 x 1 m
+// area light at z = 1 (16 x 16 samples, intensity 6) emitting towards the floor
+// (render_test.cpp, AreaLightPenumbraMatchesTheGeometry, has the geometry).
+inline Scene PenumbraScene() {
+  Scene s;
+  s.materials = {Flat({0.8f, 0.8f, 0.8f})};
+  AddQuad(s, {-10, -10, 4}, {10, -10, 4}, {10, 10, 4}, {-10, 10, 4}, 0);
+  AddQuad(s, {-10, -10, 2.5f}, {0, -10, 2.5f}, {0, 10, 2.5f}, {-10, 10, 2.5f}, 0);
+  Light area;
+  area.kind = Light::Kind::Area;
+  area.position = Eigen::Vector3f(0, 0, 1);
+  area.direction = Eigen::Vector3f(0, 0, 1);
+  area.width = area.height = 1.f;
+  area.intensity = 6.f;
+  area.samples = 16;
+  s.lights = {area};
+  return s;
+}
+
 // PSNR (dB) of two 8-bit images of the same size over the pixels where `use` is true.
 inline double Psnr(const Image& a, const Image& b, const std::function<bool(int, int)>& use = {}) {
   double se = 0;
