@@ -1,8 +1,9 @@
 #version 450
 // Ray-mesh depth: for each pixel centre, unproject with the camera (a specialization constant, as
 // in remap.comp), rotate into the world, and find the closest hit in the BVH with
-// shaders/bvh_traverse.glsl (the same traversal as the CPU reference, engine/core/bvh.cpp
-// Intersect; the GPU tests check that both give the same hits).
+// shaders/bvh_traverse.glsl (the CPU reference's tests and node order, engine/core/bvh.cpp
+// Intersect, with leaves tested later; the GPU tests check that both give the same hits). Each
+// workgroup covers an 8 x 8 tile, its tile row spread by shared/tile_order.h.
 // Outputs per pixel (R32_UINT storage texel buffers): depth bits (range or z; 0 where nothing is
 // hit or the camera sees no ray), the hit triangle's mesh index (0xffffffff: no hit) and, when
 // asked, barycentrics (2 words) and the geometric normal in the world frame, facing the camera
