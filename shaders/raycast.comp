@@ -1,9 +1,10 @@
 #version 450
 // Ray-mesh depth: for each pixel centre, unproject with the camera (a specialization constant, as
 // in remap.comp), rotate into the world, and find the closest hit in the BVH with
-// shaders/bvh_traverse.glsl (the CPU reference's tests and node order, engine/core/bvh.cpp
-// Intersect, with leaves tested later; the GPU tests check that both give the same hits). Each
-// workgroup covers an 8 x 8 tile, its tile row spread by shared/tile_order.h.
+// shaders/bvh_traverse.glsl: the CPU reference's tests (engine/core/bvh.cpp Intersect), on
+// packets of 4 x 2 pixels per invocation (their rays share the camera centre), so each
+// workgroup's 8 invocations cover an 8 x 8 tile, its tile row spread by shared/tile_order.h. The
+// GPU tests check that the hits are the CPU reference's.
 // Outputs per pixel (R32_UINT storage texel buffers): depth bits (range or z; 0 where nothing is
 // hit or the camera sees no ray), the hit triangle's mesh index (0xffffffff: no hit) and, when
 // asked, barycentrics (2 words) and the geometric normal in the world frame, facing the camera
@@ -16,9 +17,10 @@
 
 #define BVH_SET 0
 #define BVH_BINDING 1  // 1..16: node chunks, triangle chunks
+#define BVH_PACKET (RAYCAST_PACKET_X * RAYCAST_PACKET_Y)
 #include "bvh_traverse.glsl"
 
-layout(local_size_x = RAYCAST_TILE_X, local_size_y = RAYCAST_TILE_Y) in;
+layout(local_size_x = RAYCAST_INVOCATIONS) in;
 layout(constant_id = 0) const int MODEL = 0;
 layout(constant_id = 1) const int HAS_FOV = 0;
 layout(constant_id = 2) const int KIND = RAYCAST_RANGE;
@@ -46,36 +48,49 @@ bool cam_unproject_px(vec2 px, out vec3 ray) {
 }
 
 void main() {
-  uint x = gl_GlobalInvocationID.x;
-  uint y = spread_tile_row(gl_WorkGroupID.y, job.tile_row_stride, gl_NumWorkGroups.y) * uint(RAYCAST_TILE_Y) +
-           gl_LocalInvocationID.y;
   uint w = uint(job.cam.width);
-  if (x >= w || y >= uint(job.cam.height)) return;
-  uint pixel = y * w + x;
-  vec3 ray;
-  bool ok = cam_unproject_px(vec2(float(x) + 0.5, float(y) + 0.5), ray);
-  vec3 dir = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
-                  job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
-  BvhHit h;
-  h.tri = BVH_NO_HIT;
-  bool hit = ok && bvh_closest_hit(vec3(job.cx, job.cy, job.cz), dir, job.t_min, job.t_max, h);
-  float depth = hit ? (KIND == RAYCAST_Z ? h.t * ray.z : h.t) : 0.0;
-  imageStore(out_depth, int(pixel), uvec4(floatBitsToUint(depth)));
-  imageStore(out_id, int(pixel), uvec4(hit ? bvh_mesh_triangle(h.tri) : BVH_NO_HIT));
-  if (WANT_BARY != 0) {
-    imageStore(out_bary, int(2u * pixel), uvec4(floatBitsToUint(hit ? h.u : 0.0)));
-    imageStore(out_bary, int(2u * pixel + 1u), uvec4(floatBitsToUint(hit ? h.v : 0.0)));
+  uint h = uint(job.cam.height);
+  uint k = gl_LocalInvocationID.x;
+  uint x0 = gl_WorkGroupID.x * uint(RAYCAST_TILE_X) + (k % uint(RAYCAST_PACKETS_PER_ROW)) * uint(RAYCAST_PACKET_X);
+  uint y0 = spread_tile_row(gl_WorkGroupID.y, job.tile_row_stride, gl_NumWorkGroups.y) * uint(RAYCAST_TILE_Y) +
+            (k / uint(RAYCAST_PACKETS_PER_ROW)) * uint(RAYCAST_PACKET_Y);
+  vec3 rays[BVH_PACKET];  // camera frame
+  vec3 dirs[BVH_PACKET];  // world frame
+  bool valid[BVH_PACKET];
+  for (int r = 0; r < BVH_PACKET; ++r) {
+    uint x = x0 + uint(r % RAYCAST_PACKET_X), y = y0 + uint(r / RAYCAST_PACKET_X);
+    vec3 ray;
+    valid[r] = cam_unproject_px(vec2(float(x) + 0.5, float(y) + 0.5), ray) && x < w && y < h;
+    rays[r] = ray;
+    dirs[r] = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
+                   job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
   }
-  if (WANT_NORMAL != 0) {
-    vec3 n = vec3(0.0);
-    if (hit) {
-      vec3 p0, p1, p2;
-      bvh_triangle_vertices(h.tri, p0, p1, p2);
-      n = normalize(cross(p1 - p0, p2 - p0));
-      n = dot(n, dir) > 0.0 ? -n : n;
+  BvhHit hits[BVH_PACKET];
+  bvh_closest_hit_packet(vec3(job.cx, job.cy, job.cz), dirs, valid, job.t_min, job.t_max, hits);
+  for (int r = 0; r < BVH_PACKET; ++r) {
+    uint x = x0 + uint(r % RAYCAST_PACKET_X), y = y0 + uint(r / RAYCAST_PACKET_X);
+    if (x >= w || y >= h) continue;
+    uint pixel = y * w + x;
+    BvhHit hr = hits[r];
+    bool hit = hr.tri != BVH_NO_HIT;
+    float depth = hit ? (KIND == RAYCAST_Z ? hr.t * rays[r].z : hr.t) : 0.0;
+    imageStore(out_depth, int(pixel), uvec4(floatBitsToUint(depth)));
+    imageStore(out_id, int(pixel), uvec4(hit ? bvh_mesh_triangle(hr.tri) : BVH_NO_HIT));
+    if (WANT_BARY != 0) {
+      imageStore(out_bary, int(2u * pixel), uvec4(floatBitsToUint(hit ? hr.u : 0.0)));
+      imageStore(out_bary, int(2u * pixel + 1u), uvec4(floatBitsToUint(hit ? hr.v : 0.0)));
     }
-    imageStore(out_normal, int(3u * pixel), uvec4(floatBitsToUint(n.x)));
-    imageStore(out_normal, int(3u * pixel + 1u), uvec4(floatBitsToUint(n.y)));
-    imageStore(out_normal, int(3u * pixel + 2u), uvec4(floatBitsToUint(n.z)));
+    if (WANT_NORMAL != 0) {
+      vec3 n = vec3(0.0);
+      if (hit) {
+        vec3 p0, p1, p2;
+        bvh_triangle_vertices(hr.tri, p0, p1, p2);
+        n = normalize(cross(p1 - p0, p2 - p0));
+        n = dot(n, dirs[r]) > 0.0 ? -n : n;
+      }
+      imageStore(out_normal, int(3u * pixel), uvec4(floatBitsToUint(n.x)));
+      imageStore(out_normal, int(3u * pixel + 1u), uvec4(floatBitsToUint(n.y)));
+      imageStore(out_normal, int(3u * pixel + 2u), uvec4(floatBitsToUint(n.z)));
+    }
   }
 }

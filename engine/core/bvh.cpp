@@ -322,7 +322,8 @@ namespace {
 // The traversal of shaders/bvh_traverse.glsl (bvh_trace_) for one ray: closest hit, or with `any`
 // the first hit found. Leaves of a node are tested in child order as the node is visited (the
 // kernel tests them later, once the SIMD group's lanes have all stopped: the same closest hit),
-// then the inner children entered are visited nearest first, in the kernel's order.
+// then the inner children entered are visited nearest first, in the kernel's order for a packet
+// of one ray (a packet of several takes the nearest entry among its rays: the same hits).
 std::optional<RayHit> Traverse(const Bvh& bvh, const Eigen::Vector3f& org_e, const Eigen::Vector3f& dir_e, float t_min,
                                float t_max, bool any) {
   namespace s = shared::f32;

@@ -29,6 +29,7 @@ std::vector<Camera> TinyCameras() {
       Camera(64, 48, RadTanModel{50, 50, 32, 24, -0.28, 0.07, 1e-4, -2e-4, 0}),
       Camera(64, 64, FovModel{18, 18, 32, 32, 0.9}),
       Camera(96, 16, CubeModel{}),  // six 16 x 16 faces side by side (cube:16)
+      Camera(42, 21, EquirectModel{}),  // not a whole number of tiles or of 4 x 2 packets
   };
 }
 

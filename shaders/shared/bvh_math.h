@@ -48,12 +48,10 @@ VC_INLINE WoopRay woop_setup(real3 dir) {
 }
 
 // Closest-hit candidate: true and t, barycentrics (u, v) of vertices 1 and 2 when the ray hits
-// the triangle (a, b, c) with t in (t_min, t_max).
-VC_INLINE bool woop_intersect(WoopRay r, real3 org, real3 a, real3 b, real3 c, real t_min, real t_max,
+// the triangle (a, b, c) with t in (t_min, t_max); woop_intersect_rel takes the vertices relative
+// to the ray's origin (A = a - org, ...).
+VC_INLINE bool woop_intersect_rel(WoopRay r, real3 A, real3 B, real3 C, real t_min, real t_max,
                               VC_OUT(real) t, VC_OUT(real) u, VC_OUT(real) v) {
-  real3 A = a - org;
-  real3 B = b - org;
-  real3 C = c - org;
   real Az = vc_comp(A, r.kz);
   real Bz = vc_comp(B, r.kz);
   real Cz = vc_comp(C, r.kz);
@@ -79,16 +77,20 @@ VC_INLINE bool woop_intersect(WoopRay r, real3 org, real3 a, real3 b, real3 c, r
   v = W * inv;
   return ok;
 }
+VC_INLINE bool woop_intersect(WoopRay r, real3 org, real3 a, real3 b, real3 c, real t_min, real t_max,
+                              VC_OUT(real) t, VC_OUT(real) u, VC_OUT(real) v) {
+  return woop_intersect_rel(r, a - org, b - org, c - org, t_min, t_max, t, u, v);
+}
 
 // min and max as selects: one instruction each on x86 (minps/maxps), where GLSL's min/max compile
 // to three on lavapipe (a NaN check and a blend); no NaN reaches the slab test (safe_inverse).
 VC_INLINE real vc_min_(real a, real b) { return a < b ? a : b; }
 VC_INLINE real vc_max_(real a, real b) { return a > b ? a : b; }
 
-// Entry distance of the ray into the box [lo, hi] if it enters before t_max (and leaves after 0).
-VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max, VC_OUT(real) t_near) {
-  real3 t0 = (lo - org);
-  real3 t1 = (hi - org);
+// Entry distance of the ray into the box [lo, hi] if it enters before t_max (and leaves after 0);
+// box_hit_rel takes the box relative to the ray's origin (t0 = lo - org, t1 = hi - org), so rays
+// that share an origin share that subtraction (shaders/bvh_traverse.glsl's packets).
+VC_INLINE bool box_hit_rel(real3 t0, real3 t1, real3 inv_dir, real t_max, VC_OUT(real) t_near) {
   real tx0 = t0.x * inv_dir.x;
   real tx1 = t1.x * inv_dir.x;
   real ty0 = t0.y * inv_dir.y;
@@ -100,6 +102,9 @@ VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max,
   tf *= real(1) + real(6) * epsilon_(real(0));  // 1 + 2 gamma(3), gamma(n) = n eps/2 / (1 - n eps/2)
   t_near = tn;
   return tn <= tf && tf >= real(0) && tn <= t_max;
+}
+VC_INLINE bool box_hit(real3 lo, real3 hi, real3 org, real3 inv_dir, real t_max, VC_OUT(real) t_near) {
+  return box_hit_rel(lo - org, hi - org, inv_dir, t_max, t_near);
 }
 
 // A BVH4 child's box plane (shaders/shared/bvh_layout.h): origin + q * step, step a power of two,

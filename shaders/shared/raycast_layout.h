@@ -9,10 +9,16 @@
 #define RAYCAST_RANGE 0  // depth = distance along the unit ray
 #define RAYCAST_Z 1      // depth = z in the camera frame
 
-// One 8 x 8 tile of pixels per workgroup: neighbouring rays take nearly the same path through the
-// BVH, so the lanes of a SIMD group (8 on lavapipe with AVX2, one tile row) stay together.
+// One 8 x 8 tile of pixels per workgroup, one 4 x 2 block of it (a packet of rays from the camera
+// centre, shaders/bvh_traverse.glsl) per invocation: neighbouring rays take nearly the same path
+// through the BVH, so a packet's rays share most of their node steps, and the 8 invocations (one
+// SIMD group on lavapipe with AVX2) stay together. Measured in docs/performance.md, "Fifth round".
 #define RAYCAST_TILE_X 8
 #define RAYCAST_TILE_Y 8
+#define RAYCAST_PACKET_X 4
+#define RAYCAST_PACKET_Y 2
+#define RAYCAST_PACKETS_PER_ROW (RAYCAST_TILE_X / RAYCAST_PACKET_X)
+#define RAYCAST_INVOCATIONS (RAYCAST_TILE_X * RAYCAST_TILE_Y / (RAYCAST_PACKET_X * RAYCAST_PACKET_Y))
 
 struct RaycastParams {
   CameraParams cam;
