@@ -14,6 +14,7 @@ set(_shaders
   "render           render.comp         -"
   "test_fill        test_fill.comp      -"
   "bvh_query_test   bvh_query_test.comp -"
+  "bvh_packet_test  bvh_packet_test.comp -"
 )
 set(_includes "")
 set(_table "")
