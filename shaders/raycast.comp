@@ -50,10 +50,9 @@ bool cam_unproject_px(vec2 px, out vec3 ray) {
 void main() {
   uint w = uint(job.cam.width);
   uint h = uint(job.cam.height);
-  uint k = gl_LocalInvocationID.x;
-  uint x0 = gl_WorkGroupID.x * uint(RAYCAST_TILE_X) + (k % uint(RAYCAST_PACKETS_PER_ROW)) * uint(RAYCAST_PACKET_X);
-  uint y0 = spread_tile_row(gl_WorkGroupID.y, job.tile_row_stride, gl_NumWorkGroups.y) * uint(RAYCAST_TILE_Y) +
-            (k / uint(RAYCAST_PACKETS_PER_ROW)) * uint(RAYCAST_PACKET_Y);
+  uint x0, y0;
+  packet_first_pixel(gl_WorkGroupID.x, gl_WorkGroupID.y, gl_LocalInvocationID.x, job.tile_row_stride, gl_NumWorkGroups.y,
+                     RAYCAST_TILE_X, RAYCAST_TILE_Y, RAYCAST_PACKET_X, RAYCAST_PACKET_Y, x0, y0);
   vec3 rays[BVH_PACKET];  // camera frame
   vec3 dirs[BVH_PACKET];  // world frame
   bool valid[BVH_PACKET];

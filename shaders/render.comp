@@ -1,7 +1,7 @@
 #version 450
 // Shaded rendering (engine/ops/render.h): per pixel centre, the ray of the camera model (a
-// specialization constant, as raycast.comp), its closest hit in the BVH (bvh_traverse.glsl),
-// shaded as the CPU reference RenderCpu (engine/ops/render.cpp) shades it, with the math of
+// specialization constant, as raycast.comp), its closest hit in the BVH (bvh_traverse.glsl, the
+// camera rays as packets of 4 x 2 pixels per invocation, as raycast.comp traces them), shaded as the CPU reference RenderCpu (engine/ops/render.cpp) shades it, with the math of
 // shared/render_math.h. Scene arrays (uniform texel buffers; engine/ops/render.cpp Flatten):
 //   tris (RGBA32UI, 2 per mesh triangle): (i0, i1, i2, material), (geometric normal xyz, lod_base)
 //   verts (RGBA32UI, 2 per vertex): (normal xyz, u), (v, RGBA8 linear colour, 0, 0)
@@ -18,9 +18,10 @@
 #include "shared/render_layout.h"
 #define BVH_SET 0
 #define BVH_BINDING 7
+#define BVH_PACKET (RENDER_PACKET_X * RENDER_PACKET_Y)
 #include "bvh_traverse.glsl"
 
-layout(local_size_x = RENDER_TILE_X, local_size_y = RENDER_TILE_Y) in;
+layout(local_size_x = RENDER_INVOCATIONS) in;
 layout(constant_id = 0) const int MODEL = 0;
 layout(constant_id = 1) const int HAS_FOV = 0;
 
@@ -185,38 +186,50 @@ uint pack_display(vec3 d, uint alpha) {
 }
 
 void main() {
-  uint x = gl_GlobalInvocationID.x;
-  uint y = spread_tile_row(gl_WorkGroupID.y, job.tile_row_stride, gl_NumWorkGroups.y) * uint(RENDER_TILE_Y) +
-           gl_LocalInvocationID.y;
   uint w = uint(job.cam.width);
-  if (x >= w || y >= uint(job.cam.height)) return;
-  uint pixel = y * w + x;
-  vec2 px = vec2(float(x) + 0.5, float(y) + 0.5);
-  vec3 ray;
-  bool ok = cam_unproject_px(px, ray);
-  vec3 dir = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
-                  job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
-  vec3 org = vec3(job.cx, job.cy, job.cz);
-  BvhHit hit;
-  hit.tri = BVH_NO_HIT;
-  bool found = ok && bvh_closest_hit(org, dir, 0.0, uintBitsToFloat(0x7f800000u), hit);
-  uint rgba = pack_display(vec3(job.bg_r, job.bg_g, job.bg_b), 0u);
-  float depth = 0.0;
-  if (found) {
-    // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
-    float spread = 0.0;
-    vec3 nb;
-    if (cam_unproject_px(px + vec2(1.0, 0.0), nb) || cam_unproject_px(px - vec2(1.0, 0.0), nb))
-      spread = max(spread, length(nb - ray));
-    if (cam_unproject_px(px + vec2(0.0, 1.0), nb) || cam_unproject_px(px - vec2(0.0, 1.0), nb))
-      spread = max(spread, length(nb - ray));
-    vec3 rad = shade(org, dir, spread, hit);
-    int tone = int(job.tone);
-    vec3 d = vec3(linear_to_srgb(tone_map(tone, job.exposure * rad.x)), linear_to_srgb(tone_map(tone, job.exposure * rad.y)),
-                  linear_to_srgb(tone_map(tone, job.exposure * rad.z)));
-    rgba = pack_display(d, 255u);
-    depth = job.depth_z != 0u ? hit.t * ray.z : hit.t;
+  uint h = uint(job.cam.height);
+  uint x0, y0;
+  packet_first_pixel(gl_WorkGroupID.x, gl_WorkGroupID.y, gl_LocalInvocationID.x, job.tile_row_stride, gl_NumWorkGroups.y,
+                     RENDER_TILE_X, RENDER_TILE_Y, RENDER_PACKET_X, RENDER_PACKET_Y, x0, y0);
+  vec3 rays[BVH_PACKET];  // camera frame
+  vec3 dirs[BVH_PACKET];  // world frame
+  bool valid[BVH_PACKET];
+  for (int r = 0; r < BVH_PACKET; ++r) {
+    uint x = x0 + uint(r % RENDER_PACKET_X), y = y0 + uint(r / RENDER_PACKET_X);
+    vec3 ray;
+    valid[r] = cam_unproject_px(vec2(float(x) + 0.5, float(y) + 0.5), ray) && x < w && y < h;
+    rays[r] = ray;
+    dirs[r] = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
+                   job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
   }
-  imageStore(out_rgba, int(pixel), uvec4(rgba));
-  imageStore(out_depth, int(pixel), uvec4(floatBitsToUint(depth)));
+  vec3 org = vec3(job.cx, job.cy, job.cz);
+  BvhHit hits[BVH_PACKET];
+  bvh_closest_hit_packet(org, dirs, valid, 0.0, uintBitsToFloat(0x7f800000u), hits);
+  for (int r = 0; r < BVH_PACKET; ++r) {
+    uint x = x0 + uint(r % RENDER_PACKET_X), y = y0 + uint(r / RENDER_PACKET_X);
+    if (x >= w || y >= h) continue;
+    uint pixel = y * w + x;
+    vec2 px = vec2(float(x) + 0.5, float(y) + 0.5);
+    vec3 ray = rays[r];
+    BvhHit hit = hits[r];
+    uint rgba = pack_display(vec3(job.bg_r, job.bg_g, job.bg_b), 0u);
+    float depth = 0.0;
+    if (hit.tri != BVH_NO_HIT) {
+      // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
+      float spread = 0.0;
+      vec3 nb;
+      if (cam_unproject_px(px + vec2(1.0, 0.0), nb) || cam_unproject_px(px - vec2(1.0, 0.0), nb))
+        spread = max(spread, length(nb - ray));
+      if (cam_unproject_px(px + vec2(0.0, 1.0), nb) || cam_unproject_px(px - vec2(0.0, 1.0), nb))
+        spread = max(spread, length(nb - ray));
+      vec3 rad = shade(org, dirs[r], spread, hit);
+      int tone = int(job.tone);
+      vec3 d = vec3(linear_to_srgb(tone_map(tone, job.exposure * rad.x)), linear_to_srgb(tone_map(tone, job.exposure * rad.y)),
+                    linear_to_srgb(tone_map(tone, job.exposure * rad.z)));
+      rgba = pack_display(d, 255u);
+      depth = job.depth_z != 0u ? hit.t * ray.z : hit.t;
+    }
+    imageStore(out_rgba, int(pixel), uvec4(rgba));
+    imageStore(out_depth, int(pixel), uvec4(floatBitsToUint(depth)));
+  }
 }

@@ -28,5 +28,33 @@ TEST(SpreadStride, RowOrderIsAPermutationSpreadOverTheImage) {
   }
 }
 
+// packet_first_pixel (tile_order.h): the packets of a dispatch's invocations cover every pixel of
+// the image's tiles once, each within its workgroup's tile, for the kernels' packet shapes.
+TEST(PacketFirstPixel, PacketsCoverEveryPixelOnce) {
+  struct Shape {
+    uint32_t tile_x, tile_y, packet_x, packet_y;
+  };
+  for (const Shape s : {Shape{8, 8, 4, 2}, Shape{8, 8, 2, 2}, Shape{8, 8, 1, 1}, Shape{8, 8, 8, 1}, Shape{16, 8, 4, 4}}) {
+    const uint32_t groups_x = 5, groups_y = 7, w = groups_x * s.tile_x, h = groups_y * s.tile_y;
+    const uint32_t stride = SpreadStride(groups_y);
+    const uint32_t invocations = s.tile_x * s.tile_y / (s.packet_x * s.packet_y);
+    std::vector<int> seen(size_t(w) * h, 0);
+    for (uint32_t gy = 0; gy < groups_y; ++gy)
+      for (uint32_t gx = 0; gx < groups_x; ++gx)
+        for (uint32_t k = 0; k < invocations; ++k) {
+          uint32_t x = 0, y = 0;
+          shared::f32::packet_first_pixel(gx, gy, k, stride, groups_y, s.tile_x, s.tile_y, s.packet_x, s.packet_y, x, y);
+          const uint32_t tile_row = shared::f32::spread_tile_row(gy, stride, groups_y);
+          for (uint32_t py = 0; py < s.packet_y; ++py)
+            for (uint32_t px = 0; px < s.packet_x; ++px) {
+              ASSERT_EQ((x + px) / s.tile_x, gx);
+              ASSERT_EQ((y + py) / s.tile_y, tile_row);
+              ++seen[size_t(y + py) * w + x + px];
+            }
+        }
+    for (size_t i = 0; i < seen.size(); ++i) ASSERT_EQ(seen[i], 1) << "pixel " << i << " packet " << s.packet_x << "x" << s.packet_y;
+  }
+}
+
 }  // namespace
 }  // namespace vircam::gpu

@@ -7,9 +7,13 @@
 #define VIRCAM_RENDER_LAYOUT_GLSL_GUARD
 #endif
 
-// One 8 x 8 tile of pixels per workgroup, as raycast.comp (neighbouring rays, similar paths).
+// One 8 x 8 tile of pixels per workgroup and one 4 x 2 packet of camera rays per invocation, as
+// raycast.comp (shared/raycast_layout.h says why).
 #define RENDER_TILE_X 8
 #define RENDER_TILE_Y 8
+#define RENDER_PACKET_X 4
+#define RENDER_PACKET_Y 2
+#define RENDER_INVOCATIONS (RENDER_TILE_X * RENDER_TILE_Y / (RENDER_PACKET_X * RENDER_PACKET_Y))
 
 // The lights of a Run: a uniform texel buffer (RGBA32UI), RENDER_LIGHT_TEXELS texels per light,
 // floats as their bits (engine/ops/render.cpp FlattenLights writes it, render.comp and RenderCpu
