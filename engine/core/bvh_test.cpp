@@ -6,6 +6,8 @@
 #include <map>
 #include <random>
 
+#include "tests/support/test_support.h"
+
 namespace vircam {
 namespace {
 
@@ -31,17 +33,7 @@ std::optional<RayHit> BruteForce(const Mesh& m, const Eigen::Vector3f& o, const 
   return best;
 }
 
-Mesh RandomSoup(int n, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> c(-5, 5), e(-0.5f, 0.5f);
-  Mesh m;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3f base(c(rng), c(rng), c(rng));
-    for (int k = 0; k < 3; ++k) m.positions.push_back(base + Eigen::Vector3f(e(rng), e(rng), e(rng)));
-    m.triangles.push_back({uint32_t(3 * i), uint32_t(3 * i + 1), uint32_t(3 * i + 2)});
-  }
-  return m;
-}
+Mesh RandomSoup(int n, uint64_t seed) { return testing::RandomTriangleSoup(n, seed, 0.5f); }
 
 TEST(Bvh, ClosestHitEqualsBruteForce) {
   const Mesh m = RandomSoup(3000, 7);

@@ -14,6 +14,7 @@
 #include "engine/gpu/shaders.h"
 #include "engine/ops/raycast.h"
 #include "tests/support/gpu_fixture.h"
+#include "tests/support/test_support.h"
 
 namespace vircam {
 namespace {
@@ -25,17 +26,7 @@ struct Ray {
   float t_min, t_max;
 };
 
-Mesh RandomSoup(int n, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> c(-5, 5), e(-0.6f, 0.6f);
-  Mesh m;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3f base(c(rng), c(rng), c(rng));
-    for (int k = 0; k < 3; ++k) m.positions.push_back(base + Eigen::Vector3f(e(rng), e(rng), e(rng)));
-    m.triangles.push_back({uint32_t(3 * i), uint32_t(3 * i + 1), uint32_t(3 * i + 2)});
-  }
-  return m;
-}
+Mesh RandomSoup(int n, uint64_t seed) { return testing::RandomTriangleSoup(n, seed, 0.6f); }
 
 // Runs a test kernel with bvh_query_test.comp's bindings (the BVH, an RGBA32 input texel buffer,
 // an R32 output) for `count` invocations in workgroups of `local_size`, `out_words` words out.

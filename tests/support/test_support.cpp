@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -21,6 +22,18 @@ namespace vircam::testing {
 std::filesystem::path SourceDir() { return VIRCAM_SOURCE_DIR; }
 std::filesystem::path SharedDir() { return (SourceDir() / ".." / "shared").lexically_normal(); }
 std::filesystem::path VircamBinary() { return VIRCAM_BINARY; }
+
+Mesh RandomTriangleSoup(int n, uint64_t seed, float size) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> c(-5, 5), e(-size, size);
+  Mesh m;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3f base(c(rng), c(rng), c(rng));
+    for (int k = 0; k < 3; ++k) m.positions.push_back(base + Eigen::Vector3f(e(rng), e(rng), e(rng)));
+    m.triangles.push_back({uint32_t(3 * i), uint32_t(3 * i + 1), uint32_t(3 * i + 2)});
+  }
+  return m;
+}
 
 std::vector<std::byte> RandomBytes(size_t count, uint64_t seed) {
   // splitmix64: tiny, and unlike std::uniform_int_distribution the same on every standard library.

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "engine/core/image.h"
+#include "engine/core/mesh.h"
 
 namespace vircam::testing {
 
@@ -16,6 +17,10 @@ std::filesystem::path VircamBinary(); // the built `vircam` command line (compil
 
 // `count` bytes from a fixed-seed generator: the same seed gives the same bytes everywhere.
 std::vector<std::byte> RandomBytes(size_t count, uint64_t seed);
+
+// n separate triangles, their first vertex uniform in [-5, 5]^3 and the others within `size` of it
+// on each axis (std::mt19937_64 from `seed`): a BVH test scene where rays both hit and miss.
+Mesh RandomTriangleSoup(int n, uint64_t seed, float size);
 
 // A fresh directory under /tmp (from mkdtemp), removed with everything in it on destruction.
 class TempDir {
