@@ -137,11 +137,11 @@ void bvh_trace_(vec3 org, vec3 dir[BVH_N_], bool valid[BVH_N_], float t_min, flo
       }
       vec3 p0, p1, p2;
       bvh_triangle_vertices(cur, p0, p1, p2);
-      vec3 a = p0 - org, b = p1 - org, c = p2 - org;
+      vec3 rel0 = p0 - org, rel1 = p1 - org, rel2 = p2 - org;
       bool done = any;
       for (int r = 0; r < BVH_N_; ++r) {
         float t, u, v;
-        bool hr = woop_intersect_rel(ray[r], a, b, c, t_min, hit[r].t, t, u, v);
+        bool hr = woop_intersect_rel(ray[r], rel0, rel1, rel2, t_min, hit[r].t, t, u, v);
         hit[r].t = hr ? t : hit[r].t;
         hit[r].tri = hr ? cur : hit[r].tri;
         hit[r].u = hr ? u : hit[r].u;
