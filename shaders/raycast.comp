@@ -1,6 +1,6 @@
 #version 450
-// Ray-mesh depth: for each pixel centre, unproject with the camera (a specialization constant, as
-// in remap.comp), rotate into the world, and find the closest hit in the BVH with
+// Ray-mesh depth: for each pixel centre, unproject with the camera (a specialization constant,
+// camera_rays.glsl), rotate into the world, and find the closest hit in the BVH with
 // shaders/bvh_traverse.glsl: the CPU reference's tests (engine/core/bvh.cpp Intersect), on
 // packets of 4 x 2 pixels per invocation (their rays share the camera centre), so each
 // workgroup's 8 invocations cover an 8 x 8 tile, its tile row spread by shared/tile_order.h. The
@@ -19,10 +19,9 @@
 #define BVH_BINDING 1  // 1..16: node chunks, triangle chunks
 #define BVH_PACKET (RAYCAST_PACKET_X * RAYCAST_PACKET_Y)
 #include "bvh_traverse.glsl"
+#include "camera_rays.glsl"
 
 layout(local_size_x = RAYCAST_INVOCATIONS) in;
-layout(constant_id = 0) const int MODEL = 0;
-layout(constant_id = 1) const int HAS_FOV = 0;
 layout(constant_id = 2) const int KIND = RAYCAST_RANGE;
 layout(constant_id = 5) const int WANT_BARY = 0;
 layout(constant_id = 6) const int WANT_NORMAL = 0;
@@ -33,20 +32,6 @@ layout(set = 0, binding = BVH_BINDING + BVH_BINDING_COUNT + 1, r32ui) uniform wr
 layout(set = 0, binding = BVH_BINDING + BVH_BINDING_COUNT + 2, r32ui) uniform writeonly uimageBuffer out_bary;
 layout(set = 0, binding = BVH_BINDING + BVH_BINDING_COUNT + 3, r32ui) uniform writeonly uimageBuffer out_normal;
 
-bool cam_unproject_px(vec2 px, out vec3 ray) {
-  CameraParams c = job.cam;
-  if (HAS_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
-  if (MODEL == CAM_EQUIRECT) return equirect_unproject(c, px, ray);
-  if (MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
-  if (MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
-  if (MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
-  if (MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
-  if (MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
-  if (MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
-  if (MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
-  return fov_unproject(c, px, ray);
-}
-
 void main() {
   uint w = uint(job.cam.width);
   uint h = uint(job.cam.height);
@@ -56,14 +41,8 @@ void main() {
   vec3 rays[BVH_PACKET];  // camera frame
   vec3 dirs[BVH_PACKET];  // world frame
   bool valid[BVH_PACKET];
-  for (int r = 0; r < BVH_PACKET; ++r) {
-    uint x = x0 + uint(r % RAYCAST_PACKET_X), y = y0 + uint(r / RAYCAST_PACKET_X);
-    vec3 ray;
-    valid[r] = cam_unproject_px(vec2(float(x) + 0.5, float(y) + 0.5), ray) && x < w && y < h;
-    rays[r] = ray;
-    dirs[r] = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
-                   job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
-  }
+  camera_packet_rays(job.cam, vec3(job.r00, job.r01, job.r02), vec3(job.r10, job.r11, job.r12),
+                     vec3(job.r20, job.r21, job.r22), x0, y0, RAYCAST_PACKET_X, rays, dirs, valid);
   BvhHit hits[BVH_PACKET];
   bvh_closest_hit_packet(vec3(job.cx, job.cy, job.cz), dirs, valid, job.t_min, job.t_max, hits);
   for (int r = 0; r < BVH_PACKET; ++r) {

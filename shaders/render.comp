@@ -1,7 +1,8 @@
 #version 450
 // Shaded rendering (engine/ops/render.h): per pixel centre, the ray of the camera model (a
-// specialization constant, as raycast.comp), its closest hit in the BVH (bvh_traverse.glsl, the
-// camera rays as packets of 4 x 2 pixels per invocation, as raycast.comp traces them), shaded as the CPU reference RenderCpu (engine/ops/render.cpp) shades it, with the math of
+// specialization constant, camera_rays.glsl), its closest hit in the BVH (bvh_traverse.glsl; the
+// camera rays as packets of 4 x 2 pixels per invocation, as raycast.comp traces them), shaded as
+// the CPU reference RenderCpu (engine/ops/render.cpp) shades it, with the math of
 // shared/render_math.h. Scene arrays (uniform texel buffers; engine/ops/render.cpp Flatten):
 //   tris (RGBA32UI, 2 per mesh triangle): (i0, i1, i2, material), (geometric normal xyz, lod_base)
 //   verts (RGBA32UI, 2 per vertex): (normal xyz, u), (v, RGBA8 linear colour, 0, 0)
@@ -20,10 +21,9 @@
 #define BVH_BINDING 7
 #define BVH_PACKET (RENDER_PACKET_X * RENDER_PACKET_Y)
 #include "bvh_traverse.glsl"
+#include "camera_rays.glsl"
 
 layout(local_size_x = RENDER_INVOCATIONS) in;
-layout(constant_id = 0) const int MODEL = 0;
-layout(constant_id = 1) const int HAS_FOV = 0;
 
 layout(std140, set = 0, binding = 0) uniform ParamsBuffer { RenderParams job; };
 layout(set = 0, binding = 1) uniform usamplerBuffer tris;
@@ -35,20 +35,6 @@ layout(set = 0, binding = 6) uniform usamplerBuffer lights;
 // 7 .. 7 + BVH_BINDING_COUNT - 1: the BVH
 layout(set = 0, binding = 7 + BVH_BINDING_COUNT, r32ui) uniform writeonly uimageBuffer out_rgba;
 layout(set = 0, binding = 8 + BVH_BINDING_COUNT, r32ui) uniform writeonly uimageBuffer out_depth;
-
-bool cam_unproject_px(vec2 px, out vec3 ray) {
-  CameraParams c = job.cam;
-  if (HAS_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
-  if (MODEL == CAM_EQUIRECT) return equirect_unproject(c, px, ray);
-  if (MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
-  if (MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
-  if (MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
-  if (MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
-  if (MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
-  if (MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
-  if (MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
-  return fov_unproject(c, px, ray);
-}
 
 vec3 texel_linear(uint off, uint w, int x, int y) {
   vec4 c = texelFetch(texels, int(off + uint(y) * w + uint(x)));
@@ -194,14 +180,8 @@ void main() {
   vec3 rays[BVH_PACKET];  // camera frame
   vec3 dirs[BVH_PACKET];  // world frame
   bool valid[BVH_PACKET];
-  for (int r = 0; r < BVH_PACKET; ++r) {
-    uint x = x0 + uint(r % RENDER_PACKET_X), y = y0 + uint(r / RENDER_PACKET_X);
-    vec3 ray;
-    valid[r] = cam_unproject_px(vec2(float(x) + 0.5, float(y) + 0.5), ray) && x < w && y < h;
-    rays[r] = ray;
-    dirs[r] = vec3(job.r00 * ray.x + job.r01 * ray.y + job.r02 * ray.z, job.r10 * ray.x + job.r11 * ray.y + job.r12 * ray.z,
-                   job.r20 * ray.x + job.r21 * ray.y + job.r22 * ray.z);
-  }
+  camera_packet_rays(job.cam, vec3(job.r00, job.r01, job.r02), vec3(job.r10, job.r11, job.r12),
+                     vec3(job.r20, job.r21, job.r22), x0, y0, RENDER_PACKET_X, rays, dirs, valid);
   vec3 org = vec3(job.cx, job.cy, job.cz);
   BvhHit hits[BVH_PACKET];
   bvh_closest_hit_packet(org, dirs, valid, 0.0, uintBitsToFloat(0x7f800000u), hits);
@@ -218,9 +198,9 @@ void main() {
       // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
       float spread = 0.0;
       vec3 nb;
-      if (cam_unproject_px(px + vec2(1.0, 0.0), nb) || cam_unproject_px(px - vec2(1.0, 0.0), nb))
+      if (cam_unproject_px(job.cam, px + vec2(1.0, 0.0), nb) || cam_unproject_px(job.cam, px - vec2(1.0, 0.0), nb))
         spread = max(spread, length(nb - ray));
-      if (cam_unproject_px(px + vec2(0.0, 1.0), nb) || cam_unproject_px(px - vec2(0.0, 1.0), nb))
+      if (cam_unproject_px(job.cam, px + vec2(0.0, 1.0), nb) || cam_unproject_px(job.cam, px - vec2(0.0, 1.0), nb))
         spread = max(spread, length(nb - ray));
       vec3 rad = shade(org, dirs[r], spread, hit);
       int tone = int(job.tone);
