@@ -9,7 +9,6 @@ list(FILTER _gpu_tests INCLUDE REGEX "_gpu_test\\.cpp$")
 set(_unit_tests ${_all_tests})
 list(FILTER _unit_tests EXCLUDE REGEX "_gpu_test\\.cpp$")
 
-set(VIRCAM_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared)
 add_library(vircam_test_support STATIC support/test_support.cpp)
 target_link_libraries(vircam_test_support PUBLIC vircam_host GTest::gtest nlohmann_json::nlohmann_json)
 target_compile_definitions(vircam_test_support PUBLIC

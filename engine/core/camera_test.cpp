@@ -1,4 +1,4 @@
-// Camera models: golden values from an independent implementation (../shared/conventions),
+// Camera models: golden values from an independent implementation (tests/data/conventions),
 // dense round trips, validity against the round-trip definition, and parameter checks.
 #include "engine/core/camera.h"
 
@@ -15,8 +15,8 @@ namespace vircam {
 namespace {
 
 nlohmann::json Vectors() {
-  std::ifstream f(std::string(VIRCAM_SOURCE_DIR) + "/../shared/conventions/vectors.json");
-  EXPECT_TRUE(f.good()) << "missing ../shared/conventions/vectors.json";
+  std::ifstream f(std::string(VIRCAM_SOURCE_DIR) + "/tests/data/conventions/vectors.json");
+  EXPECT_TRUE(f.good()) << "missing tests/data/conventions/vectors.json";
   return nlohmann::json::parse(f);
 }
 

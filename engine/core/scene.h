@@ -4,7 +4,7 @@
 // glTF and what the procedural scenes of `vircam synth` build and write as glTF + PNG.
 //
 // Conventions:
-//   - world frame and units as the rest of vircam (metres; DESIGN.md), positions already in the
+//   - world frame and units as the rest of vircam (metres; docs/conventions.md), positions already in the
 //     world (glTF node transforms applied, as ReadMesh does);
 //   - colours are linear RGB in 0..1 (glTF's baseColorFactor and vertex COLOR_0 are linear;
 //     base-colour textures are sRGB-encoded 8-bit images, decoded to linear when sampled);

@@ -132,7 +132,7 @@ inline double Psnr(const Image& a, const Image& b, const std::function<bool(int,
 }
 
 // A UV sphere with texture coordinates u = lon / 2pi + 0.5, v = (pi/2 - lat) / pi (lon, lat as the
-// equirect convention of a camera at the centre with identity rotation: DESIGN.md), a seam of
+// equirect convention of a camera at the centre with identity rotation: docs/conventions.md), a seam of
 // duplicated vertices at lon = +-pi.
 inline Mesh MakeTexturedSphere(float radius, int rings, int segments) {
   Mesh m;

@@ -1,5 +1,5 @@
 #include "host/dataset/loc360.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 #include <algorithm>
 #include <cctype>

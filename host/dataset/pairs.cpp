@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 
 namespace vircam {
 namespace {

@@ -25,7 +25,7 @@ struct RetrievalPairs {
 RetrievalPairs ReadPairs(const std::filesystem::path& path);
 RetrievalPairs PairsFromText(std::string_view text, std::string_view origin);
 std::string PairsToText(const RetrievalPairs& pairs);
-// Atomic (host/atomic_file.h). Names must be non-empty and free of whitespace (std::invalid_argument).
+// Atomic (host/io/atomic_file.h). Names must be non-empty and free of whitespace (std::invalid_argument).
 void WritePairs(const std::filesystem::path& path, const RetrievalPairs& pairs);
 
 // The key by which vircam matches a name in a pairs file to a sequence's image: the path with

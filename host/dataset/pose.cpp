@@ -13,7 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 
 namespace vircam {
 namespace {

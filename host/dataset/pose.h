@@ -1,7 +1,7 @@
 #pragma once
 // Camera poses and the pose files of 360Loc and hloc (docs/formats.md).
 //
-// A Pose is cam_from_world (DESIGN.md §3): p_in_cam = rotation * p_in_world + translation, camera
+// A Pose is cam_from_world (docs/conventions.md): p_in_cam = rotation * p_in_world + translation, camera
 // axes x right, y down, z forward. This is COLMAP's / hloc's own form, so the hloc format maps onto
 // it without arithmetic; the 360Loc forms store world_from_cam (the centre and the camera-to-world
 // rotation) and are converted on read and write.
@@ -23,7 +23,7 @@
 // (max |R^T R - I|) with det > 0; it is then made exactly a rotation through a unit quaternion.
 // A duplicate name is an error in every format. Entries keep the file's order.
 //
-// Writing is atomic (host/atomic_file.h) and writes numbers in their shortest round-trip form, so
+// Writing is atomic (host/io/atomic_file.h) and writes numbers in their shortest round-trip form, so
 // hloc write -> read gives back the very same doubles; Loc360Txt gives back the same rotation and
 // the centre to rounding (c = -R^T t), Loc360Json both to rounding (matrix <-> quaternion), i.e. a
 // few units in the last place.

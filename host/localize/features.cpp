@@ -10,7 +10,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 namespace {

@@ -9,7 +9,7 @@
 #include <hdf5.h>
 
 #include "host/dataset/loc360.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/localize/localize.h"
 #include "tests/support/test_support.h"
 #include "tests/support/textured_corridor.h"

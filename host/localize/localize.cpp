@@ -10,10 +10,10 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 #include "host/dataset/pairs.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/localize/hloc_import.h"
 
 namespace vircam {

@@ -17,7 +17,7 @@
 // camera (90°). AngularThresholdDeg turns a pixel threshold into an angle for one camera.
 //
 // OpenGV returns world_from_camera ([R | c]); it is converted once, in pose_solver.cpp, to the
-// cam_from_world Pose used everywhere else (DESIGN.md §3). The translation units that include
+// cam_from_world Pose used everywhere else (docs/conventions.md). The translation units that include
 // OpenGV are compiled without AVX (host/CMakeLists.txt; opengv_avx_guard.h stops the build otherwise): Debian's
 // libopengv is built for 16-byte Eigen alignment, and AVX code expects 32 and crashes inside it.
 #include <cstdint>

@@ -13,8 +13,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "engine/ops/remap.h"
-#include "host/image_io.h"
-#include "host/virtual_views.h"
+#include "host/io/image_io.h"
+#include "host/views/virtual_views.h"
 
 namespace vircam {
 namespace {

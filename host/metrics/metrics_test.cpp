@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/metrics/report.h"
 #include "tests/support/test_support.h"
 

@@ -13,8 +13,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "host/atomic_file.h"
-#include "host/image_io.h"
+#include "host/io/atomic_file.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 namespace {

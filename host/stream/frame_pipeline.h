@@ -1,5 +1,5 @@
 #pragma once
-// The streaming pipeline (DESIGN.md §1.5): many input frames, each cut into many output views by
+// The streaming pipeline (docs/architecture.md): many input frames, each cut into many output views by
 // the GPU remap, with the stages overlapped and the memory bounded.
 //
 //   decode workers ──► GPU thread ──► encode workers ──► atomic writes (temp + rename)
@@ -17,13 +17,13 @@
 // - Nothing is lost: a frame that fails to read or remap fails its views alone (a batch that
 //   fails is retried frame by frame, so one bad frame does not fail its neighbours), a view that
 //   fails to write fails alone; each failure is reported with the file and the reason, and every
-//   other view is still written. Outputs are written atomically (host/atomic_file.h), so a run
+//   other view is still written. Outputs are written atomically (host/io/atomic_file.h), so a run
 //   killed at any moment leaves only complete outputs.
 // - Deterministic: a view's bytes depend only on its input, camera, rotation and options — not on
 //   thread counts, batching or order — so a resumed or sharded run gives the same bytes.
 //
 // The caller plans the work (which frames, which views, which outputs exist already) and counts
-// the outcomes through the callbacks; see host/crop.cpp.
+// the outcomes through the callbacks; see host/views/crop.cpp.
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -34,7 +34,7 @@
 
 #include "engine/core/camera.h"
 #include "engine/ops/remap.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 

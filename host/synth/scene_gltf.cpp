@@ -13,8 +13,8 @@
 #include <Eigen/Geometry>
 #include <tiny_gltf.h>
 
-#include "host/atomic_file.h"
-#include "host/image_io.h"
+#include "host/io/atomic_file.h"
+#include "host/io/image_io.h"
 
 namespace vircam::synth {
 namespace {

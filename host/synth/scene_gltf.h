@@ -1,7 +1,7 @@
 #pragma once
 // Writing a Scene (engine/core/scene.h) as glTF 2.0 (docs/synth.md): `path` is the .gltf (JSON,
 // the geometry embedded as a base64 buffer), its textures PNG files in `<stem>_textures/` beside it
-// (uris relative to the .gltf), every file written atomically (host/atomic_file.h).
+// (uris relative to the .gltf), every file written atomically (host/io/atomic_file.h).
 //
 // What is written:
 //   - one mesh, one primitive per material used (the triangles of that material, in mesh order),

@@ -12,7 +12,7 @@
 
 #include "engine/core/mesh_io.h"
 #include "engine/core/scene_io.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/synth/scenes.h"
 #include "tests/support/test_support.h"
 

@@ -14,10 +14,10 @@
 #include "engine/core/camera_file.h"
 #include "engine/core/scene_io.h"
 #include "engine/gpu/context.h"
-#include "host/contact_sheet.h"
-#include "host/crop.h"
+#include "host/io/contact_sheet.h"
+#include "host/views/crop.h"
 #include "host/dataset/loc360.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/synth/scene_gltf.h"
 #include "host/synth/textures.h"
 

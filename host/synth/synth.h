@@ -5,14 +5,14 @@
 //
 //   <out>/mapping/daytime_360_0/         image/<frame>.jpg   equirect references along the route,
 //                                        depth/<frame>.exr   upright, at eye height, heading along it;
-//                                        camera_pose.json    range in metres, 0 = no hit (DESIGN.md §3)
+//                                        camera_pose.json    range in metres, 0 = no hit (docs/depth.md)
 //   <out>/query_360/daytime_360_1/       360° day queries along another trajectory (offset to one
 //   <out>/query_360/nighttime_360_1/     side of the route, another phase) / night ones (the other
 //                                        side): random yaw, small pitch and roll; night = dim ambient,
 //                                        the lamps' point lights, a colour shift and sensor noise
 //   <out>/camera_config/<cam>.yaml       the four virtual cameras (360Loc's presets, scaled)
 //   <out>/query_<cam>/<time>_<cam>_1/    crops of the 360° queries: camera_pose.json, image/<frame>_<j>.jpg,
-//                                        rendered through host/crop.h (what `vircam crop` runs)
+//                                        rendered through host/views/crop.h (what `vircam crop` runs)
 //   <out>/pose/*.txt                     360loc-txt: 360_mapping_gt.txt, query_gt_<cam>_<day|night>.txt
 //                                        (names are paths from <out>, as hloc spells them)
 // and, if asked, <out>/scene/<name>.gltf (+ textures) of the procedural scene.
@@ -30,7 +30,7 @@
 #include "engine/core/camera.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
-#include "host/query_sampling.h"
+#include "host/views/query_sampling.h"
 #include "host/synth/scenes.h"
 
 namespace vircam {
@@ -105,7 +105,7 @@ struct SynthSummary {
 SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
                         const std::function<void(const std::string&)>& on_message = {});
 
-// A contact sheet (host/contact_sheet.h) of a written dataset, so a person sees it at a glance:
+// A contact sheet (host/io/contact_sheet.h) of a written dataset, so a person sees it at a glance:
 // row 1: reference 0 and its depth map (DepthPreview: near bright, far dark, no hit black);
 // row 2: day 360° query 0 and the first day crop of every camera; row 3: the same by night.
 Image SynthContactSheet(const std::filesystem::path& dataset, int tile_height = 192);

@@ -11,7 +11,7 @@
 #include "engine/core/rotation.h"
 #include "engine/ops/remap_test_util.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace vircam {

@@ -18,7 +18,7 @@
 #include "engine/core/camera.h"
 #include "engine/core/rotation.h"
 #include "engine/ops/remap_test_util.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 extern char** environ;

@@ -5,8 +5,8 @@
 #include "engine/core/camera.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/remap_test_util.h"
-#include "host/cube_faces.h"
-#include "host/image_io.h"
+#include "host/views/cube_faces.h"
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace vircam {

@@ -10,7 +10,7 @@
 #include "engine/core/mesh.h"
 #include "engine/core/rotation.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace vircam {

@@ -13,7 +13,7 @@
 #include "engine/core/camera.h"
 #include "engine/core/camera_file.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace vircam {

@@ -14,8 +14,8 @@
 #include "engine/core/camera_file.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
-#include "host/query_sampling.h"
+#include "host/io/image_io.h"
+#include "host/views/query_sampling.h"
 #include "host/synth/scenes.h"
 #include "tests/support/test_support.h"
 

@@ -9,7 +9,7 @@
 #include "engine/core/rotation.h"
 #include "engine/gpu/gpu.h"
 #include "engine/ops/remap.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 #ifdef VK_VERSION_1_0
 #error "the high-level API must not need Vulkan headers"

@@ -20,7 +20,6 @@
 namespace vircam::testing {
 
 std::filesystem::path SourceDir() { return VIRCAM_SOURCE_DIR; }
-std::filesystem::path SharedDir() { return (SourceDir() / ".." / "shared").lexically_normal(); }
 std::filesystem::path VircamBinary() { return VIRCAM_BINARY; }
 
 Mesh RandomTriangleSoup(int n, uint64_t seed, float size) {

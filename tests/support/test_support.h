@@ -12,7 +12,6 @@
 namespace vircam::testing {
 
 std::filesystem::path SourceDir();    // the project root (compile definition VIRCAM_SOURCE_DIR)
-std::filesystem::path SharedDir();    // SourceDir()/../shared: conventions/vectors.json, shared data
 std::filesystem::path VircamBinary(); // the built `vircam` command line (compile definition VIRCAM_BINARY)
 
 // `count` bytes from a fixed-seed generator: the same seed gives the same bytes everywhere.

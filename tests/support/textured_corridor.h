@@ -18,7 +18,7 @@
 #include "engine/core/camera.h"
 #include "engine/core/image.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 namespace vircam::testing {
 

@@ -1,10 +1,9 @@
-# Benchmarks: vircam against the tools a user would otherwise pick, in one process, printing ratios
-# (DESIGN.md §6). Results and how to run them: docs/performance.md.
+# Benchmarks: vircam against the tools a user would otherwise pick, in one process, printing ratios. Results and how to run them: docs/performance.md.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 
 add_executable(vircam_bench_remap remap_bench.cpp)
 target_link_libraries(vircam_bench_remap PRIVATE vircam_host opencv_core opencv_imgproc Threads::Threads vircam_warnings)
-# Where to look for the default input panorama (assets/panoramas/, then ../shared/data/).
+# Where to look for the default input panorama (assets/panoramas/).
 target_compile_definitions(vircam_bench_remap PRIVATE VIRCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # A smoke test: one frame per case; fails if vircam's output and OpenCV's disagree (PSNR < 35 dB).

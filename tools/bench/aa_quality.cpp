@@ -14,8 +14,8 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/remap_quality.h"
-#include "host/contact_sheet.h"
-#include "host/image_io.h"
+#include "host/io/contact_sheet.h"
+#include "host/io/image_io.h"
 
 namespace {
 

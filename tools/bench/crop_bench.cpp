@@ -1,4 +1,4 @@
-// vircam_bench_crop: frames/s of `vircam crop` (host/crop.h on the streaming pipeline) against the
+// vircam_bench_crop: frames/s of `vircam crop` (host/views/crop.h on the streaming pipeline) against the
 // time of its stages measured alone on the same frames, in one run (issue 3's benchmark).
 //
 // The job: 360Loc's query crops — JPEG 360° frames in (4096x2048 by default), 2 crops x 4 cameras
@@ -46,9 +46,9 @@
 #include "engine/core/rotation.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
-#include "host/crop.h"
+#include "host/views/crop.h"
 #include "host/dataset/loc360.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 namespace fs = std::filesystem;
 using namespace vircam;

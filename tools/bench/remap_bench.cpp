@@ -1,5 +1,5 @@
 // vircam_bench_remap: vircam's remap (engine/ops/remap.h, on the Vulkan device) against OpenCV's
-// cv::remap, in one process, on one machine, and the ratio of the two (DESIGN.md §6).
+// cv::remap, in one process, on one machine, and the ratio of the two.
 //
 // Input: a 4096x2048 8-bit RGB equirect. Outputs: the camera presets `pinhole` (1920x1200) and
 // `fisheye3` (Double Sphere 1280x1024, fov 195; docs/cameras.md). Bilinear everywhere.
@@ -63,7 +63,7 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/remap_quality.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 namespace {
@@ -152,8 +152,7 @@ cv::Mat ProceduralEquirect() {
 }
 
 std::optional<fs::path> DefaultPanorama() {
-  for (fs::path p : {fs::path(VIRCAM_SOURCE_DIR) / "assets/panoramas/apollo17_equirect.png",
-                     fs::path(VIRCAM_SOURCE_DIR) / "../shared/data/apollo17_equirect.png"})
+  for (fs::path p : {fs::path(VIRCAM_SOURCE_DIR) / "assets/panoramas/apollo17_equirect.png"})
     if (fs::exists(p)) return fs::weakly_canonical(p);
   return std::nullopt;
 }

@@ -39,16 +39,16 @@
 #include "engine/ops/raycast.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/render.h"
-#include "host/crop.h"
+#include "host/views/crop.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
 #include "host/dataset/pairs.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/localize/features.h"
 #include "host/localize/pose_solver.h"
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
-#include "host/query_sampling.h"
+#include "host/views/query_sampling.h"
 #include "host/stream/shard.h"
 
 namespace py = pybind11;
@@ -784,7 +784,7 @@ py::dict RunDepthCpu(const PyBvh& bvh, const py::handle& camera_obj, const py::h
   return out.Dict();
 }
 
-// ---- query sampling, crops (host/query_sampling.h, host/crop.h) -------------------------------
+// ---- query sampling, crops (host/views/query_sampling.h, host/views/crop.h) -------------------------------
 
 RotationDistribution DistributionArg(bool so3, std::pair<double, double> pitch, std::pair<double, double> roll) {
   RotationDistribution d;
@@ -795,7 +795,7 @@ RotationDistribution DistributionArg(bool so3, std::pair<double, double> pitch, 
   return d;
 }
 
-// The key `vircam crop --sample` draws the rotations of a frame's crops under (host/crop.cpp).
+// The key `vircam crop --sample` draws the rotations of a frame's crops under (host/views/crop.cpp).
 std::string QueryKey(const std::string& camera, const std::string& sequence, const std::string& frame) {
   return camera + "/" + sequence + "/" + frame;
 }
@@ -1653,9 +1653,9 @@ across bindings as the device's limits require.)doc")
   m.def("raycast_cpu", &RunDepthCpu, "bvh"_a, "camera"_a, "poses"_a, py::kw_only(), "kind"_a = "range",
         "ids"_a = false, "normals"_a = false, "barycentrics"_a = false, "t_min"_a = 0.0, "t_max"_a = INFINITY, kCpuDoc);
 
-  // ---- query sampling (host/query_sampling.h, `vircam crop --sample`) ----
+  // ---- query sampling (host/views/query_sampling.h, `vircam crop --sample`) ----
   m.def("sample_uniform", &SampleUniform, "seed"_a, "key"_a, "j"_a, "i"_a,
-        "The generator of `vircam crop --sample` (host/query_sampling.h): the i-th double in [0, 1) of the\n"
+        "The generator of `vircam crop --sample` (host/views/query_sampling.h): the i-th double in [0, 1) of the\n"
         "stream of (seed, key, j): 64-bit FNV-1a of key, mixed with seed and j by SplitMix64; the top 53\n"
         "bits / 2^53. A pure function: no state is carried between calls.");
   m.def("sample_rotation", [](uint64_t seed, const std::string& key, uint64_t j, bool so3,

@@ -6,8 +6,8 @@
 #include <stdexcept>
 
 #include "engine/gpu/context.h"
-#include "host/crop.h"
-#include "host/atomic_file.h"
+#include "host/views/crop.h"
+#include "host/io/atomic_file.h"
 #include "host/dataset/loc360.h"
 #include "host/stream/progress.h"
 #include "host/stream/shard.h"

@@ -13,7 +13,7 @@
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pairs.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "host/localize/localize.h"
 #include "host/localize/retrieval.h"
 #include "host/metrics/metrics.h"

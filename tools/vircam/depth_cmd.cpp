@@ -13,9 +13,9 @@
 #include "engine/core/mesh_io.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/raycast.h"
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
 #include "tools/vircam/pose_jobs.h"
 

@@ -10,8 +10,8 @@
 #include "engine/core/rotation.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
-#include "host/cube_faces.h"
-#include "host/image_io.h"
+#include "host/views/cube_faces.h"
+#include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
 
 namespace vircam::cli {

@@ -17,7 +17,7 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
 #include "tools/vircam/pose_jobs.h"
 

@@ -1,4 +1,4 @@
-// vircam vc1 / vc2: the paper's virtual-camera image sets (host/virtual_views.h, docs/cli.md).
+// vircam vc1 / vc2: the paper's virtual-camera image sets (host/views/virtual_views.h, docs/cli.md).
 #include <cstdio>
 #include <memory>
 #include <span>
@@ -7,10 +7,10 @@
 
 #include "engine/core/camera_file.h"
 #include "engine/gpu/context.h"
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 #include "host/dataset/loc360.h"
 #include "host/stream/progress.h"
-#include "host/virtual_views.h"
+#include "host/views/virtual_views.h"
 #include "tools/vircam/commands.h"
 
 namespace vircam::cli {

@@ -11,7 +11,7 @@
 #include "engine/core/scene_io.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 int main(int argc, char** argv) {
   if (argc != 10) {

@@ -1,6 +1,6 @@
 # Query sampling and crops: vircam.sample_uniform is bit for bit an independent Python
-# implementation of the generator (FNV-1a + SplitMix64, host/query_sampling.h), the rotations are
-# the DESIGN.md yaw/pitch/roll (and Shoemake's SO(3)) of its draws, and they are exactly the ones
+# implementation of the generator (FNV-1a + SplitMix64, host/views/query_sampling.h), the rotations are
+# the docs/conventions.md yaw/pitch/roll (and Shoemake's SO(3)) of its draws, and they are exactly the ones
 # `vircam crop --sample` renders (its camera_pose.json); vircam.crop writes the CLI's bytes; each
 # crop is vircam.remap of its frame with that rotation.
 import json
@@ -33,7 +33,7 @@ def uniform(seed, key, j, i):
 
 
 def ypr(yaw, pitch, roll):
-    """DESIGN.md §3: Ry(yaw) Rx(pitch) Rz(roll), right-handed about y (down), x (right), z (forward)."""
+    """docs/conventions.md: Ry(yaw) Rx(pitch) Rz(roll), right-handed about y (down), x (right), z (forward)."""
     y, p, r = np.radians([yaw, pitch, roll])
     ry = np.array([[np.cos(y), 0, np.sin(y)], [0, 1, 0], [-np.sin(y), 0, np.cos(y)]])
     rx = np.array([[1, 0, 0], [0, np.cos(p), -np.sin(p)], [0, np.sin(p), np.cos(p)]])

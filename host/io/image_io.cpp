@@ -1,4 +1,4 @@
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 #include <OpenImageIO/imageio.h>
 
@@ -16,7 +16,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "host/atomic_file.h"
+#include "host/io/atomic_file.h"
 
 namespace vircam {
 namespace {
@@ -229,7 +229,7 @@ void WriteImage(const std::filesystem::path& path, const Image& image, const Wri
   if (std::string(format->oiio_name) == "jpeg")
     spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
   // OIIO stamps EXR files with capDate = the time of writing unless DateTime is given: pin it, so
-  // the same pixels give the same bytes (DESIGN.md §3, §6: reruns and resumes are byte-identical).
+  // the same pixels give the same bytes (reruns and resumes are byte-identical: docs/conventions.md).
   if (std::string(format->oiio_name) == "openexr") spec.attribute("DateTime", "1970:01:01 00:00:00");
 
   AtomicOutput out(path);  // from here on, any throw removes the temp file

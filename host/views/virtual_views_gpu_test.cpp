@@ -1,6 +1,6 @@
 // VC1 and VC2 image sets against the CPU reference remap, the cube map's geometry, resume and
 // per-image failures.
-#include "host/virtual_views.h"
+#include "host/views/virtual_views.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -8,7 +8,7 @@
 #include "engine/core/camera_file.h"
 #include "engine/core/rotation.h"
 #include "engine/ops/remap_test_util.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/gpu_fixture.h"
 #include "tests/support/test_support.h"
 

@@ -1,4 +1,4 @@
-#include "host/contact_sheet.h"
+#include "host/io/contact_sheet.h"
 
 #include <gtest/gtest.h>
 

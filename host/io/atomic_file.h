@@ -1,5 +1,5 @@
 #pragma once
-// Atomic outputs: the "nothing lost" rule (DESIGN.md §6). An output is written to a temp file in the
+// Atomic outputs: the "nothing lost" rule (docs/architecture.md). An output is written to a temp file in the
 // destination's directory and renamed over the destination only after the write succeeded and the
 // file was fsync'ed, so a reader sees either the old file whole or the new file whole, and a crash
 // or an error never leaves a half-written file under the real name.
@@ -7,7 +7,7 @@
 // Temp names are `.<name>.tmp.<pid>.<random><ext>` beside the destination, e.g. `a.png` is written
 // as `.a.png.tmp.4711.9f0c2a1b3d4e5f60.png`: hidden (leading dot) and marked `.tmp.`, so no dataset
 // scan mistakes it for output, and ending in the real extension for tools that pick the format from
-// the name. The random part is not an output, so it does not take a seed (DESIGN.md §3).
+// the name. The random part is not an output, so it does not take a seed (docs/conventions.md, randomness).
 //
 // rename(2) replaces the destination itself: if the destination is a symlink, the link is replaced
 // by a regular file (the link's target is left alone). The new file gets the usual permissions

@@ -1,4 +1,4 @@
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -38,7 +38,7 @@
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
-#include "host/query_sampling.h"
+#include "host/views/query_sampling.h"
 #include "host/stream/frame_pipeline.h"
 #include "host/stream/shard.h"
 
@@ -78,7 +78,7 @@ struct CropSummary {
 // For every 360° frame (with image and pose) of every query_360/<time>_360_<k>/ sequence and every
 // chosen camera (`cameras`, default all of camera_config/; a name that is no camera file there
 // may be a preset), `count` rotations frame_from_crop from `distribution` under `seed`
-// (host/query_sampling.h), rendered to
+// (host/views/query_sampling.h), rendered to
 //   out/query_<cam>/<time>_<cam>_<k>/image/<frame>_<j>.<ext>    j = 0 .. count-1
 // with the crops' poses in out/query_<cam>/<time>_<cam>_<k>/camera_pose.json (360Loc form) and
 // camera_pose_hloc.txt (hloc form, cam_from_world), and out/camera_config/<cam>.yaml: `out` is a

@@ -1,5 +1,5 @@
-// vircam crop: 360Loc's crop queries rendered from their 360° frames (host/crop.h).
-#include "host/crop.h"
+// vircam crop: 360Loc's crop queries rendered from their 360° frames (host/views/crop.h).
+#include "host/views/crop.h"
 
 #include <algorithm>
 #include <cctype>
@@ -17,9 +17,9 @@
 #include "engine/gpu/context.h"
 #include "engine/core/camera_file.h"
 #include "host/dataset/pose.h"
-#include "host/query_sampling.h"
-#include "host/atomic_file.h"
-#include "host/image_io.h"
+#include "host/views/query_sampling.h"
+#include "host/io/atomic_file.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 namespace {
@@ -241,7 +241,7 @@ void PlanShippedCrops(const Loc360Scene& scene, const CropOptions& options, Crop
 }
 
 // Sampled crops (`sample.count` > 0): for every 360° frame of every query_360 sequence with an
-// image and a pose, `count` rotations per camera (host/query_sampling.h), written under
+// image and a pose, `count` rotations per camera (host/views/query_sampling.h), written under
 // sample.out in the 360Loc layout with their poses and camera files.
 void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, CropSummary& summary,
                       std::vector<Frame>& all_frames, std::vector<PlanFailure>& unowned,

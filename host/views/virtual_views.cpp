@@ -1,5 +1,5 @@
-// VC1 and VC2 image sets (host/virtual_views.h).
-#include "host/virtual_views.h"
+// VC1 and VC2 image sets (host/views/virtual_views.h).
+#include "host/views/virtual_views.h"
 
 #include <algorithm>
 #include <cctype>
@@ -14,8 +14,8 @@
 
 #include "engine/core/camera_file.h"
 #include "engine/core/rotation.h"
-#include "host/atomic_file.h"
-#include "host/image_io.h"
+#include "host/io/atomic_file.h"
+#include "host/io/image_io.h"
 
 namespace vircam {
 namespace {

@@ -4,11 +4,11 @@
 // Each rotation is a pure function of (seed, key, j): key names the crop's frame and camera (e.g.
 // "fisheye2/daytime_360_1/00042"), j counts the crops of that frame and camera. No state is carried
 // from one crop to the next, so the rotations do not depend on thread counts, shards, the order of
-// the work or which outputs already exist (DESIGN.md §3, randomness).
+// the work or which outputs already exist (docs/conventions.md, randomness).
 //
 // The generator: 64-bit FNV-1a of the key, mixed with the seed and j by SplitMix64 (Steele et al.
 // 2014), one SplitMix64 stream per rotation; a double in [0, 1) is the top 53 bits / 2^53.
-// Distributions of frame_from_crop = c_from_v (DESIGN.md §3 yaw, pitch, roll: Ry(yaw) Rx(pitch) Rz(roll)):
+// Distributions of frame_from_crop = c_from_v (docs/conventions.md yaw, pitch, roll: Ry(yaw) Rx(pitch) Rz(roll)):
 //   YawPitchRoll  yaw uniform in [-180, 180), pitch uniform in [pitch_min, pitch_max], roll uniform
 //                 in [roll_min, roll_max] (degrees). Default pitch [-30, 30], roll [-10, 10]: a
 //                 hand-held device's range, more varied than 360Loc's own near-level crops.

@@ -1,4 +1,4 @@
-// vircam crop (host/crop.h) on a tiny synthetic 360Loc scene made here: analytic panoramas with
+// vircam crop (host/views/crop.h) on a tiny synthetic 360Loc scene made here: analytic panoramas with
 // hand-chosen frame poses and crop poses world_from_crop = world_from_frame * R(yaw, pitch, roll),
 // so each crop must equal the CPU reference remap with exactly that rotation, whatever formula the
 // code uses. Outputs are PNG (CropOptions::extension) where pixels are compared (GPU vs CPU within
@@ -13,10 +13,10 @@
 #include "engine/core/rotation.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/remap_test_util.h"
-#include "host/crop.h"
+#include "host/views/crop.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
-#include "host/image_io.h"
+#include "host/io/image_io.h"
 #include "tests/support/gpu_fixture.h"
 #include "tests/support/test_support.h"
 

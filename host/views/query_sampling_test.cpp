@@ -1,4 +1,4 @@
-#include "host/query_sampling.h"
+#include "host/views/query_sampling.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "host/cube_faces.h"
+#include "host/views/cube_faces.h"
 
 #include <cstring>
 #include <stdexcept>

@@ -25,7 +25,7 @@
 //   .ppm / .pgm     U8               3 / 1 channels (binary P6 / P5); OIIO 2.4 garbles 16-bit PNM
 //                                    on write and may be off by one on read
 //   .hdr            F32              3 channels, RGBE (error < 1/128 of the pixel's largest channel)
-// Writes are atomic (host/atomic_file.h): on any error the destination is unchanged and no file or
+// Writes are atomic (host/io/atomic_file.h): on any error the destination is unchanged and no file or
 // temp file is left behind.
 #include <filesystem>
 
