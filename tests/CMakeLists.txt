@@ -60,3 +60,16 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
            COMMAND ${CMAKE_CXX_COMPILER} -fsyntax-only -x c++ ${PROJECT_SOURCE_DIR}/host/localize/opengv_avx_guard.h)
   set_tests_properties(opengv_avx_guard_without_avx PROPERTIES LABELS unit)
 endif()
+
+# The layer rule (docs/architecture.md, Layers): every #include "..." checked against the doc's
+# table, and a forbidden one (injected as if appended to a core header) caught with file:line.
+if(NOT Python_EXECUTABLE)
+  find_program(Python_EXECUTABLE NAMES python3 REQUIRED)
+endif()
+add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR})
+add_test(NAME layers_catch_an_upward_include
+         COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR}
+                 "--inject=engine/core/rotation.h:#include \"engine/ops/remap.h\"")
+set_tests_properties(layers layers_catch_an_upward_include PROPERTIES LABELS unit)
+set_tests_properties(layers_catch_an_upward_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "engine/core/rotation.h:[0-9]+: #include \"engine/ops/remap.h\" reaches layer 'ops' .*but layer 'core' may include only its own files and shared math")
