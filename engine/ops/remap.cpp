@@ -1,5 +1,6 @@
-// The GPU remap (engine/ops/remap.h): one storage buffer per image, one RemapParams per job, one
-// dispatch per job, all jobs in one submission.
+// The GPU remap (engine/ops/remap.h): one texel buffer per image (read through a uniform texel
+// buffer view; outputs and masks written through storage texel buffer views), one RemapParams per
+// job in a uniform buffer, one dispatch per job, all jobs in one submission.
 #include "engine/ops/remap.h"
 
 #include <algorithm>

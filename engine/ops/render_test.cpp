@@ -222,8 +222,7 @@ TEST(RenderCpu, AreaLightPenumbraMatchesTheGeometry) {
       const double x0 = std::clamp(-p.x(), -0.5, 0.5);
       const double e = x0 >= 0.5 ? 0.0 : PolygonIrradiance(RectXY(x0, 0.5, -0.5, 0.5, 1), p, {0, 0, -1}, area.intensity);
       const double got = SrgbToLinear(r.rgb.at<uint8_t>(x, y, 0) / 255.f) / 0.8;
-      const double tol = full / 16 + 0.01;
-      if (y == 24 && std::getenv("DBG")) std::printf("x_f %.3f got %.4f e %.4f full_p %.4f\n", p.x(), got, e, PolygonIrradiance(RectXY(-0.5, 0.5, -0.5, 0.5, 1), p, {0, 0, -1}, area.intensity));  // one column of samples, and the 8-bit rounding
+      const double tol = full / 16 + 0.01;  // one column of samples, and the 8-bit rounding
       EXPECT_NEAR(got, e, tol) << x << "," << y << " floor x " << p.x();
       if (p.x() < -0.5) {
         ++umbra;

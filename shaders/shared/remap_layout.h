@@ -1,6 +1,7 @@
 // GPU layout of one remap job (shaders/remap.comp, engine/ops/remap.cpp): read by the kernel from
-// a storage buffer, written by C++ through the f32 instantiation (engine/core/shared_math.h).
-// 16-byte groups of scalars only, so std430 and C++ agree; sizes are pinned by static_assert in
+// a uniform buffer (std140; docs/architecture.md says why not a storage buffer), written by C++
+// through the f32 instantiation (engine/core/shared_math.h). 16-byte groups of scalars only, and
+// the one array as uvec4s in GLSL, so std140 and C++ agree; sizes are pinned by static_assert in
 // engine/ops/remap.cpp.
 #ifndef VIRCAM_REMAP_LAYOUT_GLSL_GUARD
 #ifndef __cplusplus
