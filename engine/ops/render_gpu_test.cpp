@@ -113,21 +113,28 @@ TEST_F(RenderGpu, MatchesTheCpuReference) {
       const RenderResult cpu = RenderCpu(scene, bvh, jobs[j], o);
       const double psnr = testing::Psnr(gpu[j].rgb, cpu.rgb);
       int max_diff = 0;
-      size_t mask_diff = 0, depth_bad = 0;
-      for (size_t i = 0; i < cpu.rgb.byte_size(); ++i)
-        max_diff = std::max(max_diff, std::abs(int(gpu[j].rgb.ptr<uint8_t>()[i]) - int(cpu.rgb.ptr<uint8_t>()[i])));
+      size_t rgb_diff = 0, mask_diff = 0, depth_bad = 0;
+      for (size_t i = 0; i < cpu.rgb.byte_size(); ++i) {
+        const int d = std::abs(int(gpu[j].rgb.ptr<uint8_t>()[i]) - int(cpu.rgb.ptr<uint8_t>()[i]));
+        max_diff = std::max(max_diff, d);
+        rgb_diff += d != 0;
+      }
       for (size_t i = 0; i < cpu.mask.byte_size(); ++i) {
         mask_diff += gpu[j].mask.ptr<uint8_t>()[i] != cpu.mask.ptr<uint8_t>()[i];
         const float a = gpu[j].depth.ptr<float>()[i], b = cpu.depth.ptr<float>()[i];
         depth_bad += std::abs(a - b) > 1e-5f * std::max(std::abs(b), 1.f);
       }
       RecordProperty("psnr_" + std::to_string(j) + (shadows ? "_shadows" : ""), std::to_string(psnr));
-      std::printf("job %zu (%s, shadows %d): PSNR %.1f dB, max diff %d, mask diffs %zu, depth diffs %zu\n", j,
-                  std::string(jobs[j].camera.model_name()).c_str(), int(shadows), psnr, max_diff, mask_diff, depth_bad);
-      // Same arrays, same float math; what may differ is the driver's unorm conversion, pow and
-      // log2 in their last bits, which can move a trilinear weight or an 8-bit rounding by one.
+      std::printf("job %zu (%s, shadows %d): PSNR %.1f dB, max diff %d, differing channel values %zu of %zu, mask diffs %zu, depth diffs %zu\n",
+                  j, std::string(jobs[j].camera.model_name()).c_str(), int(shadows), psnr, max_diff, rgb_diff,
+                  cpu.rgb.byte_size(), mask_diff, depth_bad);
+      // Same arrays, same float math: every byte equal. Measured on lavapipe (the CI driver): 0
+      // differing channel values in each of the 8 jobs. A driver whose unorm conversion, pow or
+      // log2 differ in their last bits could move a trilinear weight or an 8-bit rounding by one:
+      // that is a finding to measure there, not a tolerance to keep here.
       EXPECT_GE(psnr, 45.0) << "job " << j;
-      EXPECT_LE(max_diff, 24) << "job " << j;
+      EXPECT_EQ(max_diff, 0) << "job " << j;
+      EXPECT_EQ(rgb_diff, 0u) << "job " << j;
       EXPECT_EQ(mask_diff, 0u) << "job " << j;
       EXPECT_EQ(depth_bad, 0u) << "job " << j;
     }
