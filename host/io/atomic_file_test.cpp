@@ -6,6 +6,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -143,18 +144,23 @@ TEST(AtomicOutput, MoveTransfersOwnershipOfTheTemp) {
   EXPECT_FALSE(std::filesystem::exists(temp));
 }
 
-TEST(AtomicOutput, ParentThatIsAFileIsAClearError) {
-  TempDir dir;
-  testing::WriteTextFile(dir / "file", "x");
-  const std::filesystem::path target = dir / "file/out.bin";
+// Creating the output for `target` must fail with an error that starts with its path and gives
+// the reason (the strerror text `reason`).
+void ExpectCreateFails(const std::filesystem::path& target, const std::string& reason) {
   try {
     AtomicOutput out(target);
     FAIL() << "expected an error";
   } catch (const std::runtime_error& e) {
     const std::string msg = e.what();
     EXPECT_EQ(msg.rfind(target.string(), 0), 0u) << msg;
-    EXPECT_NE(msg.find("Not a directory"), std::string::npos) << msg;  // the strerror text
+    EXPECT_NE(msg.find(reason), std::string::npos) << msg;
   }
+}
+
+TEST(AtomicOutput, ParentThatIsAFileIsAClearError) {
+  TempDir dir;
+  testing::WriteTextFile(dir / "file", "x");
+  ExpectCreateFails(dir / "file/out.bin", "Not a directory");
   EXPECT_EQ(ListFiles(dir.path()), Files{"file"});
 }
 
@@ -176,14 +182,28 @@ TEST(AtomicOutput, FailedRenameKeepsTheDestinationAndRemovesTheTemp) {
   EXPECT_EQ(ListFiles(dir.path()), Files{});
 }
 
-TEST(AtomicOutput, UnwritableDirectoryIsAClearError) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root ignores directory permissions";
+// Failures that root cannot bypass (CI runs as root, which ignores permissions): a name over
+// NAME_MAX, and a write past RLIMIT_FSIZE (a full disk, as far as the writer can tell).
+TEST(AtomicOutput, OverlongNameIsAClearError) {
   TempDir dir;
-  std::filesystem::create_directory(dir / "ro");
-  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
-  EXPECT_THROW(AtomicOutput(dir / "ro/x.bin"), std::runtime_error);
-  std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_all);
+  ExpectCreateFails(dir / testing::OverlongFileName(dir.path(), ".bin"), "File name too long");
   EXPECT_EQ(ListFiles(dir.path()), Files{});
+}
+
+TEST(WriteFileAtomic, WriteFailureKeepsTheDestinationAndRemovesTheTemp) {
+  TempDir dir;
+  const std::filesystem::path target = dir / "out.bin";
+  WriteFileAtomic(target, Bytes("old contents"));
+  const std::vector<std::byte> big = testing::RandomBytes(64 * 1024, 5);
+  const std::optional<std::string> msg = testing::ErrorUnderFileSizeLimit(4096, [&] { WriteFileAtomic(target, big); });
+  ASSERT_TRUE(msg.has_value()) << "a 64 KiB write under a 4 KiB RLIMIT_FSIZE succeeded";
+  EXPECT_EQ(msg->rfind(target.string() + ": cannot write: ", 0), 0u) << *msg;
+  EXPECT_NE(msg->find("File too large"), std::string::npos) << *msg;  // EFBIG
+  EXPECT_EQ(testing::ReadTextFile(target), "old contents");
+  EXPECT_EQ(ListFiles(dir.path()), Files{"out.bin"});
+  // The same write without the limit goes through: the limit, not the data, made it fail.
+  EXPECT_FALSE(testing::ErrorUnderFileSizeLimit(1 << 20, [&] { WriteFileAtomic(target, big); }).has_value());
+  EXPECT_EQ(testing::ReadTextFile(target).size(), big.size());
 }
 
 }  // namespace

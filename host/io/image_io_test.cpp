@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -309,13 +310,32 @@ TEST(ImageIo, UnwritableDirectoryIsAnErrorAndLeavesNoFile) {
   EXPECT_TRUE(StartsWith(msg, path.string())) << msg;
   EXPECT_EQ(ListFiles(dir.path()), Files{"file"});
 
-  if (::geteuid() != 0) {  // root ignores permissions
-    std::filesystem::create_directory(dir / "ro");
-    std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
-    EXPECT_THROW(WriteImage(dir / "ro/img.png", Noise(4, 4, 3, PixelType::U8)), std::runtime_error);
-    std::filesystem::permissions(dir / "ro", std::filesystem::perms::owner_all);
-    EXPECT_EQ(ListFiles(dir / "ro"), Files{});
+  // A name over NAME_MAX: refused for root too (CI runs as root, which ignores permissions).
+  const auto overlong = dir / testing::OverlongFileName(dir.path(), ".png");
+  const std::string msg2 = ErrorOf([&] { WriteImage(overlong, Noise(4, 4, 3, PixelType::U8)); });
+  EXPECT_TRUE(StartsWith(msg2, overlong.string() + ": ")) << msg2;
+  EXPECT_NE(msg2.find("File name too long"), std::string::npos) << msg2;
+  EXPECT_EQ(ListFiles(dir.path()), Files{"file"});
+}
+
+// The encoder's writes fail part way (RLIMIT_FSIZE in a child process: EFBIG, as on a full disk,
+// for root too): a clear error naming the file, the old image kept, no temp file left.
+// PNG and TIFF only: in the forked child the JPEG writer (after libjpeg's "Output file write
+// error") and the EXR writer hang instead of failing, which this test cannot tell from a fork
+// artefact (OpenEXR's thread pool does not survive fork).
+TEST(ImageIo, FailedWriteKeepsTheOldFileAndLeavesNoTemp) {
+  TempDir dir;
+  for (const char* name : {"img.png", "img.tif"}) {
+    const auto path = dir / name;
+    WriteImage(path, Noise(8, 8, 3, PixelType::U8, 1));
+    const std::string before = testing::ReadTextFile(path);
+    const Image big = Noise(512, 512, 3, PixelType::U8, 2);  // noise: ~768 KiB in either format, over the 16 KiB limit
+    const std::optional<std::string> msg = testing::ErrorUnderFileSizeLimit(16 * 1024, [&] { WriteImage(path, big); });
+    ASSERT_TRUE(msg.has_value()) << name << ": a write past RLIMIT_FSIZE was reported as a success";
+    EXPECT_TRUE(StartsWith(*msg, path.string() + ": cannot write image: ")) << *msg;
+    EXPECT_EQ(testing::ReadTextFile(path), before) << name;
   }
+  EXPECT_EQ(ListFiles(dir.path()), (Files{"img.png", "img.tif"}));
 }
 
 TEST(ImageIo, OverwriteReplacesTheFileWhole) {

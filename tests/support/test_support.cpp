@@ -1,6 +1,8 @@
 #include "tests/support/test_support.h"
 
+#include <signal.h>
 #include <stdlib.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +18,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+
+#include <gtest/gtest.h>
 
 namespace vircam::testing {
 
@@ -133,6 +137,65 @@ std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir) {
     if (!e.is_directory()) files.push_back(e.path().lexically_relative(dir));
   std::sort(files.begin(), files.end());
   return files;
+}
+
+std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::function<void()>& f) {
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("ErrorUnderFileSizeLimit: pipe: " + std::string(std::strerror(errno)));
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("ErrorUnderFileSizeLimit: fork: " + std::string(std::strerror(errno)));
+  if (pid == 0) {  // the child: report through the pipe and _exit, never return into the test runner
+    ::close(fds[0]);
+    ::alarm(60);
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{rlim_t(max_bytes), rlim_t(max_bytes)};
+    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(3);
+    std::string message;
+    int code = 1;  // f returned
+    try {
+      f();
+    } catch (const std::exception& e) {
+      message = e.what();
+      code = 0;
+    } catch (...) {
+      code = 2;
+    }
+    for (size_t done = 0; done < message.size();) {
+      const ssize_t n = ::write(fds[1], message.data() + done, message.size() - done);
+      if (n <= 0) ::_exit(4);
+      done += size_t(n);
+    }
+    ::_exit(code);
+  }
+  ::close(fds[1]);
+  std::string message;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    message.append(buf, size_t(n));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status)) {
+    ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child died of signal " << WTERMSIG(status);
+    return std::string{};
+  }
+  switch (WEXITSTATUS(status)) {
+    case 0: return message;
+    case 1: return std::nullopt;
+    case 2: ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child threw something that is not a std::exception"; break;
+    default: ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child failed with exit status " << WEXITSTATUS(status);
+  }
+  return std::string{};
+}
+
+std::string OverlongFileName(const std::filesystem::path& dir, const std::string& suffix) {
+  const long name_max = ::pathconf(dir.c_str(), _PC_NAME_MAX);
+  const size_t n = size_t(name_max > 0 ? name_max : 255) + 1;
+  return std::string(n > suffix.size() ? n - suffix.size() : 0, 'n') + suffix;
 }
 
 std::string VircamCommand(const std::string& args) { return ShellQuote(VircamBinary().string()) + " " + args; }

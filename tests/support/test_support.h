@@ -3,6 +3,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,5 +69,16 @@ double MaxAbsDiff(const Image& a, const Image& b);
 // `dir`, sorted: for checking that an operation left exactly the files it should and no temp or
 // partial ones, e.g. EXPECT_EQ(ListFiles(d), std::vector<std::filesystem::path>{"a.png"}).
 std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir);
+
+// A write failure that root cannot bypass (permissions can: CI runs as root). Runs `f` in a forked
+// child whose files may not grow past `max_bytes` (RLIMIT_FSIZE; SIGXFSZ ignored, so a write past
+// the limit fails with EFBIG instead of killing the child) and returns the what() of the
+// std::exception `f` threw, or nullopt if it returned. The child's writes to the file system are
+// visible to the caller afterwards. A child that dies, or runs past 60 s, is a test failure.
+std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::function<void()>& f);
+
+// A file name one byte longer than the file system under `dir` allows (NAME_MAX, from pathconf):
+// creating it fails with ENAMETOOLONG, for root too.
+std::string OverlongFileName(const std::filesystem::path& dir, const std::string& suffix);
 
 }  // namespace vircam::testing
