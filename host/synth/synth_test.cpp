@@ -1,7 +1,7 @@
 // The parts of `vircam synth` that need no device: trajectories, scaled presets, the night sensor,
 // and feature richness on CPU renderings (RenderCpu, the renderer's reference) of each default
-// scene at 1024 x 512: SIFT finds >= 500 keypoints in a reference, and its night twin at the same
-// pose still matches it.
+// scene: SIFT finds enough keypoints in every reference, and a night twin at the same pose still
+// matches its reference.
 #include "host/synth/synth.h"
 
 #include <algorithm>
@@ -98,17 +98,39 @@ TEST(SynthNight, SensorIsSeededAndShiftsTowardOrange) {
   EXPECT_NEAR(std::sqrt(var), 0.03 * (0.5 + std::sqrt(128 / 255.0)) * 255, 0.6);
 }
 
-// One reference per scene at 1024 x 512, day and night at the same pose, on the CPU renderer.
-class SynthFeatures : public ::testing::TestWithParam<std::string> {};
+// Feature richness on CPU renderings (RenderCpu). The mission's numbers are for 1024 x 512:
+// >= 500 SIFT keypoints in a reference, >= 50 day/night matches at the same pose. Rendering that
+// size takes seconds per image on the CPU, so ctest runs the atrium at it and every scene at a
+// smaller size, whose thresholds were measured (docs/synth.md has the numbers); on request the
+// full size for every scene and every reference:
+//   VIRCAM_SYNTH_ALL_SCENES=1 build/tests/vircam_unit_tests --gtest_filter='*SynthFeatures*'
+//   VIRCAM_SYNTH_EVERY_REFERENCE=1 build/tests/vircam_unit_tests --gtest_filter='*SynthFeaturesEveryReference*'
+struct FeatureCase {
+  std::string scene;
+  int width;  // of the equirect rendering; height width / 2
+  size_t min_keypoints;
+  size_t min_matches;  // day/night; 0: not checked
+};
+std::string CaseName(const ::testing::TestParamInfo<FeatureCase>& info) {
+  return info.param.scene + "_" + std::to_string(info.param.width);
+}
+bool Requested(const char* name) {
+  const char* v = std::getenv(name);
+  return v && std::string(v) == "1";
+}
+
+// One reference (reference 1 of the 8-frame route) per scene, day and night at the same pose.
+class SynthFeatures : public ::testing::TestWithParam<FeatureCase> {};
 
 TEST_P(SynthFeatures, ReferencesAreFeatureRichAndNightStillMatchesDay) {
-  const SynthScene s = MakeSynthScene(GetParam(), 0);
+  const FeatureCase& c = GetParam();
+  const SynthScene s = MakeSynthScene(c.scene, 0);
   SynthOptions o;
   o.out = "unused";
   o.frames = 8;
   const SynthPlan plan = PlanTrajectories(s, o);
   const Bvh bvh = BuildBvh(s.scene.mesh);
-  const RenderJob job{Camera::Equirect(1024, 512), plan.mapping.poses[1].pose.cam_from_world()};
+  const RenderJob job{Camera::Equirect(c.width, c.width / 2), plan.mapping.poses[1].pose.cam_from_world()};
   RenderOptions day = DayRenderOptions(s);
   day.want_depth = false;
   const RenderResult d = RenderCpu(s.scene, bvh, job, day);
@@ -117,32 +139,32 @@ TEST_P(SynthFeatures, ReferencesAreFeatureRichAndNightStillMatchesDay) {
   FeatureOptions fo;
   const Features fd = ExtractFeatures(d.rgb, fo), fn = ExtractFeatures(n.rgb, fo);
   const size_t matches = MatchFeatures(fn, fd).size();
-  std::printf("[ synth    ] %s 1024x512 reference 1: %zu SIFT keypoints by day, %zu by night, %zu day/night matches\n",
-              GetParam().c_str(), fd.size(), fn.size(), matches);
-  EXPECT_GE(fd.size(), 500u);
-  EXPECT_GE(matches, 50u);
+  std::printf("[ synth    ] %s %dx%d reference 1: %zu SIFT keypoints by day, %zu by night, %zu day/night matches\n",
+              c.scene.c_str(), c.width, c.width / 2, fd.size(), fn.size(), matches);
+  EXPECT_GE(fd.size(), c.min_keypoints);
+  EXPECT_GE(matches, c.min_matches);
 }
 
-// Rendering at 1024 x 512 on the CPU takes a few seconds per scene: ctest checks the atrium (open
-// sky, the fewest features); VIRCAM_SYNTH_ALL_SCENES=1 checks all three (docs/synth.md has the numbers).
-std::vector<std::string> FeatureScenes() {
-  const char* all = std::getenv("VIRCAM_SYNTH_ALL_SCENES");
-  if (all && std::string(all) == "1") return SynthSceneNames();
-  return {"atrium"};
+// At 512 x 256, measured (SIFT keypoints by day / day-night matches): atrium 729 / 62,
+// concourse 1210 / 189, hall 1430 / 150; asserted >= 500 / 40, a third below the atrium's.
+std::vector<FeatureCase> FeatureCases() {
+  std::vector<FeatureCase> cases = {{"atrium", 1024, 500, 50}};
+  for (const std::string& name : SynthSceneNames()) cases.push_back({name, 512, 500, 40});
+  if (Requested("VIRCAM_SYNTH_ALL_SCENES"))
+    for (const std::string& name : SynthSceneNames())
+      if (name != "atrium") cases.push_back({name, 1024, 500, 50});
+  return cases;
 }
-INSTANTIATE_TEST_SUITE_P(Default, SynthFeatures, ::testing::ValuesIn(FeatureScenes()));
+INSTANTIATE_TEST_SUITE_P(Default, SynthFeatures, ::testing::ValuesIn(FeatureCases()), CaseName);
 
-// Every reference of each default scene (the default 8 frames, seed 0) at 1024 x 512 by day: SIFT
-// finds >= 500 keypoints in each. About 6 CPU-seconds per scene (26 s for the three on 2 busy
-// cores), more than ctest can spend, so it runs only when asked:
-//   VIRCAM_SYNTH_EVERY_REFERENCE=1 build/tests/vircam_unit_tests --gtest_filter='*SynthFeaturesEveryReference*'
-// (docs/synth.md has the numbers). ctest runs the cheap guard below instead.
-class SynthFeaturesEveryReference : public ::testing::TestWithParam<std::string> {};
+// Every reference of each default scene (the default 8 frames, seed 0) by day. At 1024 x 512 (about
+// 6 CPU-seconds per scene, 26 s for the three on 2 busy cores: on request) each has >= 500 SIFT
+// keypoints; ctest runs the same at 256 x 128.
+class SynthFeaturesEveryReference : public ::testing::TestWithParam<FeatureCase> {};
 
-TEST_P(SynthFeaturesEveryReference, EachHasAtLeast500SiftKeypoints) {
-  const char* on = std::getenv("VIRCAM_SYNTH_EVERY_REFERENCE");
-  if (!on || std::string(on) != "1") GTEST_SKIP() << "slow: set VIRCAM_SYNTH_EVERY_REFERENCE=1 to run";
-  const SynthScene s = MakeSynthScene(GetParam(), 0);
+TEST_P(SynthFeaturesEveryReference, EachHasEnoughSiftKeypoints) {
+  const FeatureCase& c = GetParam();
+  const SynthScene s = MakeSynthScene(c.scene, 0);
   SynthOptions o;
   o.out = "unused";
   const SynthPlan plan = PlanTrajectories(s, o);
@@ -154,7 +176,7 @@ TEST_P(SynthFeaturesEveryReference, EachHasAtLeast500SiftKeypoints) {
   std::atomic<size_t> next{0};
   auto worker = [&] {
     for (size_t i; (i = next++) < n;) {
-      const RenderJob job{Camera::Equirect(1024, 512), plan.mapping.poses[i].pose.cam_from_world()};
+      const RenderJob job{Camera::Equirect(c.width, c.width / 2), plan.mapping.poses[i].pose.cam_from_world()};
       counts[i] = ExtractFeatures(RenderCpu(s.scene, bvh, job, day).rgb, FeatureOptions{}).size();
     }
   };
@@ -165,16 +187,26 @@ TEST_P(SynthFeaturesEveryReference, EachHasAtLeast500SiftKeypoints) {
   std::vector<size_t> sorted = counts;
   std::sort(sorted.begin(), sorted.end());
   std::string list;
-  for (size_t c : counts) list.append(" ").append(std::to_string(c));
-  std::printf("[ synth    ] %s: %zu references at 1024x512, SIFT keypoints min %zu, median %.1f, max %zu (each:%s)\n",
-              GetParam().c_str(), n, sorted.front(), n % 2 ? double(sorted[n / 2]) : 0.5 * double(sorted[n / 2 - 1] + sorted[n / 2]),
-              sorted.back(), list.c_str());
-  for (size_t i = 0; i < n; ++i) EXPECT_GE(counts[i], 500u) << plan.mapping.poses[i].name;
+  for (size_t k : counts) list.append(" ").append(std::to_string(k));
+  std::printf("[ synth    ] %s: %zu references at %dx%d, SIFT keypoints min %zu, median %.1f, max %zu (each:%s)\n",
+              c.scene.c_str(), n, c.width, c.width / 2, sorted.front(),
+              n % 2 ? double(sorted[n / 2]) : 0.5 * double(sorted[n / 2 - 1] + sorted[n / 2]), sorted.back(), list.c_str());
+  for (size_t i = 0; i < n; ++i) EXPECT_GE(counts[i], c.min_keypoints) << plan.mapping.poses[i].name;
 }
-INSTANTIATE_TEST_SUITE_P(Default, SynthFeaturesEveryReference, ::testing::ValuesIn(SynthSceneNames()));
 
-// The cheap guard ctest runs for every reference of every default scene: what makes SIFT come up
-// short is a view of sky or of untextured surfaces, so each reference (ray cast at 256 x 128 with
+// At 256 x 128, measured minima over the 8 references: atrium 203, concourse 304, hall 331 SIFT
+// keypoints; asserted >= 150, a quarter below the atrium's.
+std::vector<FeatureCase> EveryReferenceCases() {
+  std::vector<FeatureCase> cases;
+  for (const std::string& name : SynthSceneNames()) cases.push_back({name, 256, 150, 0});
+  if (Requested("VIRCAM_SYNTH_EVERY_REFERENCE"))
+    for (const std::string& name : SynthSceneNames()) cases.push_back({name, 1024, 500, 0});
+  return cases;
+}
+INSTANTIATE_TEST_SUITE_P(Default, SynthFeaturesEveryReference, ::testing::ValuesIn(EveryReferenceCases()), CaseName);
+
+// Without SIFT, for every reference of every default scene: what makes SIFT come up short is a
+// view of sky or of untextured surfaces, so each reference (ray cast at 256 x 128 with
 // the CPU BVH) must see textured surfaces in at least 60% of its pixels (measured minima: atrium
 // 71.3%, under its open sky; concourse 88.8%; hall 91.5%).
 TEST(SynthFeatures, EveryReferenceSeesMostlyTexturedSurfaces) {
