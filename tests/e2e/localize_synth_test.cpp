@@ -48,7 +48,13 @@ TEST(LocalizeSynth, Atrium360QueriesByDayAreWithinAQuarterMetreAndTwoDegrees) {
   EXPECT_EQ(night->at("queries"), 20);
   const double day_fine = day->at("accuracy")[0];
   EXPECT_GE(day_fine, 0.95) << "360° by day within (0.25 m, 2°)\n" << testing::ReadTextFile(rep / "table.md");
-  // Night is not a goal (the paper's night numbers are far lower too); printed, not asserted.
+  // Night is not a goal (the paper's night numbers are far lower too). Measured (seed 0): no night
+  // query within even (5 m, 10°) — 13 of 20 get a pose, all wrong (median 23 m, 155°: too few
+  // day/night matches at 512 x 256) — so pose accuracy has no floor to assert; retrieval does:
+  // Recall@5 0.80 (16 of 20), asserted >= 0.70 (two queries of margin).
+  const nlohmann::json& night_retrieval = night->at("retrieval");
+  ASSERT_EQ(night_retrieval.at("k")[1], 5) << night_retrieval.dump();
+  EXPECT_GE(double(night_retrieval.at("recall")[1]), 0.70) << "360° by night, Recall@5\n" << night_retrieval.dump();
   std::printf("360 day: %.1f / %.1f / %.1f %%, night: %.1f / %.1f / %.1f %%\n", 100 * day_fine,
               100 * double(day->at("accuracy")[1]), 100 * double(day->at("accuracy")[2]),
               100 * double(night->at("accuracy")[0]), 100 * double(night->at("accuracy")[1]),
