@@ -1,5 +1,6 @@
 # Layers (docs/architecture.md): core (no Vulkan) -> gpu (Vulkan) -> ops (GPU operations + CPU
-# references). Each layer is its own library so a lower one cannot link against a higher one.
+# references). core is its own library; gpu and ops are one, vircam_engine, kept apart by the
+# include check (ctest layers).
 file(GLOB_RECURSE _core_sources CONFIGURE_DEPENDS core/*.cpp)
 file(GLOB_RECURSE _gpu_sources CONFIGURE_DEPENDS gpu/*.cpp ops/*.cpp)
 list(FILTER _core_sources EXCLUDE REGEX "_test\\.cpp$")
