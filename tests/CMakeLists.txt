@@ -64,12 +64,16 @@ endif()
 # The layer rule (docs/architecture.md, Layers): every #include "..." checked against the doc's
 # table, and a forbidden one (injected as if appended to a core header) caught with file:line.
 if(NOT Python_EXECUTABLE)
-  find_program(Python_EXECUTABLE NAMES python3 REQUIRED)
+  find_program(Python_EXECUTABLE NAMES python3)
 endif()
-add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR})
-add_test(NAME layers_catch_an_upward_include
-         COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR}
-                 "--inject=engine/core/rotation.h:#include \"engine/ops/remap.h\"")
-set_tests_properties(layers layers_catch_an_upward_include PROPERTIES LABELS unit)
-set_tests_properties(layers_catch_an_upward_include PROPERTIES
-  PASS_REGULAR_EXPRESSION "engine/core/rotation.h:[0-9]+: #include \"engine/ops/remap.h\" reaches layer 'ops' .*but layer 'core' may include only its own files and shared math")
+if(NOT Python_EXECUTABLE)
+  message(WARNING "python3 not found: ctest layers (tests/check_layers.py) is not registered")
+else()
+  add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR})
+  add_test(NAME layers_catch_an_upward_include
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --root ${PROJECT_SOURCE_DIR}
+                   "--inject=engine/core/rotation.h:#include \"engine/ops/remap.h\"")
+  set_tests_properties(layers layers_catch_an_upward_include PROPERTIES LABELS unit)
+  set_tests_properties(layers_catch_an_upward_include PROPERTIES
+    PASS_REGULAR_EXPRESSION "engine/core/rotation.h:[0-9]+: #include \"engine/ops/remap.h\" reaches layer 'ops' .*but layer 'core' may include only its own files and shared math")
+endif()

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ostream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -111,6 +112,7 @@ struct FeatureCase {
   size_t min_keypoints;
   size_t min_matches;  // day/night; 0: not checked
 };
+void PrintTo(const FeatureCase& c, std::ostream* os) { *os << c.scene << " " << c.width << "x" << c.width / 2; }
 std::string CaseName(const ::testing::TestParamInfo<FeatureCase>& info) {
   return info.param.scene + "_" + std::to_string(info.param.width);
 }
@@ -145,11 +147,12 @@ TEST_P(SynthFeatures, ReferencesAreFeatureRichAndNightStillMatchesDay) {
   EXPECT_GE(matches, c.min_matches);
 }
 
-// At 512 x 256, measured (SIFT keypoints by day / day-night matches): atrium 729 / 62,
-// concourse 1210 / 189, hall 1430 / 150; asserted >= 500 / 40, a third below the atrium's.
+// The other scenes at 512 x 256, measured (SIFT keypoints by day / day-night matches): concourse
+// 1210 / 189, hall 1430 / 150 (atrium 729 / 62); asserted >= 800 / 100, a third below the lower.
 std::vector<FeatureCase> FeatureCases() {
   std::vector<FeatureCase> cases = {{"atrium", 1024, 500, 50}};
-  for (const std::string& name : SynthSceneNames()) cases.push_back({name, 512, 500, 40});
+  for (const std::string& name : SynthSceneNames())
+    if (name != "atrium") cases.push_back({name, 512, 800, 100});
   if (Requested("VIRCAM_SYNTH_ALL_SCENES"))
     for (const std::string& name : SynthSceneNames())
       if (name != "atrium") cases.push_back({name, 1024, 500, 50});
