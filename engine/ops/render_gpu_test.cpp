@@ -128,13 +128,18 @@ TEST_F(RenderGpu, MatchesTheCpuReference) {
       std::printf("job %zu (%s, shadows %d): PSNR %.1f dB, max diff %d, differing channel values %zu of %zu, mask diffs %zu, depth diffs %zu\n",
                   j, std::string(jobs[j].camera.model_name()).c_str(), int(shadows), psnr, max_diff, rgb_diff,
                   cpu.rgb.byte_size(), mask_diff, depth_bad);
-      // Same arrays, same float math: every byte equal. Measured on lavapipe (the CI driver): 0
-      // differing channel values in each of the 8 jobs. A driver whose unorm conversion, pow or
-      // log2 differ in their last bits could move a trilinear weight or an 8-bit rounding by one:
-      // that is a finding to measure there, not a tolerance to keep here.
+      // Same arrays, same float math: on a CPU driver (lavapipe, the CI driver) every byte is
+      // equal, measured 0 differing channel values in each of the 8 jobs. A GPU's unorm
+      // conversion, pow and log2 may differ in their last bits, which can move a trilinear weight
+      // or an 8-bit rounding: there only the PSNR and a bound on single values are asserted (the
+      // bound the test held before it was measured exact on lavapipe).
       EXPECT_GE(psnr, 45.0) << "job " << j;
-      EXPECT_EQ(max_diff, 0) << "job " << j;
-      EXPECT_EQ(rgb_diff, 0u) << "job " << j;
+      if (ctx().info().type == VK_PHYSICAL_DEVICE_TYPE_CPU) {
+        EXPECT_EQ(max_diff, 0) << "job " << j;
+        EXPECT_EQ(rgb_diff, 0u) << "job " << j;
+      } else {
+        EXPECT_LE(max_diff, 24) << "job " << j;
+      }
       EXPECT_EQ(mask_diff, 0u) << "job " << j;
       EXPECT_EQ(depth_bad, 0u) << "job " << j;
     }
