@@ -1,5 +1,6 @@
 #include "host/io/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -228,20 +229,34 @@ void WriteImage(const std::filesystem::path& path, const Image& image, const Wri
   spec.attribute("tiff:write_exif", 0);
   if (std::string(format->oiio_name) == "jpeg")
     spec.attribute("Compression", "jpeg:" + std::to_string(options.jpeg_quality));
-  // OIIO stamps EXR files with capDate = the time of writing unless DateTime is given: pin it, so
-  // the same pixels give the same bytes (reruns and resumes are byte-identical: docs/conventions.md).
-  if (std::string(format->oiio_name) == "openexr") spec.attribute("DateTime", "1970:01:01 00:00:00");
+  // OIIO stamps EXR (capDate) and TIFF (DateTime) files with the time of writing unless DateTime
+  // is given: pin it, so the same pixels give the same bytes (reruns and resumes are
+  // byte-identical: docs/conventions.md).
+  if (std::string(format->oiio_name) == "openexr" || std::string(format->oiio_name) == "tiff")
+    spec.attribute("DateTime", "1970:01:01 00:00:00");
 
-  AtomicOutput out(path);  // from here on, any throw removes the temp file
+  // Encoded into memory, then written by WriteFileAtomic: the encoders never see a file, so a full
+  // disk or RLIMIT_FSIZE is our write's error (named, temp removed, old file kept). Written straight
+  // to a file, libjpeg's default handler for a failed write calls exit(), which ends a whole batch
+  // and leaves the temp file behind.
+  std::vector<unsigned char> encoded;
+  OIIO::Filesystem::IOVecOutput memory(encoded);
   auto writer = OIIO::ImageOutput::create(format->oiio_name);
   if (!writer) WriteFail(path, Tidy(OIIO::geterror(), "no OIIO writer for this format"));
-  if (!writer->open(out.temp_path().string(), spec))
-    WriteFail(path, Tidy(writer->geterror(), "cannot open the temp file"));
+  if (!writer->supports("ioproxy") || !writer->set_ioproxy(&memory))
+    WriteFail(path, "the OIIO writer cannot encode into memory");
+  if (!writer->open(path.filename().string(), spec)) WriteFail(path, Tidy(writer->geterror(), "cannot start encoding"));
   const bool wrote = writer->write_image(TypeDescOf(image.type), image.data.data());
-  const bool closed = writer->close();  // flushes; a full disk shows up here
+  const bool closed = writer->close();
   if (!wrote || !closed || writer->has_error()) WriteFail(path, Tidy(writer->geterror(), "encoding failed"));
   writer.reset();
-  out.commit();
+  try {
+    WriteFileAtomic(path, std::as_bytes(std::span(encoded)));
+  } catch (const std::exception& e) {
+    std::string why = e.what();  // "<path>: cannot write: <strerror>"
+    if (why.rfind(path.string() + ": ", 0) == 0) why.erase(0, path.string().size() + 2);
+    WriteFail(path, why);
+  }
 }
 
 Image ConvertPixelType(const Image& src, PixelType type) {

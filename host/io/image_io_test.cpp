@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/support/test_support.h"
@@ -320,22 +322,40 @@ TEST(ImageIo, UnwritableDirectoryIsAnErrorAndLeavesNoFile) {
 
 // The encoder's writes fail part way (RLIMIT_FSIZE in a child process: EFBIG, as on a full disk,
 // for root too): a clear error naming the file, the old image kept, no temp file left.
-// PNG and TIFF only: in the forked child the JPEG writer (after libjpeg's "Output file write
-// error") and the EXR writer hang instead of failing, which this test cannot tell from a fork
-// artefact (OpenEXR's thread pool does not survive fork).
+// Images are encoded in memory and written by WriteFileAtomic, so every format fails the same way
+// (before, libjpeg's handler for a failed write called exit() and left the temp file). Not EXR
+// here: OpenEXR's thread pool, started by earlier tests, does not survive fork, so the child
+// would hang in the encoder before it writes anything (the write path is the same for EXR).
 TEST(ImageIo, FailedWriteKeepsTheOldFileAndLeavesNoTemp) {
   TempDir dir;
-  for (const char* name : {"img.png", "img.tif"}) {
+  for (const char* name : {"img.png", "img.tif", "img.jpg"}) {
     const auto path = dir / name;
     WriteImage(path, Noise(8, 8, 3, PixelType::U8, 1));
     const std::string before = testing::ReadTextFile(path);
-    const Image big = Noise(512, 512, 3, PixelType::U8, 2);  // noise: ~768 KiB in either format, over the 16 KiB limit
+    const Image big = Noise(512, 512, 3, PixelType::U8, 2);  // noise: over 200 KiB in each format, over the 16 KiB limit
     const std::optional<std::string> msg = testing::ErrorUnderFileSizeLimit(16 * 1024, [&] { WriteImage(path, big); });
     ASSERT_TRUE(msg.has_value()) << name << ": a write past RLIMIT_FSIZE was reported as a success";
     EXPECT_TRUE(StartsWith(*msg, path.string() + ": cannot write image: ")) << *msg;
     EXPECT_EQ(testing::ReadTextFile(path), before) << name;
   }
-  EXPECT_EQ(ListFiles(dir.path()), (Files{"img.png", "img.tif"}));
+  EXPECT_EQ(ListFiles(dir.path()), (Files{"img.jpg", "img.png", "img.tif"}));
+}
+
+// OIIO stamps EXR and TIFF files with the time of writing unless told otherwise: the same pixels
+// written a second apart must give the same bytes (resumed runs are byte-identical).
+TEST(ImageIo, SamePixelsGiveTheSameBytesAtAnotherTime) {
+  TempDir dir;
+  const Image u16 = Noise(16, 8, 3, PixelType::U16, 3), f32 = Noise(16, 8, 3, PixelType::F32, 4);
+  for (const char* name : {"a.tif", "a.exr", "a.png", "a.jpg"}) {
+    const Image& img = std::string(name) == "a.exr" ? f32 : std::string(name) == "a.jpg" ? Noise(16, 8, 3, PixelType::U8, 5) : u16;
+    WriteImage(dir / "first" / name, img);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // the stamps have 1 s resolution
+  for (const char* name : {"a.tif", "a.exr", "a.png", "a.jpg"}) {
+    const Image& img = std::string(name) == "a.exr" ? f32 : std::string(name) == "a.jpg" ? Noise(16, 8, 3, PixelType::U8, 5) : u16;
+    WriteImage(dir / "second" / name, img);
+    EXPECT_EQ(testing::ReadTextFile(dir / "first" / name), testing::ReadTextFile(dir / "second" / name)) << name;
+  }
 }
 
 TEST(ImageIo, OverwriteReplacesTheFileWhole) {
