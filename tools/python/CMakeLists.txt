@@ -1,7 +1,10 @@
 # The Python module `vircam` (cmake/VircamPython.cmake turns it on). It is built as
 # build/tools/python/vircam.<abi>.so; PYTHONPATH=build/tools/python makes `import vircam` find it.
 # NO_EXTRAS: no LTO (its serial-compilation note is a warning on every build; the hot loops are in vircam_engine anyway).
-pybind11_add_module(vircam_python MODULE NO_EXTRAS vircam_module.cpp)
+# One file per area (bindings.h lists them); array.h: the NumPy conversions several areas take.
+pybind11_add_module(vircam_python MODULE NO_EXTRAS
+  module.cpp array.cpp camera.cpp device.cpp remap.cpp dataset.cpp localize.cpp metrics.cpp depth.cpp
+  sampling.cpp render.cpp)
 set_target_properties(vircam_python PROPERTIES OUTPUT_NAME vircam)
 target_link_libraries(vircam_python PRIVATE vircam_host vircam_warnings)
 

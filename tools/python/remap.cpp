@@ -1,0 +1,291 @@
+// The Python module's remap (engine/ops/remap.h, `vircam remap`).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <algorithm>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/core/camera.h"
+#include "engine/core/rotation.h"
+#include "engine/gpu/gpu.h"
+#include "engine/ops/remap.h"
+#include "tools/python/array.h"
+#include "tools/python/bindings.h"
+
+namespace vircam::python {
+
+using namespace pybind11::literals;
+
+namespace {
+
+// Rotations from exactly one of `rotation` (3x3 or Kx3x3), `rotate` (yaw, pitch, roll degrees, or
+// Kx3) and `quat` (w, x, y, z or Kx4). `stacked` says whether a K axis was given.
+std::vector<Mat3> ParseRotations(const py::object& rotation, const py::object& rotate, const py::object& quat,
+                                 bool* stacked) {
+  const int given = int(!rotation.is_none()) + int(!rotate.is_none()) + int(!quat.is_none());
+  if (given > 1) throw py::value_error("give at most one of rotation, rotate and quat");
+  *stacked = false;
+  if (given == 0) return {Mat3::Identity()};
+  std::vector<Mat3> out;
+  if (!rotation.is_none()) {
+    auto a = Points(rotation, 3, "rotation");
+    if (!((a.ndim() == 2 && a.shape(0) == 3) || (a.ndim() == 3 && a.shape(1) == 3)))
+      throw py::value_error("rotation must be a 3x3 matrix or a stack Kx3x3, got shape " + ShapeText(a));
+    *stacked = a.ndim() == 3;
+    const double* p = a.data();
+    for (py::ssize_t k = 0; k < a.size() / 9; ++k) {
+      Mat3 r;
+      for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p[9 * k + i];
+      const double err = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
+      if (!(err <= 1e-4) || r.determinant() <= 0)
+        throw py::value_error("rotation " + std::to_string(k) + " is not a rotation matrix (max |R^T R - I| = " +
+                              Number(err) + ", det = " + Number(r.determinant()) + ")");
+      out.push_back(r);
+    }
+    return out;
+  }
+  const bool ypr = !rotate.is_none();
+  const py::ssize_t dim = ypr ? 3 : 4;
+  auto a = Points(ypr ? rotate : quat, dim, ypr ? "rotate" : "quat");
+  if (a.ndim() > 2)
+    throw py::value_error(std::string(ypr ? "rotate" : "quat") + " must have shape (" + std::to_string(dim) + ",) or (K, " +
+                          std::to_string(dim) + "), got " + ShapeText(a));
+  *stacked = a.ndim() == 2;
+  const double* p = a.data();
+  for (py::ssize_t k = 0; k < a.size() / dim; ++k) {
+    const double* v = p + dim * k;
+    out.push_back(ypr ? RotationFromYawPitchRoll(v[0], v[1], v[2]) : RotationFromQuaternion(v[0], v[1], v[2], v[3]));
+  }
+  return out;
+}
+
+// ---- remap -----------------------------------------------------------------------------------
+
+// A Remapper on a Gpu, for Python: one call at a time (Remapper is not thread-safe, and calls run
+// without the GIL).
+struct PyRemapper {
+  py::object gpu_owner;  // the vircam.Gpu, kept alive
+  Gpu* gpu;
+  Remapper remapper;
+  std::mutex mutex;
+  explicit PyRemapper(py::object owner)
+      : gpu_owner(std::move(owner)), gpu(gpu_owner.cast<Gpu*>()), remapper(gpu->context()) {}
+};
+
+struct PyResident {
+  py::object remapper_owner;  // the vircam.Remapper (and so its Gpu) outlives the device copy
+  Remapper::ResidentImage image;
+  bool has_channels = true;
+};
+
+}  // namespace
+
+Interp InterpArg(const std::string& name) {
+  auto i = InterpFromName(name);
+  if (!i) throw py::value_error("interp '" + name + "': use nearest, bilinear, bicubic, aa or lanczos3");
+  return *i;
+}
+
+namespace {
+
+// A new array, or the caller's `given` one (to reuse memory across calls: a large new array is
+// fresh pages from the kernel every call) if it has exactly this dtype and shape, C order, writable.
+py::array OutputArray(const py::object& given, const char* what, const py::dtype& dtype,
+                      const std::vector<py::ssize_t>& shape) {
+  if (given.is_none()) return py::array(dtype, shape);
+  if (!py::isinstance<py::array>(given)) throw py::type_error(std::string(what) + " must be a NumPy array");
+  py::array a = py::reinterpret_borrow<py::array>(given);
+  std::string want = "(";
+  for (size_t i = 0; i < shape.size(); ++i) want += (i ? ", " : "") + std::to_string(shape[i]);
+  want += ")";
+  const bool same_shape = a.ndim() == py::ssize_t(shape.size()) && std::equal(shape.begin(), shape.end(), a.shape());
+  if (!a.dtype().equal(dtype))
+    throw py::type_error(std::string(what) + " has dtype " + py::str(a.dtype()).cast<std::string>() + ", the output is " +
+                         py::str(py::object(dtype)).cast<std::string>());
+  if (!same_shape) throw py::value_error(std::string(what) + " has shape " + ShapeText(a) + ", the output is " + want);
+  if (!(a.flags() & py::array::c_style) || !a.writeable())
+    throw py::value_error(std::string(what) + " must be C-contiguous and writable");
+  return a;
+}
+
+py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handle& image, const py::handle& to,
+                   const py::object& from, const py::object& rotation, const py::object& rotate,
+                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask,
+                   const py::object& out_arg, const py::object& mask_out_arg) {
+  // Everything is checked before the GPU is touched, as the command line does.
+  const Interp interp = InterpArg(interp_name);
+  std::optional<ImageArg> arg;
+  const PyResident* resident = nullptr;
+  int width, height, channels, n;
+  PixelType type;
+  bool has_channels, batch;
+  if (py::isinstance<PyResident>(image)) {
+    resident = &image.cast<const PyResident&>();
+    if (!resident->remapper_owner.is(self_obj))
+      throw py::value_error("image was uploaded by another vircam.Remapper");
+    width = resident->image.width(), height = resident->image.height(), channels = resident->image.channels();
+    type = resident->image.type(), has_channels = resident->has_channels, batch = false, n = 1;
+  } else {
+    arg = ParseImages(image, "image");
+    width = arg->width, height = arg->height, channels = arg->channels, type = arg->type;
+    has_channels = arg->has_channels, batch = arg->batch, n = arg->n;
+  }
+  const Camera src = from.is_none() ? Camera::Equirect(width, height) : CameraArg(from, "from_", {width, height});
+  if (src.width() != width || src.height() != height)
+    throw py::value_error("image is " + std::to_string(width) + "x" + std::to_string(height) + " but camera from_ is " +
+                          src.Describe());
+  const Camera dst = CameraArg(to, "to", {src.width(), src.height()});
+  bool stacked = false;
+  std::vector<Mat3> rotations = ParseRotations(rotation, rotate, quat, &stacked);
+  if (invert_rotation)
+    for (Mat3& r : rotations) r.transposeInPlace();
+  const int k = int(rotations.size());
+
+  std::vector<py::ssize_t> shape;
+  if (batch) shape.push_back(n);
+  if (stacked) shape.push_back(k);
+  shape.push_back(dst.height());
+  shape.push_back(dst.width());
+  std::vector<py::ssize_t> mask_shape = shape;
+  if (has_channels) shape.push_back(channels);
+  py::array out = OutputArray(out_arg, "out", DtypeOf(type), shape);
+  py::object mask = py::none();
+  const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
+  const size_t mask_bytes = size_t(dst.width()) * dst.height();
+  std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
+  std::byte* mask_data = nullptr;
+  if (!want_mask && !mask_out_arg.is_none()) throw py::value_error("mask_out given with mask=False");
+  if (want_mask) {
+    py::array m = OutputArray(mask_out_arg, "mask_out", py::dtype::of<uint8_t>(), mask_shape);
+    mask_data = static_cast<std::byte*>(m.mutable_data());
+    mask = m;
+  }
+
+  {
+    py::gil_scoped_release release;
+    std::lock_guard lock(self.mutex);
+    std::vector<Remapper::ResidentImage> uploaded;
+    std::vector<Remapper::Input> inputs;
+    uploaded.reserve(size_t(n));
+    for (int i = 0; i < n; ++i) {
+      if (resident == nullptr) uploaded.push_back(self.remapper.Upload(arg->view(i)));
+      inputs.push_back({nullptr, src, resident ? &resident->image : &uploaded.back()});
+    }
+    std::vector<Remapper::Job> jobs;
+    for (int i = 0; i < n; ++i) {
+      for (int r = 0; r < k; ++r) {
+        const size_t j = size_t(i) * k + r;
+        jobs.push_back({size_t(i), {dst, rotations[r], interp}, want_mask, {out_data + j * out_bytes, out_bytes},
+                        want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>()});
+      }
+    }
+    self.remapper.Run(inputs, jobs);
+  }
+  return py::make_tuple(out, mask);
+}
+
+constexpr const char* kRemapDoc = R"doc(Render camera `to` from `image`, an image of camera `from_` (a virtual camera, or painting one back).
+
+The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
+
+  image      HxW, HxWxC (C = 1..4) or a batch NxHxWxC; dtype uint8, uint16 or float32 (any other
+             dtype is a TypeError: nothing is converted silently). Read in place when C-contiguous.
+             Or a vircam.ResidentImage (Remapper.upload), already on the device.
+  to         output camera: a vircam.Camera, a preset name (vircam.camera_presets()), a camera
+             file (yaml / json, docs/cameras.md), "equirect" (the from_ camera's size) or
+             "equirect:WxH".
+  from_      input camera, the same forms (default: an equirect of the image's size); its size
+             must be the image's.
+  rotation   the output camera's orientation in the input camera's frame (input_from_output,
+             docs/conventions.md), as a 3x3 rotation matrix; or
+  rotate     the same as yaw, pitch, roll in degrees (the CLI's --rotate YAW,PITCH,ROLL); or
+  quat       the same as a unit quaternion w, x, y, z (--quat W,X,Y,Z).
+             Default identity. Each may be a stack (Kx3x3, Kx3, Kx4): K views per image.
+  invert_rotation  use the inverse rotation: paints back (from_=CAM, to="equirect:WxH") a crop
+             made with the same rotation (--invert-rotation).
+  interp     "nearest", "bilinear" (default), "bicubic", "aa" (antialiased, docs/cli.md) or "lanczos3".
+  mask       also return the validity mask: uint8, 255 where the input camera sees the output
+             pixel's ray, else 0 (--mask).
+
+  out, mask_out  arrays to write the image and the mask into (exactly the output's dtype and
+             shape, C order), reused across calls instead of new ones each time.
+
+Returns (image, mask): the output keeps the input's channels and dtype; its shape is
+[N,] [K,] H', W' [, C] (N for a batch input, K for a rotation stack, C if the input had a channel
+axis); the mask has the same shape without C, or is None when mask=False. All N x K views are one
+GPU submission; the GIL is released meanwhile.
+
+Errors (nothing is returned), with the command line's messages: RuntimeError for an unknown
+preset, a camera file that cannot be read or has an impossible parameter (negative focal length,
+Double Sphere alpha outside [0, 1] or xi outside [-1, 1], ...) or a missing key, and an image
+larger than the device can bind (the message gives the size and the device's
+maxTexelBufferElements: 512 MiB of pixels on lavapipe); ValueError for an image whose size
+differs from from_'s, a wrong shape, a matrix that is not a rotation, a zero quaternion, an
+unknown interp; TypeError for a wrong dtype or argument type.)doc";
+
+}  // namespace
+
+void BindRemap(py::module_& m) {
+  py::class_<PyResident>(m, "ResidentImage", "An image kept on the device by Remapper.upload, for many remaps.")
+      .def_property_readonly("width", [](const PyResident& r) { return r.image.width(); })
+      .def_property_readonly("height", [](const PyResident& r) { return r.image.height(); })
+      .def_property_readonly("channels", [](const PyResident& r) { return r.image.channels(); });
+
+  py::class_<PyRemapper>(m, "Remapper", R"doc(The GPU remap on one Gpu, with its pipelines cached across calls.
+
+Remapper(gpu=None): gpu None makes a vircam.Gpu() of its own. vircam.remap uses one shared
+Remapper on the default Gpu; make your own to choose the device or to upload inputs once.)doc")
+      .def(py::init([](py::object gpu) {
+             if (gpu.is_none()) gpu = py::module_::import("vircam").attr("Gpu")();
+             if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
+             return std::make_unique<PyRemapper>(gpu);
+           }),
+           "gpu"_a = py::none())
+      .def_property_readonly("gpu", [](const PyRemapper& r) { return r.gpu_owner; })
+      .def("upload", [](py::object self_obj, const py::handle& image) {
+            PyRemapper& self = self_obj.cast<PyRemapper&>();
+            ImageArg a = ParseImages(image, "image");
+            if (a.batch) throw py::value_error("upload takes one image (HxW or HxWxC), got shape " + ShapeText(a.array));
+            PyResident r{self_obj, {}, a.has_channels};
+            {
+              py::gil_scoped_release release;
+              std::lock_guard lock(self.mutex);
+              r.image = self.remapper.Upload(a.view(0));
+            }
+            return r;
+          }, "image"_a,
+          "Upload one image (HxW or HxWxC, uint8 / uint16 / float32) to the device once, for many run() calls.")
+      .def("run", [](py::object self_obj, const py::handle& image, const py::handle& to, const py::object& from_,
+                     const py::object& rotation, const py::object& rotate, const py::object& quat,
+                     bool invert_rotation, const std::string& interp, bool mask, const py::object& out,
+                     const py::object& mask_out) {
+            return RunRemap(self_obj.cast<PyRemapper&>(), self_obj, image, to, from_, rotation, rotate, quat,
+                            invert_rotation, interp, mask, out, mask_out);
+          }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(),
+          "rotate"_a = py::none(), "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear",
+          "mask"_a = true, "out"_a = py::none(), "mask_out"_a = py::none(), kRemapDoc);
+
+  m.def("remap", [](const py::handle& image, const py::handle& to, const py::object& from_, const py::object& rotation,
+                    const py::object& rotate, const py::object& quat, bool invert_rotation, const std::string& interp,
+                    bool mask, const py::object& out, const py::object& mask_out) {
+        py::module_ self = py::module_::import("vircam");
+        py::object remapper = self.attr("_default_remapper");
+        if (remapper.is_none()) {
+          remapper = self.attr("Remapper")();
+          self.attr("_default_remapper") = remapper;
+        }
+        return RunRemap(remapper.cast<PyRemapper&>(), remapper, image, to, from_, rotation, rotate, quat,
+                        invert_rotation, interp, mask, out, mask_out);
+      }, "image"_a, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(), "rotate"_a = py::none(),
+      "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear", "mask"_a = true,
+      "out"_a = py::none(), "mask_out"_a = py::none(), kRemapDoc);
+  m.attr("_default_remapper") = py::none();
+}
+
+}  // namespace vircam::python
