@@ -23,6 +23,7 @@
 //     pattern, so renders are deterministic).
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -67,6 +68,12 @@ struct Light {
   int samples = 4;                  // shadow rays per side: samples² per shading point (1..16)
   bool casts_shadows = true;
 };
+
+// "directional", "point", "spot", "area": the kinds' names (Python's lights= dicts and Scene.lights).
+std::string_view LightKindName(Light::Kind kind);
+std::vector<std::string_view> LightKindNames();  // in enum order
+// Throws std::invalid_argument "light kind 'NAME': use directional, point, spot or area" for any other name.
+Light::Kind LightKindFromName(std::string_view name);
 
 struct Scene {
   Mesh mesh;                                 // uvs / colors / normals optional, one per vertex

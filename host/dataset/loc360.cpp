@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "engine/core/camera_file.h"
+#include "engine/core/names.h"
 
 namespace vircam {
 namespace {
@@ -85,6 +86,31 @@ Loc360Sequence OpenSequence(const fs::path& dir, Loc360Kind kind, const std::str
 }  // namespace
 
 std::string_view TimeOfDayName(TimeOfDay t) { return t == TimeOfDay::Day ? "day" : "night"; }
+
+namespace {
+constexpr Loc360Kind kLoc360Kinds[] = {Loc360Kind::Mapping, Loc360Kind::Query360, Loc360Kind::QueryCamera};
+}  // namespace
+
+std::string_view Loc360KindName(Loc360Kind kind) {
+  switch (kind) {
+    case Loc360Kind::Mapping: return "mapping";
+    case Loc360Kind::Query360: return "query_360";
+    case Loc360Kind::QueryCamera: return "query_camera";
+  }
+  return "?";
+}
+
+std::vector<std::string_view> Loc360KindNames() {
+  std::vector<std::string_view> names;
+  for (Loc360Kind k : kLoc360Kinds) names.push_back(Loc360KindName(k));
+  return names;
+}
+
+Loc360Kind Loc360KindFromName(std::string_view name) {
+  for (Loc360Kind k : kLoc360Kinds)
+    if (name == Loc360KindName(k)) return k;
+  throw std::invalid_argument("kind '" + std::string(name) + "': use " + ChoiceList(Loc360KindNames()));
+}
 
 std::optional<Loc360SequenceName> ParseLoc360SequenceName(std::string_view name) {
   const size_t a = name.find('_');

@@ -35,6 +35,12 @@ enum class Loc360Kind {
   Query360,     // query_360/<seq>
   QueryCamera,  // query_<camera>/<seq>
 };
+// "mapping", "query_360", "query_camera": the kinds' names (Loc360Scene.find in Python).
+std::string_view Loc360KindName(Loc360Kind kind);
+std::vector<std::string_view> Loc360KindNames();  // in enum order
+// Throws std::invalid_argument "kind 'NAME': use mapping, query_360 or query_camera" for any other name.
+Loc360Kind Loc360KindFromName(std::string_view name);
+
 enum class TimeOfDay { Day, Night };
 
 std::string_view TimeOfDayName(TimeOfDay t);  // "day", "night"

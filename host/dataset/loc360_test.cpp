@@ -216,5 +216,27 @@ TEST(Loc360, SequenceNames) {
   EXPECT_EQ(TimeOfDayName(TimeOfDay::Night), "night");
 }
 
+TEST(Loc360, KindNamesRoundTripInEnumOrder) {
+  const std::vector<std::string_view> names = Loc360KindNames();
+  const Loc360Kind kinds[] = {Loc360Kind::Mapping, Loc360Kind::Query360, Loc360Kind::QueryCamera};
+  ASSERT_EQ(names.size(), std::size(kinds));
+  for (size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(names[i], Loc360KindName(kinds[i]));
+    EXPECT_EQ(Loc360KindFromName(names[i]), kinds[i]) << names[i];
+  }
+  EXPECT_EQ(Loc360KindName(Loc360Kind::Query360), "query_360");
+}
+
+TEST(Loc360, AnUnknownKindNameListsTheValidOnes) {
+  for (const char* bad : {"query", "", "query_pinhole", "Mapping"}) {
+    try {
+      Loc360KindFromName(bad);
+      ADD_FAILURE() << "'" << bad << "' was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "kind '" + std::string(bad) + "': use mapping, query_360 or query_camera");
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vircam

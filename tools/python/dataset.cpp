@@ -61,21 +61,6 @@ py::dict PoseDict(const PoseList& list) {
   return d;
 }
 
-std::string_view KindName(Loc360Kind k) {
-  switch (k) {
-    case Loc360Kind::Mapping: return "mapping";
-    case Loc360Kind::Query360: return "query_360";
-    case Loc360Kind::QueryCamera: return "query_camera";
-  }
-  return "";
-}
-
-Loc360Kind KindArg(const std::string& name) {
-  if (name == "mapping") return Loc360Kind::Mapping;
-  if (name == "query_360") return Loc360Kind::Query360;
-  if (name == "query_camera") return Loc360Kind::QueryCamera;
-  throw py::value_error("kind '" + name + "': use mapping, query_360 or query_camera");
-}
 
 }  // namespace
 
@@ -141,7 +126,7 @@ camera-to-world matrices.)doc")
       (std::string("Write a dict name -> Pose (or (name, Pose) pairs) atomically. ") + kFormats).c_str());
 
   py::class_<Loc360Sequence>(m, "Loc360Sequence", "One sequence folder of a 360Loc scene.")
-      .def_property_readonly("kind", [](const Loc360Sequence& s) { return std::string(KindName(s.kind)); })
+      .def_property_readonly("kind", [](const Loc360Sequence& s) { return std::string(Loc360KindName(s.kind)); })
       .def_readonly("group", &Loc360Sequence::group)
       .def_readonly("name", &Loc360Sequence::name)
       .def_readonly("camera", &Loc360Sequence::camera)
@@ -159,7 +144,7 @@ camera-to-world matrices.)doc")
       .def_readonly("sequences", &Loc360Scene::sequences)
       .def("find", [](const Loc360Scene& s, const std::string& kind, const std::string& camera) {
             std::vector<Loc360Sequence> out;
-            for (const Loc360Sequence* q : s.Find(KindArg(kind), camera)) out.push_back(*q);
+            for (const Loc360Sequence* q : s.Find(Loc360KindFromName(kind), camera)) out.push_back(*q);
             return out;
           }, "kind"_a, "camera"_a = "", "The sequences of a kind (mapping, query_360, query_camera), optionally of one camera.");
   m.def("open_loc360_scene", &OpenLoc360Scene, "root"_a,

@@ -8,10 +8,13 @@
 #include <algorithm>
 #include <mutex>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "engine/core/camera.h"
+#include "engine/core/names.h"
 #include "engine/core/rotation.h"
 #include "engine/gpu/gpu.h"
 #include "engine/ops/remap.h"
@@ -38,15 +41,12 @@ std::vector<Mat3> ParseRotations(const py::object& rotation, const py::object& r
     if (!((a.ndim() == 2 && a.shape(0) == 3) || (a.ndim() == 3 && a.shape(1) == 3)))
       throw py::value_error("rotation must be a 3x3 matrix or a stack Kx3x3, got shape " + ShapeText(a));
     *stacked = a.ndim() == 3;
-    const double* p = a.data();
     for (py::ssize_t k = 0; k < a.size() / 9; ++k) {
-      Mat3 r;
-      for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = p[9 * k + i];
-      const double err = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
-      if (!(err <= 1e-4) || r.determinant() <= 0)
-        throw py::value_error("rotation " + std::to_string(k) + " is not a rotation matrix (max |R^T R - I| = " +
-                              Number(err) + ", det = " + Number(r.determinant()) + ")");
-      out.push_back(r);
+      try {
+        out.push_back(RotationFromValues(RotationForm::Matrix, std::span(a.data() + 9 * k, 9)));
+      } catch (const std::invalid_argument& e) {
+        throw py::value_error("rotation " + std::to_string(k) + " is " + e.what());  // which of a stack
+      }
     }
     return out;
   }
@@ -58,10 +58,8 @@ std::vector<Mat3> ParseRotations(const py::object& rotation, const py::object& r
                           std::to_string(dim) + "), got " + ShapeText(a));
   *stacked = a.ndim() == 2;
   const double* p = a.data();
-  for (py::ssize_t k = 0; k < a.size() / dim; ++k) {
-    const double* v = p + dim * k;
-    out.push_back(ypr ? RotationFromYawPitchRoll(v[0], v[1], v[2]) : RotationFromQuaternion(v[0], v[1], v[2], v[3]));
-  }
+  const RotationForm form = ypr ? RotationForm::YawPitchRoll : RotationForm::Quaternion;
+  for (py::ssize_t k = 0; k < a.size() / dim; ++k) out.push_back(RotationFromValues(form, std::span(p + dim * k, size_t(dim))));
   return out;
 }
 
@@ -88,7 +86,7 @@ struct PyResident {
 
 Interp InterpArg(const std::string& name) {
   auto i = InterpFromName(name);
-  if (!i) throw py::value_error("interp '" + name + "': use nearest, bilinear, bicubic, aa or lanczos3");
+  if (!i) throw py::value_error("interp '" + name + "': use " + ChoiceList(InterpNames()));
   return *i;
 }
 

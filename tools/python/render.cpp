@@ -59,12 +59,7 @@ Light LightArg(const py::handle& obj) {
   for (auto [key, value] : d) {
     const std::string k = py::str(key).cast<std::string>();
     if (k == "kind") {
-      const std::string kind = value.cast<std::string>();
-      if (kind == "directional") l.kind = Light::Kind::Directional;
-      else if (kind == "point") l.kind = Light::Kind::Point;
-      else if (kind == "spot") l.kind = Light::Kind::Spot;
-      else if (kind == "area") l.kind = Light::Kind::Area;
-      else throw py::value_error("light kind '" + kind + "': use directional, point, spot or area");
+      l.kind = LightKindFromName(value.cast<std::string>());
     } else if (k == "color") l.color = Vec3fArg(value, "light color");
     else if (k == "intensity") l.intensity = value.cast<float>();
     else if (k == "direction") l.direction = Vec3fArg(value, "light direction");
@@ -85,8 +80,7 @@ Light LightArg(const py::handle& obj) {
 
 py::dict LightDict(const Light& l) {
   py::dict d;
-  const char* kinds[] = {"directional", "point", "spot", "area"};
-  d["kind"] = kinds[int(l.kind)];
+  d["kind"] = std::string(LightKindName(l.kind));
   d["color"] = Eigen::Vector3f(l.color);
   d["intensity"] = l.intensity;
   if (l.kind != Light::Kind::Point) d["direction"] = Eigen::Vector3f(l.direction);

@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
 #include "engine/core/camera_file.h"
@@ -15,38 +14,9 @@
 #include "tools/vircam/commands.h"
 
 namespace vircam::cli {
-namespace {
-
-std::vector<double> ParseNumbers(const std::string& text, size_t count, const char* what) {
-  std::vector<double> v;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(std::string(what) + " '" + text + "': '" + item + "' is not a number");
-    }
-  }
-  if (v.size() != count)
-    throw std::invalid_argument(std::string(what) + " '" + text + "': expected " + std::to_string(count) +
-                                " comma-separated numbers");
-  return v;
-}
-
-}  // namespace
-
 Mat3 RotationFromCli(const std::string& rotate, const std::string& quat) {
-  if (!quat.empty()) {
-    auto q = ParseNumbers(quat, 4, "--quat");
-    return RotationFromQuaternion(q[0], q[1], q[2], q[3]);
-  }
-  if (!rotate.empty()) {
-    auto r = ParseNumbers(rotate, 3, "--rotate");
-    return RotationFromYawPitchRoll(r[0], r[1], r[2]);
-  }
+  if (!quat.empty()) return ParseRotation(RotationForm::Quaternion, quat, "--quat");
+  if (!rotate.empty()) return ParseRotation(RotationForm::YawPitchRoll, rotate, "--rotate");
   return Mat3::Identity();
 }
 

@@ -125,6 +125,21 @@ def test_gpu_renderer_equals_the_cpu_one(room):
     np.testing.assert_allclose(gpu["depth"], cpu["depth"], rtol=1e-5)
 
 
+def test_light_kinds_are_the_engines_names(room):
+    """Scene.lights and lights= name a light's kind as engine/core/scene.h's LightKindName does."""
+    scene = vircam.read_scene(room / "room.gltf")
+    assert [light["kind"] for light in scene.lights] == ["directional"]
+    cam = vircam.Camera("equirect:16x8")
+    dark = vircam.render_cpu(scene, cam, np.eye(4), use_scene_lights=False, ambient=0, depth=False)["rgb"]
+    for kind in ("directional", "point", "spot", "area"):
+        light = {"kind": kind, "position": (0, 0, 0), "direction": (0, 1, 0), "intensity": 5.0}
+        lit = vircam.render_cpu(scene, cam, np.eye(4), use_scene_lights=False, ambient=0, depth=False,
+                                lights=[light], shadows=False)["rgb"]
+        assert lit.sum() > dark.sum(), kind  # each name gives a light that lights something
+    with pytest.raises(ValueError, match="light kind 'sun': use directional, point, spot or area"):
+        vircam.render_cpu(scene, cam, np.eye(4), lights=[{"kind": "sun"}])
+
+
 def test_render_errors(room, tmp_path):
     scene = vircam.read_scene(room / "room.gltf")
     cam = vircam.Camera("equirect:16x8")

@@ -1,0 +1,20 @@
+#pragma once
+// The choice list of an error message, from an enum's own name table: {"a", "b", "c"} ->
+// "a, b or c", so that a message such as "light kind 'x': use directional, point, spot or area"
+// cannot drift from the names the parser takes.
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace vircam {
+
+inline std::string ChoiceList(std::span<const std::string_view> names) {
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (i > 0) s += i + 1 == names.size() ? " or " : ", ";
+    s += names[i];
+  }
+  return s;
+}
+
+}  // namespace vircam
