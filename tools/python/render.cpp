@@ -280,8 +280,8 @@ exposure, ...) or pose; RuntimeError for an unknown camera.)doc";
 
   py::class_<PyRenderScene>(m, "RenderScene", R"doc(A vircam.Scene on the GPU (engine/ops/render.h Renderer), uploaded once for many render() calls.
 
-RenderScene(scene, gpu=None): gpu None uses the module's default vircam.Gpu(). RuntimeError while
-the GPU renderer is not implemented in this build (render_cpu renders on the CPU).)doc")
+RenderScene(scene, gpu=None): gpu None uses the module's default vircam.Gpu(). RuntimeError when the
+scene does not fit the device. render_cpu is the CPU reference of the same shading.)doc")
       .def(py::init([](py::object scene, py::object gpu) {
              if (!py::isinstance<PyScene>(scene)) throw py::type_error("scene must be a vircam.Scene (vircam.read_scene)");
              if (gpu.is_none()) gpu = DefaultGpu();
