@@ -110,10 +110,29 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
   LocalizeSummary summary;
   std::vector<const Loc360Sequence*> seqs = scene.Find(Loc360Kind::Query360);
   for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) seqs.push_back(s);
+  auto outputs_of = [&](const Loc360Sequence& seq) {
+    const fs::path base = out_dir / seq.group / seq.name;
+    return std::vector<fs::path>{fs::path(base.string() + ".txt"), out_dir / "360loc" / seq.group / (seq.name + ".txt"),
+                                 fs::path(base.string() + ".log")};
+  };
+  {
+    std::vector<const Loc360Sequence*> chosen;
+    for (const Loc360Sequence* seq : seqs)
+      if ((options.cameras.empty() ||
+           std::find(options.cameras.begin(), options.cameras.end(), seq->camera) != options.cameras.end()) &&
+          !seq->images.empty())
+        chosen.push_back(seq);
+    if (options.job) {
+      std::vector<JobItem> items;
+      for (const Loc360Sequence* seq : chosen) items.push_back({seq->group + "/" + seq->name, outputs_of(*seq)});
+      std::vector<const Loc360Sequence*> todo;
+      for (size_t i : options.job->Plan(items)) todo.push_back(chosen[i]);
+      summary.skipped = chosen.size() - todo.size();
+      chosen = std::move(todo);
+    }
+    seqs = std::move(chosen);
+  }
   for (const Loc360Sequence* seq : seqs) {
-    if (!options.cameras.empty() && std::find(options.cameras.begin(), options.cameras.end(), seq->camera) == options.cameras.end())
-      continue;
-    if (seq->images.empty()) continue;
     ++summary.sequences;
     PoseList results;
     std::string log = "# name references matches correspondences inliers ms status\n";
@@ -181,6 +200,11 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     WriteFileAtomic(fs::path(base.string() + ".log"), std::as_bytes(std::span(log.data(), log.size())));
     summary.localized += seq_localized;
     summary.failed += seq_failed;
+    if (options.job) {
+      if (seq_failed == 0) options.job->Written();
+      else options.job->Fail({fs::path(base.string() + ".log"), std::to_string(seq_failed) + " of its queries could not be processed (the log says why)"});
+      options.job->Progress(summary.sequences, seqs.size());
+    }
     if (options.on_sequence)
       options.on_sequence(seq->group + "/" + seq->name + ": " + std::to_string(seq->images.size()) + " queries, " +
                           std::to_string(seq_localized) + " localized, " + std::to_string(seq_failed) + " failed");

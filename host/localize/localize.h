@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "host/dataset/loc360.h"
+#include "host/jobs/job.h"
 #include "host/localize/features.h"
 #include "host/localize/pose_solver.h"
 
@@ -50,6 +51,11 @@ struct LocalizeOptions {
   DepthLiftOptions depth;
   std::filesystem::path hloc_features, hloc_matches;  // both or neither (empty: built-in SIFT)
   std::function<void(const std::string&)> on_sequence;  // called with "<group>/<seq>: ..." lines
+  // The job (host/jobs/job.h) whose items are the query sequences chosen, in the order above, with
+  // their three outputs: its shard, resume (a sequence whose outputs exist is skipped unless
+  // force) and counts (a sequence is written, or failed when a query of it could not be
+  // processed; its files are written either way). nullptr: every sequence, rewritten.
+  Job* job = nullptr;
   void Check() const;                              // throws std::invalid_argument
 };
 
@@ -58,6 +64,7 @@ struct LocalizeSummary {
   size_t queries = 0;
   size_t localized = 0;
   size_t failed = 0;  // could not be processed (unreadable input); not counted in localized
+  size_t skipped = 0;  // sequences skipped by the job (outputs there, or another shard's)
   bool ok() const { return failed == 0; }
 };
 

@@ -300,14 +300,26 @@ std::string QueriesCsv(const EvalReport& r) {
   return s;
 }
 
-void WriteEvalReport(const EvalReport& report, const std::filesystem::path& out_dir) {
+const std::vector<std::string>& EvalReportFiles() {
+  static const std::vector<std::string> files = {"metrics.json", "table.md", "metrics.csv", "queries.csv",
+                                                 "cumulative_errors.png", "accuracy_levels.png"};
+  return files;
+}
+
+void WriteEvalReportFile(const EvalReport& report, const std::filesystem::path& out_dir, const std::string& file) {
   std::filesystem::create_directories(out_dir);
-  WriteText(out_dir / "metrics.json", MetricsJson(report));
-  WriteText(out_dir / "table.md", MetricsTableMarkdown(report));
-  WriteText(out_dir / "metrics.csv", MetricsCsv(report));
-  WriteText(out_dir / "queries.csv", QueriesCsv(report));
-  WriteCumulativePlot(report, out_dir / "cumulative_errors.png");
-  WriteBarPlot(report, out_dir / "accuracy_levels.png");
+  const std::filesystem::path path = out_dir / file;
+  if (file == "metrics.json") WriteText(path, MetricsJson(report));
+  else if (file == "table.md") WriteText(path, MetricsTableMarkdown(report));
+  else if (file == "metrics.csv") WriteText(path, MetricsCsv(report));
+  else if (file == "queries.csv") WriteText(path, QueriesCsv(report));
+  else if (file == "cumulative_errors.png") WriteCumulativePlot(report, path);
+  else if (file == "accuracy_levels.png") WriteBarPlot(report, path);
+  else throw std::invalid_argument("no eval report file '" + file + "'");
+}
+
+void WriteEvalReport(const EvalReport& report, const std::filesystem::path& out_dir) {
+  for (const std::string& f : EvalReportFiles()) WriteEvalReportFile(report, out_dir, f);
 }
 
 }  // namespace vircam

@@ -33,6 +33,11 @@ struct MetricsJsonContents {
 };
 MetricsJsonContents ParseMetricsJson(std::string_view text, std::string_view origin);
 
+// The six report files, in the order they are written: metrics.json, table.md, metrics.csv,
+// queries.csv, cumulative_errors.png, accuracy_levels.png (`vircam eval`'s job items).
+const std::vector<std::string>& EvalReportFiles();
+// Writes one of them into out_dir (created if needed), atomically.
+void WriteEvalReportFile(const EvalReport& report, const std::filesystem::path& out_dir, const std::string& file);
 // Writes all six files into out_dir (created if needed).
 void WriteEvalReport(const EvalReport& report, const std::filesystem::path& out_dir);
 

@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "engine/core/bvh.h"
 #include "engine/core/camera_file.h"
 #include "engine/core/scene_io.h"
@@ -248,8 +250,11 @@ SynthScene LoadSynthScene(const SynthOptions& options) {
 }
 
 SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
-                        const std::function<void(const std::string&)>& on_message) {
+                        const std::function<void(const std::string&)>& on_message, Job* job_in) {
   o.Check();
+  std::optional<Job> own_job;
+  if (job_in == nullptr) own_job.emplace("synth", JobOptions{}, "frames");
+  Job& job = job_in ? *job_in : *own_job;
   const auto t0 = std::chrono::steady_clock::now();
   auto say = [&](const std::string& m) {
     if (on_message) on_message(m);
@@ -303,34 +308,76 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
   WriteOptions jpeg;
   jpeg.jpeg_quality = o.jpeg_quality;
 
-  // Renders one trajectory in batches and writes its images (and depth maps).
-  auto render = [&](const Trajectory& t, const fs::path& dir, const RenderOptions& ro, bool night, bool depth) {
-    for (size_t b = 0; b < t.poses.size(); b += size_t(o.batch)) {
-      std::vector<RenderJob> jobs;
-      for (size_t i = b; i < std::min(t.poses.size(), b + size_t(o.batch)); ++i)
-        jobs.push_back({equirect, t.poses[i].pose.cam_from_world()});
-      std::vector<RenderResult> results = run(jobs, ro);
-      for (size_t k = 0; k < results.size(); ++k) {
-        const std::string& name = t.poses[b + k].name;
-        if (night) ApplyNightSensor(results[k].rgb, o.seed, t.sequence + "/" + name, o.night_noise);
-        WriteImage(dir / "image" / name, results[k].rgb, jpeg);
-        if (depth) WriteImage(dir / "depth" / (fs::path(name).stem().string() + ".exr"), results[k].depth);
-      }
-    }
-    WritePoses(dir / "camera_pose.json", t.poses, PoseFormat::Loc360Json);
+  // The job's items: every 360° frame, day queries, night queries, then references.
+  struct FrameItem {
+    const Trajectory* trajectory;
+    size_t index;
+    fs::path dir;
+    bool night, depth;
   };
+  RenderOptions day = DayRenderOptions(scene);
+  RenderOptions day_depth = day;
+  day_depth.want_depth = true;
+  day.want_depth = false;
+  const RenderOptions night = NightRenderOptions(scene);
+  std::vector<FrameItem> frames;
+  std::vector<JobItem> items;
+  auto add = [&](const Trajectory& t, const fs::path& dir, bool is_night, bool depth) {
+    for (size_t i = 0; i < t.poses.size(); ++i) {
+      const std::string& name = t.poses[i].name;
+      JobItem item{t.sequence + "/" + name, {dir / "image" / name}};
+      if (depth) item.outputs.push_back(dir / "depth" / (fs::path(name).stem().string() + ".exr"));
+      frames.push_back({&t, i, dir, is_night, depth});
+      items.push_back(std::move(item));
+    }
+  };
+  add(plan.day, o.out / "query_360" / plan.day.sequence, false, false);
+  add(plan.night, o.out / "query_360" / plan.night.sequence, true, false);
+  add(plan.mapping, o.out / "mapping" / plan.mapping.sequence, false, true);
+  job.summary().input = o.scene;
+  job.summary().output = o.out.string();
+  job.summary().device = summary.renderer == "gpu" ? context.info().name : "the CPU reference";
+  const std::vector<size_t> todo = job.Plan(items);
+
   say("synth: " + scene.name + " (" + std::to_string(scene.scene.mesh.triangle_count()) + " triangles), " +
       std::to_string(plan.mapping.poses.size()) + " references, " + std::to_string(plan.day.poses.size()) +
       " day + " + std::to_string(plan.night.poses.size()) + " night queries at " + std::to_string(o.width) + "x" +
       std::to_string(o.width / 2));
-  RenderOptions day = DayRenderOptions(scene);
-  day.want_depth = true;
-  render(plan.mapping, o.out / "mapping" / plan.mapping.sequence, day, false, true);
+  // This shard's frames still to write, in batches of one trajectory (one set of render options).
+  size_t done = 0, frames_failed = 0;
+  for (size_t b = 0; b < todo.size();) {
+    const FrameItem& first = frames[todo[b]];
+    size_t e = b;
+    while (e < todo.size() && e - b < size_t(o.batch) && frames[todo[e]].trajectory == first.trajectory) ++e;
+    const RenderOptions& ro = first.depth ? day_depth : first.night ? night : day;
+    std::vector<RenderJob> jobs;
+    for (size_t k = b; k < e; ++k) jobs.push_back({equirect, frames[todo[k]].trajectory->poses[frames[todo[k]].index].pose.cam_from_world()});
+    std::vector<RenderResult> results = run(jobs, ro);
+    for (size_t k = b; k < e; ++k) {
+      const FrameItem& f = frames[todo[k]];
+      const std::string& name = f.trajectory->poses[f.index].name;
+      RenderResult& r = results[k - b];
+      try {
+        if (f.night) ApplyNightSensor(r.rgb, o.seed, f.trajectory->sequence + "/" + name, o.night_noise);
+        WriteImage(f.dir / "image" / name, r.rgb, jpeg);
+        if (f.depth) WriteImage(f.dir / "depth" / (fs::path(name).stem().string() + ".exr"), r.depth);
+        job.Written();
+      } catch (const std::exception& ex) {
+        if (!job.options().log) say(std::string("synth: frame failed: ") + ex.what());  // else Fail prints it
+        job.Fail({f.dir / "image" / name, ex.what()});
+        ++frames_failed;
+      }
+    }
+    done += e - b;
+    job.Progress(done, todo.size());
+    b = e;
+  }
+  for (const auto& [t, dir] : {std::pair{&plan.mapping, o.out / "mapping" / plan.mapping.sequence},
+                               std::pair{&plan.day, o.out / "query_360" / plan.day.sequence},
+                               std::pair{&plan.night, o.out / "query_360" / plan.night.sequence}})
+    WritePoses(dir / "camera_pose.json", t->poses, PoseFormat::Loc360Json);
   summary.mapping = plan.mapping.poses.size();
-  day.want_depth = false;
-  render(plan.day, o.out / "query_360" / plan.day.sequence, day, false, false);
   summary.day = plan.day.poses.size();
-  render(plan.night, o.out / "query_360" / plan.night.sequence, NightRenderOptions(scene), true, false);
   summary.night = plan.night.poses.size();
 
   // Pose files of the 360° sequences.
@@ -368,7 +415,7 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
                  PoseFormat::Loc360Txt);
     }
   }
-  if (o.write_gltf) {
+  if (o.write_gltf && job.options().shard.index == 0) {
     // The scene with its night lamps too, and where to walk, so that `--scene` on this file
     // synthesises along the same route (docs/synth.md).
     Scene file = scene.scene;
@@ -377,17 +424,34 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
     WriteSceneGltf(file, o.out / "scene" / (scene.name + ".gltf"), &walk);
   }
 
+  nlohmann::ordered_json crop_counts = {{"written", 0}, {"skipped", 0}, {"failed", 0}};
   // The crops, through the streaming crop path (what `vircam crop` runs on this folder).
   if (!o.cameras.empty() && o.crops_per_frame > 0) {
     CropOptions co;
     co.cameras = o.cameras;
     co.jpeg_quality = o.jpeg_quality;
-    co.force = true;
+    co.force = job.options().force;
+    co.shard = job.options().shard;  // the crops of this shard's 360° queries (the items' order)
     co.on_failure = [&](const CropFailure& f) { say("synth: crop failed: " + f.message()); };
     const CropSummary cs = RenderQueryCrops(OpenLoc360Scene(o.out), co, context);
     summary.crops = cs.written;
     summary.failures = cs.failed;
+    // The crops are the second unit of the job: their counts in its details, their failures in
+    // its failures (already printed by on_failure).
+    JobSummary& js = job.summary();
+    for (const CropFailure& f : cs.failures) js.failures.push_back({f.file, f.reason, f.crops});
+    js.stale_temps_removed += cs.stale_temps_removed;
+    crop_counts = {{"written", cs.written}, {"skipped", cs.skipped}, {"failed", cs.failed}};
   }
+  job.summary().details =
+      nlohmann::ordered_json{{"renderer", summary.renderer}, {"scene", scene.name}, {"crops", crop_counts}}.dump();
+  summary.failures += frames_failed;
+  // The small files every shard writes whole: the temps a killed writer of them left.
+  for (const fs::path& dir : {o.out / "pose", o.out / "camera_config", o.out / "scene"}) job.RemoveStaleTempsIn(dir);
+  for (const Trajectory* t : {&plan.mapping, &plan.day, &plan.night})
+    job.RemoveStaleTempsIn(o.out / (t == &plan.mapping ? "mapping" : "query_360") / t->sequence);
+  for (const std::string& cam : o.cameras)
+    for (const char* time : {"daytime_", "nighttime_"}) job.RemoveStaleTempsIn(o.out / ("query_" + cam) / (time + cam + "_1"));
   if (!o.contact_sheet.empty()) WriteImage(o.contact_sheet, SynthContactSheet(o.out), jpeg);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

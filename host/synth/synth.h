@@ -30,6 +30,7 @@
 #include "engine/core/camera.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
+#include "host/jobs/job.h"
 #include "host/views/query_sampling.h"
 #include "host/synth/scenes.h"
 
@@ -95,15 +96,21 @@ struct SynthSummary {
   std::string scene;        // the scene's name
   size_t mapping = 0, day = 0, night = 0;  // 360° frames written
   size_t crops = 0;         // virtual-camera crops written
-  size_t failures = 0;      // crops that failed (their messages went to on_message)
+  size_t failures = 0;      // frames and crops that failed (their messages went to on_message)
   std::string renderer;     // "gpu" or "cpu": which one rendered the 360° frames
   double seconds = 0;
 };
 
-// Writes the dataset. Throws std::invalid_argument for bad options, std::runtime_error (naming
-// the file) when something cannot be written or the scene file cannot be read.
+// Writes the dataset as a job (host/jobs/job.h) of one item per 360° frame, in the order day
+// queries, night queries, references (so that a shard's 360° queries are the frames its crops are
+// cut from, host/views/crop.h): a frame whose image (and depth map) exist is skipped unless the
+// job's `force`, a shard renders its frames and their crops, and every shard writes the small
+// files whole (pose files, camera files; the glTF scene: shard 0). A frame that cannot be written
+// fails alone (job.Fail). `job` nullptr: a job of the default options (resume, one shard).
+// Throws std::invalid_argument for bad options, std::runtime_error (naming the file) when the
+// scene file cannot be read or a pose or camera file cannot be written.
 SynthSummary Synthesize(const SynthOptions& options, gpu::Context& context,
-                        const std::function<void(const std::string&)>& on_message = {});
+                        const std::function<void(const std::string&)>& on_message = {}, Job* job = nullptr);
 
 // A contact sheet (host/io/contact_sheet.h) of a written dataset, so a person sees it at a glance:
 // row 1: reference 0 and its depth map (DepthPreview: near bright, far dark, no hit black);

@@ -351,8 +351,10 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
       all_frames.push_back(std::move(fr));
     }
     // The poses and cameras of every crop planned, whichever shard renders it (the same bytes
-    // from every shard: each writes them whole, atomically).
+    // from every shard: each writes them whole, atomically, after removing the temps of a killed
+    // writer of them).
     for (const Out& o : outs) {
+      summary.stale_temps_removed += RemoveStaleTempsIn(o.dir);
       try {
         WritePoses(o.dir / "camera_pose.json", o.poses, PoseFormat::Loc360Json);
         WritePoses(o.dir / "camera_pose_hloc.txt", o.poses, PoseFormat::Hloc);
@@ -361,6 +363,7 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
       }
     }
   }
+  summary.stale_temps_removed += RemoveStaleTempsIn(sm.out / "camera_config");
   for (const auto& [cname, cam] : cameras) {
     const fs::path f = sm.out / "camera_config" / (cname + ".yaml");
     try {
@@ -406,9 +409,8 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
     if (fr.crops.empty()) continue;
     FrameTask task{*fr.image, std::nullopt, {}};
     for (const PlannedCrop& c : fr.crops) {
-      std::error_code ec;
       outputs.push_back(c.out);
-      if (!options.force && fs::exists(c.out, ec)) {
+      if (OutputDone(c.out, options.force)) {
         summary.sequences[c.seq].skipped++;
         continue;
       }
@@ -416,7 +418,7 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
     }
     if (!task.views.empty()) tasks.push_back(std::move(task));
   }
-  summary.stale_temps_removed = RemoveStaleTemps(outputs);
+  summary.stale_temps_removed += RemoveStaleTemps(outputs);
 
   StreamOptions stream = options.stream;
   stream.write = WriteOptions{options.jpeg_quality};
@@ -436,6 +438,28 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
     summary.failed += c.failed;
   }
   return summary;
+}
+
+void FillJobSummary(const CropSummary& s, JobSummary& out) {
+  out.unit = "crops";
+  out.items = s.written + s.skipped + s.failed;
+  out.written = s.written;
+  out.skipped = s.skipped;
+  out.failed = s.failed;
+  out.stale_temps_removed = s.stale_temps_removed;
+  out.seconds = s.seconds;
+  out.failures.clear();
+  for (const CropFailure& f : s.failures) out.failures.push_back({f.file, f.reason, f.crops});
+  Json d;
+  d["frames"] = {{"to_render", s.frames}, {"read", s.frames_read}};
+  d["frames_per_second"] = s.seconds > 0 ? double(s.frames_read) / s.seconds : 0.0;
+  d["submissions"] = s.submissions;
+  d["peak_memory_bytes"] = s.peak_reserved_bytes;
+  d["sequences"] = Json::array();
+  for (const CropSequenceCounts& c : s.sequences)
+    d["sequences"].push_back(
+        {{"group", c.group}, {"name", c.name}, {"written", c.written}, {"skipped", c.skipped}, {"failed", c.failed}});
+  out.details = d.dump();
 }
 
 std::string CropSummaryJson(const CropSummary& s, const std::string& scene, const Shard& shard, const std::string& device) {

@@ -18,7 +18,7 @@
 // this run's outputs are removed first.
 //
 // Shards: the 360° frames of the chosen sequences, in order (query_360 sequence name, then frame
-// name), are the work items of `shard` (host/stream/shard.h); a shard renders the crops of its
+// name), are the work items of `shard` (host/jobs/shard.h); a shard renders the crops of its
 // frames. Failures that belong to no frame (a pose file or a camera file that cannot be used) are
 // reported by shard 0 only, so the N shards' failures add up to a single run's.
 //
@@ -40,7 +40,7 @@
 #include "host/dataset/pose.h"
 #include "host/views/query_sampling.h"
 #include "host/stream/frame_pipeline.h"
-#include "host/stream/shard.h"
+#include "host/jobs/job.h"
 
 namespace vircam {
 
@@ -115,8 +115,13 @@ struct CropOptions {
   std::function<void(const StreamProgress&)> on_progress;
 };
 
-// The run's summary as JSON (docs/cli.md, "vircam crop --summary"): counts, per-sequence counts,
-// every failure with its file and reason, time and frames/s.
+// The run in the job layer's summary (host/jobs/job.h; docs/cli.md, "Summary"): counts in crops,
+// every failure with its file and reason; details: frames, per-sequence counts, submissions, peak
+// memory. Sets everything but command, input, output and device.
+void FillJobSummary(const CropSummary& summary, JobSummary& out);
+
+// The run's summary as JSON in its own older form (counts, per-sequence counts, every failure
+// with its file and reason, time and frames/s), for the Python module.
 std::string CropSummaryJson(const CropSummary& summary, const std::string& scene, const Shard& shard,
                             const std::string& device);
 

@@ -41,9 +41,11 @@ void WriteText(const fs::path& p, const std::string& text) {
 }
 
 // The shard's frames, minus the views already written; then the pipeline.
-ViewJobSummary Stream(std::vector<FrameTask> all, std::vector<StreamFailure> unowned, const ViewJobOptions& o,
-                      gpu::Context& ctx) {
+// `shared`: the folders of the small files every shard writes whole (their stale temps go too).
+ViewJobSummary Stream(std::vector<FrameTask> all, std::vector<StreamFailure> unowned, const std::vector<fs::path>& shared,
+                      const ViewJobOptions& o, gpu::Context& ctx) {
   ViewJobSummary sum;
+  for (const fs::path& dir : shared) sum.stale_temps_removed += RemoveStaleTempsIn(dir);
   auto fail = [&](const StreamFailure& f) {
     sum.failed += f.tags.size();
     sum.failures.push_back(f);
@@ -59,8 +61,7 @@ ViewJobSummary Stream(std::vector<FrameTask> all, std::vector<StreamFailure> uno
     for (ViewTask& v : all[i].views) {
       outputs.push_back(v.image);
       if (v.mask) outputs.push_back(*v.mask);
-      std::error_code ec;
-      if (!o.force && fs::exists(v.image, ec)) {
+      if (OutputDone(v.image, o.force)) {
         sum.skipped++;
         continue;
       }
@@ -68,7 +69,7 @@ ViewJobSummary Stream(std::vector<FrameTask> all, std::vector<StreamFailure> uno
     }
     if (!t.views.empty()) tasks.push_back(std::move(t));
   }
-  sum.stale_temps_removed = RemoveStaleTemps(outputs);
+  sum.stale_temps_removed += RemoveStaleTemps(outputs);
   StreamOptions s = o.stream;
   s.write = WriteOptions{o.jpeg_quality};
   s.on_failure = fail;
@@ -91,23 +92,22 @@ Json MatrixJson(const Mat3& r) {
 
 }  // namespace
 
-std::string ViewJobSummary::Json(const std::string& command, const std::string& scene, const std::string& device) const {
-  nlohmann::ordered_json j;
-  j["command"] = command;
-  j["scene"] = scene;
-  j["device"] = device;
-  j["ok"] = ok();
-  j["inputs"] = {{"to_render", inputs}, {"read", inputs_read}};
-  j["views"] = {{"written", written}, {"skipped", skipped}, {"failed", failed}};
-  j["seconds"] = seconds;
-  j["inputs_per_second"] = seconds > 0 ? double(inputs_read) / seconds : 0.0;
-  j["submissions"] = submissions;
-  j["peak_memory_bytes"] = peak_reserved_bytes;
-  j["stale_temps_removed"] = stale_temps_removed;
-  j["failures"] = nlohmann::ordered_json::array();
-  for (const StreamFailure& f : failures)
-    j["failures"].push_back({{"file", f.file.string()}, {"reason", f.reason}, {"views", f.tags.size()}});
-  return j.dump(2);
+void ViewJobSummary::Fill(JobSummary& out) const {
+  out.unit = "views";
+  out.items = written + skipped + failed;
+  out.written = written;
+  out.skipped = skipped;
+  out.failed = failed;
+  out.stale_temps_removed = stale_temps_removed;
+  out.seconds = seconds;
+  out.failures.clear();
+  for (const StreamFailure& f : failures) out.failures.push_back({f.file, f.reason, f.tags.size()});
+  nlohmann::ordered_json d;
+  d["inputs"] = {{"to_render", inputs}, {"read", inputs_read}};
+  d["inputs_per_second"] = seconds > 0 ? double(inputs_read) / seconds : 0.0;
+  d["submissions"] = submissions;
+  d["peak_memory_bytes"] = peak_reserved_bytes;
+  out.details = d.dump();
 }
 
 std::vector<CubeFace> CubeFaces(int count) {
@@ -133,6 +133,7 @@ ViewJobSummary RenderVc1(const Loc360Scene& scene, const Vc1Options& vc1, const 
     if (!found.count(c)) throw std::invalid_argument("--cameras: no query_" + c + "/ sequence in " + scene.root.string());
   std::vector<FrameTask> all;
   std::vector<StreamFailure> unowned;
+  std::vector<fs::path> shared;
   for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) {
     if (!o.cameras.empty() && std::find(o.cameras.begin(), o.cameras.end(), s->camera) == o.cameras.end()) continue;
     const fs::path dir = o.out / s->group / s->name;
@@ -144,6 +145,7 @@ ViewJobSummary RenderVc1(const Loc360Scene& scene, const Vc1Options& vc1, const 
       continue;
     }
     if (s->camera_pose_json) {
+      shared.push_back(dir);
       try {
         std::ifstream in(*s->camera_pose_json, std::ios::binary);
         std::stringstream text;
@@ -162,7 +164,7 @@ ViewJobSummary RenderVc1(const Loc360Scene& scene, const Vc1Options& vc1, const 
       all.push_back(std::move(t));
     }
   }
-  return Stream(std::move(all), std::move(unowned), o, ctx);
+  return Stream(std::move(all), std::move(unowned), shared, o, ctx);
 }
 
 ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const ViewJobOptions& o, gpu::Context& ctx) {
@@ -217,7 +219,7 @@ ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const 
   } catch (const std::exception& e) {
     unowned.push_back({o.out / "vc2_index.json", std::string("cannot write the index or the camera files: ") + e.what(), {}});
   }
-  return Stream(std::move(all), std::move(unowned), o, ctx);
+  return Stream(std::move(all), std::move(unowned), {o.out, o.out / "camera_config"}, o, ctx);
 }
 
 }  // namespace vircam

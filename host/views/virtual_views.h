@@ -34,7 +34,7 @@
 #include "engine/ops/remap.h"
 #include "host/dataset/loc360.h"
 #include "host/stream/frame_pipeline.h"
-#include "host/stream/shard.h"
+#include "host/jobs/job.h"
 
 namespace vircam {
 
@@ -63,7 +63,9 @@ struct ViewJobSummary {
   double seconds = 0;
   std::vector<StreamFailure> failures;
   bool ok() const { return failures.empty(); }
-  std::string Json(const std::string& command, const std::string& scene, const std::string& device) const;
+  // The run in the job layer's summary (docs/cli.md, "Summary"): counts in views; details: input
+  // images, submissions, peak memory. Sets everything but command, input, output and device.
+  void Fill(JobSummary& out) const;
 };
 
 struct Vc1Options {

@@ -93,21 +93,24 @@ TEST_F(CropCli, SummaryJsonCountsAndNamesEveryFailure) {
   auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --summary " + ShellQuote(summary.string())));
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   const auto j = nlohmann::json::parse(testing::ReadTextFile(summary));
+  EXPECT_EQ(j["schema"], "vircam.job.v1");
   EXPECT_EQ(j["command"], "crop");
   EXPECT_EQ(j["ok"], false);
   EXPECT_EQ(j["shard"], "0/1");
-  EXPECT_EQ(j["frames"]["to_render"], 2);
-  EXPECT_EQ(j["frames"]["read"], 1);
-  EXPECT_EQ(j["crops"]["written"], 2);
-  EXPECT_EQ(j["crops"]["failed"], 2);
+  EXPECT_EQ(j["unit"], "crops");
+  EXPECT_EQ(j["details"]["frames"]["to_render"], 2);
+  EXPECT_EQ(j["details"]["frames"]["read"], 1);
+  EXPECT_EQ(j["written"], 2);
+  EXPECT_EQ(j["failed"], 2);
+  EXPECT_EQ(j["items"], 4);
   ASSERT_EQ(j["failures"].size(), 1u);
   EXPECT_EQ(j["failures"][0]["file"], bad.string());
-  EXPECT_EQ(j["failures"][0]["crops"], 2);
+  EXPECT_EQ(j["failures"][0]["items"], 2);
   EXPECT_NE(j["failures"][0]["reason"].get<std::string>().find("cannot read image"), std::string::npos) << j.dump();
   EXPECT_GT(j["seconds"].get<double>(), 0.0);
-  EXPECT_GT(j["frames_per_second"].get<double>(), 0.0);
-  ASSERT_EQ(j["sequences"].size(), 1u);
-  EXPECT_EQ(j["sequences"][0]["name"], "daytime_pinhole_1");
+  EXPECT_GT(j["details"]["frames_per_second"].get<double>(), 0.0);
+  ASSERT_EQ(j["details"]["sequences"].size(), 1u);
+  EXPECT_EQ(j["details"]["sequences"][0]["name"], "daytime_pinhole_1");
   // Not a terminal: plain progress lines on stderr.
   EXPECT_NE(r.err.find("vircam crop: 2/2 frames (100%)"), std::string::npos) << r.err;
 }

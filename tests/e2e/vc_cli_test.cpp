@@ -38,10 +38,10 @@ TEST(VcCli, Vc1AndVc2WriteTheirSetsAndResume) {
   r = RunCommand(Vircam(vc2));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(testing::ReadTextFile(dir / "vc2/vc2_index.json"))["views"].size(), 5u);
-  EXPECT_EQ(nlohmann::json::parse(testing::ReadTextFile(dir / "s.json"))["views"]["written"], 5);
+  EXPECT_EQ(nlohmann::json::parse(testing::ReadTextFile(dir / "s.json"))["written"], 5);
   r = RunCommand(Vircam(vc2));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(nlohmann::json::parse(testing::ReadTextFile(dir / "s.json"))["views"]["skipped"], 5);
+  EXPECT_EQ(nlohmann::json::parse(testing::ReadTextFile(dir / "s.json"))["skipped"], 5);
 
   for (const std::string& bad : {"vc2 " + ShellQuote(scene.string()) + " --faces 4 --out x",
                                 "vc2 " + ShellQuote(scene.string()) + " --cameras nosuch --out x",

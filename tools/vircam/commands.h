@@ -2,6 +2,7 @@
 // The vircam subcommands. Each Add*Command registers its options on the app and returns the
 // function that runs it; main() runs the one that was chosen and maps exceptions to exit codes.
 #include <functional>
+#include <stdexcept>
 
 #include <CLI/CLI.hpp>
 
@@ -11,6 +12,12 @@ namespace vircam::cli {
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+
+// A command line that is wrong in a way CLI11 cannot see (a bad --shard, options that do not go
+// together): main() prints it and exits kExitUsage. Any other exception exits kExitFailure.
+struct UsageError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
 
 using Runner = std::function<int()>;
 

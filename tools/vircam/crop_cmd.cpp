@@ -9,20 +9,20 @@
 #include "host/views/crop.h"
 #include "host/io/atomic_file.h"
 #include "host/dataset/loc360.h"
-#include "host/stream/progress.h"
-#include "host/stream/shard.h"
+#include "host/jobs/job.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 
 Runner AddCropCommand(CLI::App& app) {
   struct Options {
-    std::string scene, cameras, interp = "bilinear", device, ext = "jpg", shard = "0/1", memory, summary;
+    std::string scene, cameras, interp = "bilinear", device, ext = "jpg", memory;
     std::string out, pitch = "-30,30", roll = "-10,10", images, poses, format = "hloc", sequence = "daytime_360_0";
     int quality = 95, threads = 0, batch = 8, sample = 0;
     uint64_t seed = 0;
     bool so3 = false;
-    bool force = false;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -38,7 +38,6 @@ Runner AddCropCommand(CLI::App& app) {
   cmd->add_option("--quality", o->quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
   cmd->add_option("--ext", o->ext, "output extension: jpg (default, 360Loc's), png, tif")
       ->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
-  cmd->add_flag("--force", o->force, "re-render crops whose output exists (default: skip them, so a rerun resumes)");
   cmd->add_option("--sample", o->sample,
                   "instead of the shipped crop poses: N random crops per 360° frame per camera (needs --out)")
       ->check(CLI::PositiveNumber);
@@ -51,12 +50,11 @@ Runner AddCropCommand(CLI::App& app) {
   cmd->add_option("--pitch", o->pitch, "with --sample: pitch range MIN,MAX in degrees (default -30,30)");
   cmd->add_option("--roll", o->roll, "with --sample: roll range MIN,MAX in degrees (default -10,10)");
   cmd->add_flag("--so3", o->so3, "with --sample: rotations uniform on SO(3) instead of yaw/pitch/roll ranges");
-  cmd->add_option("--shard", o->shard, "I/N: render only the frames whose index is I modulo N (0 <= I < N), for job arrays");
   cmd->add_option("--memory", o->memory, "memory for frames and crops in flight, e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
   cmd->add_option("--threads", o->threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--batch", o->batch, "360° frames per GPU submission (default 8)")->check(CLI::PositiveNumber);
-  cmd->add_option("--summary", o->summary, "write a JSON summary of the run to this file (- for stdout)");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  o->job.Add(cmd, "360° frames");
+  AddDeviceOption(cmd, o->device);
   return [o]() -> int {
     CropOptions opt;
     std::stringstream s(o->cameras);
@@ -65,8 +63,9 @@ Runner AddCropCommand(CLI::App& app) {
     opt.interp = *InterpFromName(o->interp);
     opt.jpeg_quality = o->quality;
     opt.extension = o->ext;
-    opt.force = o->force;
+    JobOptions jo;
     try {
+      jo = o->job.Make();
       if (o->sample == 0 && (!o->out.empty() || o->so3 || !o->images.empty()))
         throw std::invalid_argument("--out, --so3 and --images go with --sample N");
       if (o->scene.empty() == o->images.empty()) throw std::invalid_argument("give either SCENE or --images (with --sample)");
@@ -94,7 +93,8 @@ Runner AddCropCommand(CLI::App& app) {
       range(o->pitch, "--pitch", opt.sample.distribution.pitch_min, opt.sample.distribution.pitch_max);
       range(o->roll, "--roll", opt.sample.distribution.roll_min, opt.sample.distribution.roll_max);
       if (o->sample > 0) opt.sample.distribution.Check();
-      opt.shard = Shard::Parse(o->shard);
+      opt.shard = jo.shard;
+      opt.force = jo.force;
       if (!o->memory.empty()) opt.stream.memory_budget = ParseByteSize(o->memory);
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "vircam crop: error: %s\n", e.what());
@@ -103,7 +103,7 @@ Runner AddCropCommand(CLI::App& app) {
     opt.stream.decode_threads = opt.stream.encode_threads = o->threads;
     opt.stream.max_frames_per_submit = size_t(o->batch);
     ProgressPrinter progress(stderr, "vircam crop");
-    opt.on_progress = [&](const StreamProgress& p) { progress.Update(p); };
+    opt.on_progress = [&](const StreamProgress& p) { progress.Update({p.frames_done, p.frames_total, p.seconds}); };
     opt.on_failure = [&](const CropFailure& f) {
       progress.Finish();
       std::fprintf(stderr, "vircam crop: error: %s (%zu crop%s)\n", f.message().c_str(), f.crops, f.crops == 1 ? "" : "s");
@@ -138,15 +138,15 @@ Runner AddCropCommand(CLI::App& app) {
                 (o->scene.empty() ? o->images : o->scene).c_str(), sum.sequences.size(), sum.frames_read, sum.written, sum.skipped, sum.failed,
                 sum.failures.size(), FormatDuration(sum.seconds).c_str(), sum.seconds > 0 ? sum.frames_read / sum.seconds : 0.0,
                 ctx.info().name.c_str());
-    if (!o->summary.empty()) {
-      const std::string json = CropSummaryJson(sum, o->scene.empty() ? o->images : o->scene, opt.shard, ctx.info().name) + "\n";
-      if (o->summary == "-") {
-        std::fputs(json.c_str(), stdout);
-      } else {
-        WriteFileAtomic(o->summary, std::as_bytes(std::span(json.data(), json.size())));
-      }
-    }
-    return sum.ok() ? kExitOk : kExitFailure;
+    JobSummary job;
+    job.command = "crop";
+    job.input = o->scene.empty() ? o->images : o->scene;
+    job.output = o->out.empty() ? job.input : o->out;
+    job.device = ctx.info().name;
+    job.shard = opt.shard;
+    FillJobSummary(sum, job);
+    if (!jo.summary.empty()) WriteSummaryFile(jo.summary, job.Json() + "\n");
+    return job.exit_status();
   };
 }
 

@@ -17,7 +17,8 @@
 #include "host/dataset/pose.h"
 #include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
-#include "tools/vircam/pose_jobs.h"
+#include "host/jobs/pose_jobs.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
@@ -56,6 +57,7 @@ Runner AddDepthCommand(CLI::App& app) {
     std::string mesh, camera, poses, format = "360loc", out, kind = "range", device;
     bool png_mm = false, normals = false, ids = false, force = false;
     int batch = 4;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("depth", "Depth maps of a mesh (glTF, PLY, OBJ) for a camera at every pose of a pose file");
@@ -70,11 +72,11 @@ Runner AddDepthCommand(CLI::App& app) {
   cmd->add_flag("--png-mm", o->png_mm, "also <name>.png: 16-bit millimetres (0 = no hit, saturates at 65.535 m)");
   cmd->add_flag("--normals", o->normals, "also <name>_normal.exr: world-frame normals facing the camera (RGB)");
   cmd->add_flag("--ids", o->ids, "also <name>_ids.npy: uint32 triangle index per pixel (0xffffffff = no hit)");
-  cmd->add_flag("--force", o->force, "re-render poses whose outputs exist (default: skip them, so a rerun resumes)");
   cmd->add_option("--batch", o->batch, "poses per GPU submission (default 4)")->check(CLI::Range(1, 256));
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  o->job.Add(cmd, "poses");
+  AddDeviceOption(cmd, o->device);
   return [o]() -> int {
-    const auto t0 = std::chrono::steady_clock::now();
+    Job job("depth", o->job.Make(), "poses");
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
     const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
     MeshFileStats ms;
@@ -89,12 +91,11 @@ Runner AddDepthCommand(CLI::App& app) {
     opt.kind = *DepthKindFromName(o->kind);
     opt.want_normals = o->normals;
 
-    PoseJobPlan plan = PlanPoseJobs(poses, o->out,
-                                    {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
-                                     o->ids ? "_ids.npy" : ""},
-                                    o->force, "vircam depth", o->poses);
-    PoseRunCounts counts{.skipped = plan.skipped, .failed = plan.failed};
+    const PoseJobs plan = PlanPoseJobs(job, poses, o->poses, o->out,
+                                       {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
+                                        o->ids ? "_ids.npy" : ""});
     gpu::Context ctx({.device = o->device});
+    job.summary().device = ctx.info().name;
     Raycaster rc(ctx);
     const Raycaster::Scene scene = rc.Upload(bvh);
     ForEachBatch(plan.todo.size(), size_t(o->batch), [&](size_t b, size_t e) {
@@ -109,16 +110,16 @@ Runner AddDepthCommand(CLI::App& app) {
           if (!f[1].empty()) WriteImage(f[1], MillimetrePng(r.depth));
           if (!f[2].empty()) WriteImage(f[2], r.normals);
           if (!f[3].empty()) WriteNpyU32(f[3], r.triangle, camera.width(), camera.height());
-          ++counts.written;
+          job.Written();
         } catch (const std::exception& ex) {
-          std::fprintf(stderr, "vircam depth: error: pose \"%s\": %s\n", plan.todo[i].pose->name.c_str(), ex.what());
-          ++counts.failed;
+          job.Fail({f[0], std::string("pose \"") + plan.todo[i].pose->name + "\": " + ex.what()});
         }
       }
+      job.Progress(e, plan.todo.size());
     });
-    PrintPoseRunSummary(o->poses, poses.size(), counts,
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), ctx.info().name);
-    return counts.failed == 0 ? kExitOk : kExitFailure;
+    const int status = job.Finish();
+    std::printf("%s\n", job.summary().Line().c_str());
+    return status;
   };
 }
 

@@ -8,6 +8,7 @@
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
@@ -39,6 +40,7 @@ Runner AddEvalCommand(CLI::App& app) {
     std::string scene, results, out, thresholds, ks = "1,5,10", format = "hloc";
     std::vector<std::string> pairs;
     double distance = 0;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -55,9 +57,12 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_option("--k", o->ks, "comma-separated k of Recall@k / Precision@k (default 1,5,10)");
   cmd->add_option("--thresholds", o->thresholds,
                   "accuracy levels as metres:degrees, comma-separated (default 0.25:2,0.5:5,5:10)");
+  o->job.Add(cmd, "report files");
   return [o]() -> int {
     EvalOptions opt;
+    JobOptions jo;
     try {
+      jo = o->job.Make();
       if (!o->thresholds.empty()) {
         opt.thresholds.clear();
         for (const std::string& t : SplitComma(o->thresholds)) {
@@ -94,10 +99,23 @@ Runner AddEvalCommand(CLI::App& app) {
       std::fprintf(stderr, "vircam eval: warning: %zu retrieved reference(s) name no mapping image with a pose\n",
                    report.unknown_references);
     if (report.outcomes.empty()) throw std::runtime_error(o->scene + ": no query sequence with camera_pose.json");
-    WriteEvalReport(report, o->out);
+    // The report files are the job's items: each is written (atomically) unless it exists.
+    Job job("eval", jo, "files");
+    job.summary().input = o->results;
+    job.summary().output = o->out;
+    std::vector<JobItem> items;
+    for (const std::string& f : EvalReportFiles()) items.push_back({f, {std::filesystem::path(o->out) / f}});
+    for (size_t i : job.Plan(items)) {
+      try {
+        WriteEvalReportFile(report, o->out, EvalReportFiles()[i]);
+        job.Written();
+      } catch (const std::exception& e) {
+        job.Fail({items[i].outputs[0], e.what()});
+      }
+    }
     std::fputs(MetricsTableMarkdown(report).c_str(), stdout);
     std::printf("\nreport written to %s\n", o->out.c_str());
-    return kExitOk;
+    return job.Finish();
   };
 }
 

@@ -8,6 +8,7 @@
 #include "host/localize/localize.h"
 #include "host/dataset/pairs.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 #include "tools/vircam/retrieval_cli.h"
 
 namespace vircam::cli {
@@ -20,6 +21,7 @@ Runner AddLocalizeCommand(CLI::App& app) {
     double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
     uint64_t seed = 0;
     RetrievalCli retrieval;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -50,8 +52,20 @@ Runner AddLocalizeCommand(CLI::App& app) {
   features->needs(matches);
   matches->needs(features);
   o->retrieval.Add(cmd, "retrieval-");
+  o->job.Add(cmd, "query sequences");
   return [o]() -> int {
     LocalizeOptions opt;
+    JobOptions jo;
+    try {
+      jo = o->job.Make();
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "vircam localize: error: %s\n", e.what());
+      return kExitUsage;
+    }
+    Job job("localize", jo, "sequences");
+    job.summary().input = o->scene;
+    job.summary().output = o->out;
+    opt.job = &job;
     std::stringstream s(o->cameras);
     for (std::string c; std::getline(s, c, ',');)
       if (!c.empty()) opt.cameras.push_back(c);
@@ -78,7 +92,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
         const RetrievalPairs pairs = o->retrieval.Run(scene, o->retrieval.Make(opt.cameras, opt.top_k));
         const std::filesystem::path file = std::filesystem::path(o->out) / ("pairs-retrieval-" + o->retrieval.mode + ".txt");
         std::filesystem::create_directories(file.parent_path());
-        WritePairs(file, pairs);
+        job.RemoveStaleTempsIn(file.parent_path());
+        WritePairs(file, pairs);  // every shard writes the same pairs (atomically)
         std::printf("retrieval (%s): %zu queries, top %d each, in %s\n", o->retrieval.mode.c_str(), pairs.queries.size(), opt.top_k,
                     file.c_str());
         opt.pairs.push_back(file);
@@ -88,9 +103,11 @@ Runner AddLocalizeCommand(CLI::App& app) {
       std::fprintf(stderr, "vircam localize: error: %s\n", e.what());
       return kExitUsage;
     }
-    std::printf("%s: %zu sequences, %zu queries, %zu localized, %zu failed (see the .log files in %s)\n", o->scene.c_str(),
-                sum.sequences, sum.queries, sum.localized, sum.failed, o->out.c_str());
-    return sum.ok() ? kExitOk : kExitFailure;
+    std::printf("%s: %zu sequences, %zu queries, %zu localized, %zu failed (see the .log files in %s); %zu sequences skipped\n",
+                o->scene.c_str(), sum.sequences, sum.queries, sum.localized, sum.failed, o->out.c_str(), sum.skipped);
+    job.summary().details = "{\"queries\": " + std::to_string(sum.queries) + ", \"localized\": " + std::to_string(sum.localized) +
+                            ", \"queries_failed\": " + std::to_string(sum.failed) + "}";
+    return job.Finish();
   };
 }
 

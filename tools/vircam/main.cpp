@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
   for (const CLI::App* sub : app.get_subcommands()) {
     try {
       return runners.at(sub)();
+    } catch (const UsageError& e) {
+      std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
+      return kExitUsage;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
       return kExitFailure;

@@ -17,9 +17,10 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
+#include "host/jobs/pose_jobs.h"
 #include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
-#include "tools/vircam/pose_jobs.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
@@ -59,6 +60,7 @@ Runner AddRenderCommand(CLI::App& app) {
          cpu = false;
     float exposure = 1.f;
     int batch = 4;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("render", "Shaded images (and depth) of a scene (glTF, PLY, OBJ) for a camera at every pose of a pose file");
@@ -81,10 +83,10 @@ Runner AddRenderCommand(CLI::App& app) {
   cmd->add_flag("--no-shadows", o->no_shadows, "no shadow rays");
   cmd->add_flag("--no-mips", o->no_mips, "bilinear textures without mip-maps (aliases; for comparisons)");
   cmd->add_option("--background", o->background, "colour of pixels that see nothing: V or R,G,B in 0..1 (default 0)");
-  cmd->add_flag("--force", o->force, "re-render poses whose outputs exist (default: skip them, so a rerun resumes)");
   cmd->add_option("--batch", o->batch, "poses per GPU submission (default 4)")->check(CLI::Range(1, 256));
   cmd->add_flag("--cpu", o->cpu, "render with the CPU reference instead of the GPU (slow; for checks)");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  o->job.Add(cmd, "poses");
+  AddDeviceOption(cmd, o->device);
   // The lighting and output options, checked (CLI::ValidationError names the option).
   auto parse_options = [](const Options& o) {
     RenderOptions opt;
@@ -115,7 +117,7 @@ Runner AddRenderCommand(CLI::App& app) {
     return opt;
   };
   return [o, parse_options]() -> int {
-    const auto t0 = std::chrono::steady_clock::now();
+    Job job("render", o->job.Make(), "poses");
     // Malformed lighting options are usage errors (exit 2), like CLI11's own checks.
     std::optional<RenderOptions> parsed;
     try {
@@ -137,29 +139,28 @@ Runner AddRenderCommand(CLI::App& app) {
     const Bvh bvh = BuildBvh(scene.mesh);
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
 
-    PoseJobPlan plan = PlanPoseJobs(poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""},
-                                    o->force, "vircam render", o->poses);
-    PoseRunCounts counts{.skipped = plan.skipped, .failed = plan.failed};
-    auto write = [&](const PoseJob& job, const RenderResult& r) {
-      const std::vector<fs::path>& f = job.outputs;  // image, depth, mask
+    const PoseJobs plan =
+        PlanPoseJobs(job, poses, o->poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""});
+    auto write = [&](const PoseJob& p, const RenderResult& r) {
+      const std::vector<fs::path>& f = p.outputs;  // image, depth, mask
       try {
         WriteImage(f[0], r.rgb);
         if (!f[1].empty()) WriteImage(f[1], r.depth);
         if (!f[2].empty()) WriteImage(f[2], r.mask);
-        ++counts.written;
+        job.Written();
       } catch (const std::exception& ex) {
-        std::fprintf(stderr, "vircam render: error: pose \"%s\": %s\n", job.pose->name.c_str(), ex.what());
-        ++counts.failed;
+        job.Fail({f[0], std::string("pose \"") + p.pose->name + "\": " + ex.what()});
       }
     };
-    std::string device_name = "the CPU reference";
+    job.summary().device = "the CPU reference";
     if (o->cpu) {
-      ForEachBatch(plan.todo.size(), 1, [&](size_t i, size_t) {
+      ForEachBatch(plan.todo.size(), 1, [&](size_t i, size_t e) {
         write(plan.todo[i], RenderCpu(scene, bvh, {camera, plan.todo[i].pose->pose.cam_from_world()}, opt));
+        job.Progress(e, plan.todo.size());
       });
     } else if (!plan.todo.empty()) {
       gpu::Context ctx({.device = o->device});
-      device_name = ctx.info().name;
+      job.summary().device = ctx.info().name;
       Renderer renderer(ctx);
       const Renderer::SceneData data = renderer.Upload(scene, bvh);
       ForEachBatch(plan.todo.size(), size_t(o->batch), [&](size_t b, size_t e) {
@@ -167,11 +168,12 @@ Runner AddRenderCommand(CLI::App& app) {
         for (size_t i = b; i < e; ++i) jobs.push_back({camera, plan.todo[i].pose->pose.cam_from_world()});
         const std::vector<RenderResult> results = renderer.Run(data, jobs, opt);
         for (size_t i = b; i < e; ++i) write(plan.todo[i], results[i - b]);
+        job.Progress(e, plan.todo.size());
       });
     }
-    PrintPoseRunSummary(o->poses, poses.size(), counts,
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), device_name);
-    return counts.failed == 0 ? kExitOk : kExitFailure;
+    const int status = job.Finish();
+    std::printf("%s\n", job.summary().Line().c_str());
+    return status;
   };
 }
 

@@ -6,6 +6,7 @@
 #include "engine/gpu/context.h"
 #include "host/synth/synth.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 
@@ -13,6 +14,7 @@ Runner AddSynthCommand(CLI::App& app) {
   struct Opts {
     synth::SynthOptions s;
     std::string out, cameras = "pinhole,fisheye1,fisheye2,fisheye3", device, renderer = "auto", contact_sheet;
+    JobCli job;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand("synth", "render a synthetic 360Loc-layout dataset (references + depth, day/night queries, crops)");
@@ -37,7 +39,8 @@ Runner AddSynthCommand(CLI::App& app) {
   cmd->add_option("--threads", o->s.threads, "CPU renderer threads (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--contact-sheet", o->contact_sheet, "also write a contact sheet (reference, depth, day/night query, one crop per camera) to this image file");
   cmd->add_flag("--gltf", o->s.write_gltf, "also write the scene as <out>/scene/<name>.gltf with PNG textures");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  o->job.Add(cmd, "360° frames (day queries, night queries, then references)");
+  AddDeviceOption(cmd, o->device);
   return [o]() -> int {
     o->s.out = o->out;
     o->s.contact_sheet = o->contact_sheet;
@@ -51,21 +54,26 @@ Runner AddSynthCommand(CLI::App& app) {
       if (b > a) o->s.cameras.push_back(o->cameras.substr(a, b - a));
       a = b + 1;
     }
+    JobOptions jo;
     try {
       o->s.Check();
+      jo = o->job.Make();
+      if (jo.shard.count > 1 && !o->contact_sheet.empty())
+        throw std::invalid_argument("synth: --contact-sheet needs the whole dataset: run it without --shard");
     } catch (const std::invalid_argument& e) {
       std::fprintf(stderr, "vircam synth: %s\n", e.what());
       return kExitUsage;
     }
+    Job job("synth", jo, "frames");
     gpu::Context ctx({.device = o->device});
-    const synth::SynthSummary s = synth::Synthesize(o->s, ctx, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); });
+    const synth::SynthSummary s =
+        synth::Synthesize(o->s, ctx, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); }, &job);
     std::printf("vircam synth: %s -> %s: %zu references (with depth), %zu day + %zu night 360° queries, %zu crops in %.1f s (%s renderer)\n",
                 s.scene.c_str(), o->out.c_str(), s.mapping, s.day, s.night, s.crops, s.seconds, s.renderer.c_str());
-    if (s.failures) {
-      std::fprintf(stderr, "vircam synth: %zu crops failed\n", s.failures);
-      return kExitFailure;
-    }
-    return kExitOk;
+    const int status = job.Finish();
+    std::printf("%s\n", job.summary().Line().c_str());
+    if (s.failures) std::fprintf(stderr, "vircam synth: %zu frames and crops failed\n", s.failures);
+    return status;
   };
 }
 

@@ -9,17 +9,18 @@
 #include "engine/gpu/context.h"
 #include "host/io/atomic_file.h"
 #include "host/dataset/loc360.h"
-#include "host/stream/progress.h"
+#include "host/jobs/job.h"
 #include "host/views/virtual_views.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
 
 struct Common {
-  std::string scene, out, cameras, interp = "bilinear", ext = "jpg", shard = "0/1", memory, summary, device;
+  std::string scene, out, cameras, interp = "bilinear", ext = "jpg", memory, device;
   int quality = 95, threads = 0, batch = 8;
-  bool force = false;
+  JobCli job;
 };
 
 void AddCommon(CLI::App* cmd, Common& c, const char* cameras_help) {
@@ -29,17 +30,15 @@ void AddCommon(CLI::App* cmd, Common& c, const char* cameras_help) {
   cmd->add_option("--interp", c.interp, "nearest | bilinear | bicubic")->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
   cmd->add_option("--ext", c.ext, "image extension: jpg (default), png, tif")->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
   cmd->add_option("--quality", c.quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
-  cmd->add_flag("--force", c.force, "render views whose output exists (default: skip them, so a rerun resumes)");
-  cmd->add_option("--shard", c.shard, "I/N: only the input images whose index is I modulo N");
   cmd->add_option("--memory", c.memory, "memory for images in flight, e.g. 2G (default: a quarter of RAM, at most 8G)");
   cmd->add_option("--threads", c.threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--batch", c.batch, "input images per GPU submission (default 8)")->check(CLI::PositiveNumber);
-  cmd->add_option("--summary", c.summary, "write a JSON summary to this file (- for stdout)");
-  cmd->add_option("--device", c.device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  c.job.Add(cmd, "input images");
+  AddDeviceOption(cmd, c.device);
 }
 
 // Options -> ViewJobOptions; throws std::invalid_argument for bad values (a usage error).
-ViewJobOptions JobOptions(const Common& c) {
+ViewJobOptions ViewOptions(const Common& c) {
   ViewJobOptions o;
   o.out = c.out;
   std::stringstream s(c.cameras);
@@ -48,8 +47,9 @@ ViewJobOptions JobOptions(const Common& c) {
   o.interp = *InterpFromName(c.interp);
   o.extension = c.ext;
   o.jpeg_quality = c.quality;
-  o.force = c.force;
-  o.shard = Shard::Parse(c.shard);
+  const JobOptions j = c.job.Make();
+  o.force = j.force;
+  o.shard = j.shard;
   if (!c.memory.empty()) o.stream.memory_budget = ParseByteSize(c.memory);
   o.stream.decode_threads = o.stream.encode_threads = c.threads;
   o.stream.max_frames_per_submit = size_t(c.batch);
@@ -60,14 +60,14 @@ template <class Render>
 int RunJob(const char* name, const Common& c, Render&& render) {
   ViewJobOptions o;
   try {
-    o = JobOptions(c);
+    o = ViewOptions(c);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "vircam %s: error: %s\n", name, e.what());
     return kExitUsage;
   }
   const std::string label = std::string("vircam ") + name;
   ProgressPrinter progress(stderr, label);
-  o.on_progress = [&](const StreamProgress& p) { progress.Update(p); };
+  o.on_progress = [&](const StreamProgress& p) { progress.Update({p.frames_done, p.frames_total, p.seconds}); };
   o.on_failure = [&](const StreamFailure& f) {
     progress.Finish();
     std::fprintf(stderr, "%s: error: %s (%zu view%s)\n", label.c_str(), f.message().c_str(), f.tags.size(), f.tags.size() == 1 ? "" : "s");
@@ -85,12 +85,15 @@ int RunJob(const char* name, const Common& c, Render&& render) {
   std::printf("%s: %zu images read, %zu views written, %zu skipped, %zu failed (%zu errors) in %s (%.2f images/s) on %s\n",
               c.scene.c_str(), sum.inputs_read, sum.written, sum.skipped, sum.failed, sum.failures.size(),
               FormatDuration(sum.seconds).c_str(), sum.seconds > 0 ? sum.inputs_read / sum.seconds : 0.0, ctx.info().name.c_str());
-  if (!c.summary.empty()) {
-    const std::string json = sum.Json(name, c.scene, ctx.info().name) + "\n";
-    if (c.summary == "-") std::fputs(json.c_str(), stdout);
-    else WriteFileAtomic(c.summary, std::as_bytes(std::span(json.data(), json.size())));
-  }
-  return sum.ok() ? kExitOk : kExitFailure;
+  JobSummary job;
+  job.command = name;
+  job.input = c.scene;
+  job.output = c.out;
+  job.device = ctx.info().name;
+  job.shard = o.shard;
+  sum.Fill(job);
+  if (!c.job.summary.empty()) WriteSummaryFile(c.job.summary, job.Json() + "\n");
+  return job.exit_status();
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "host/stream/progress.h"
+#include "host/jobs/progress.h"
 
 #include <gtest/gtest.h>
 
@@ -17,11 +17,11 @@ TEST(Progress, FormatsDurations) {
   EXPECT_EQ(FormatDuration(1.0 / 0.0), "?");
 }
 
-std::string Printed(bool tty, const std::vector<StreamProgress>& updates) {
+std::string Printed(bool tty, const std::vector<ProgressState>& updates) {
   char* buf = nullptr;
   size_t size = 0;
   std::FILE* f = open_memstream(&buf, &size);
-  ProgressPrinter p(f, "job", tty ? 1 : 0, 30);
+  ProgressPrinter p(f, "job", "frames", tty ? 1 : 0, 30);
   for (const auto& u : updates) p.Update(u);
   p.Finish();
   std::fclose(f);
@@ -31,8 +31,8 @@ std::string Printed(bool tty, const std::vector<StreamProgress>& updates) {
 }
 
 TEST(Progress, LogLinesEveryTenthAndTheLast) {
-  std::vector<StreamProgress> u;
-  for (size_t i = 1; i <= 20; ++i) u.push_back({i, 20, i, 20, double(i)});  // 1 frame/s
+  std::vector<ProgressState> u;
+  for (size_t i = 1; i <= 20; ++i) u.push_back({i, 20, double(i)});  // 1 frame/s
   const std::string s = Printed(false, u);
   // The first frame, then deciles 1..10 of 20 frames (every other frame); 1 frame/s, so the ETA is
   // the number of frames left in seconds.
@@ -44,7 +44,7 @@ TEST(Progress, LogLinesEveryTenthAndTheLast) {
 }
 
 TEST(Progress, BarRedrawsInPlaceAndEndsItsLine) {
-  const std::string s = Printed(true, {{5, 10, 5, 10, 2.0}, {10, 10, 10, 10, 4.0}});
+  const std::string s = Printed(true, {{5, 10, 2.0}, {10, 10, 4.0}});
   EXPECT_NE(s.find("\rjob [############............] 5/10 frames  2.50 frames/s  ETA 2s"), std::string::npos) << s;
   EXPECT_NE(s.find("10/10 frames"), std::string::npos) << s;
   EXPECT_EQ(s.back(), '\n');

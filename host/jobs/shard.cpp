@@ -1,4 +1,4 @@
-#include "host/stream/shard.h"
+#include "host/jobs/shard.h"
 
 #include <charconv>
 #include <stdexcept>

@@ -1,0 +1,258 @@
+// The job layer (host/jobs/job.h, docs/cli.md "Jobs") end to end, once for every subcommand that
+// writes many outputs, on tiny inputs: a run killed with SIGKILL at three moments and then resumed
+// leaves exactly the bytes of a plain run and no temp files; `--shard 0/2` and `--shard 1/2`
+// together write exactly a plain run's files; `--summary` follows the schema docs/cli.md writes
+// down (its "Summary" table, read here).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/support/test_support.h"
+
+namespace vircam {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCommand;
+using testing::ShellQuote;
+
+// The inputs every case reads: a tiny synthetic dataset (its glTF scene, references with depth,
+// day and night queries, pinhole crops) and localization results of it, made once.
+class JobInputs {
+ public:
+  static JobInputs& Get() {
+    static JobInputs inputs;
+    return inputs;
+  }
+  fs::path root() const { return dir_.path(); }
+  fs::path ds() const { return dir_ / "ds"; }
+  bool ok = false;
+  std::string error;
+
+ private:
+  JobInputs() {
+    auto r = RunCommand(testing::VircamCommand("synth --scene hall --frames 4 --width 64 --cameras pinhole --gltf --out " +
+                                               ShellQuote((dir_ / "ds").string())));
+    if (r.exit_code != 0) {
+      error = r.out + r.err;
+      return;
+    }
+    r = RunCommand(testing::VircamCommand("localize " + ShellQuote((dir_ / "ds").string()) + " --reference-width 64 --retrieval-clusters 4 --out " +
+                                          ShellQuote((dir_ / "loc").string())));
+    if (r.exit_code != 0) {
+      error = r.out + r.err;
+      return;
+    }
+    ok = true;
+  }
+  testing::TempDir dir_;
+};
+
+struct JobCase {
+  std::string name;  // the subcommand
+  std::string args;  // its arguments; {DS}, {LOC} and {OUT} are replaced
+};
+
+std::ostream& operator<<(std::ostream& os, const JobCase& c) { return os << c.name; }
+
+std::string Replace(std::string s, const std::string& from, const std::string& to) {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  return s;
+}
+
+// Every file below `dir` with its bytes; in localize's .log files the milliseconds column (the
+// sixth) is masked, as it is a measured time, not an output of the inputs.
+std::map<fs::path, std::string> Tree(const fs::path& dir) {
+  std::map<fs::path, std::string> files;
+  for (const fs::path& f : testing::ListFiles(dir)) {
+    std::string bytes = testing::ReadTextFile(dir / f);
+    if (f.extension() == ".log") {
+      std::stringstream in(bytes), out;
+      for (std::string line; std::getline(in, line);) {
+        std::stringstream words(line);
+        std::vector<std::string> w;
+        for (std::string x; words >> x;) w.push_back(x);
+        if (!line.empty() && line[0] != '#' && w.size() >= 7) w[5] = "<ms>";
+        for (size_t i = 0; i < w.size(); ++i) out << (i ? " " : "") << w[i];
+        out << "\n";
+      }
+      bytes = out.str();
+    }
+    files[f] = bytes;
+  }
+  return files;
+}
+
+std::vector<fs::path> Temps(const fs::path& dir) {
+  std::vector<fs::path> t;
+  for (const fs::path& f : testing::ListFiles(dir))
+    if (f.filename().string().find(".tmp.") != std::string::npos) t.push_back(f);
+  return t;
+}
+
+size_t FileCount(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return 0;
+  size_t n = 0;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (!it->is_directory(ec)) ++n;
+  return n;
+}
+
+// Runs `cmd` and sends it SIGKILL as soon as `dir` holds `files` files (temp files count: a kill
+// then may land in a write), or when it ends by itself. Returns whether the kill came first.
+bool RunAndKill(const std::string& cmd, const fs::path& dir, size_t files) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  bool killed = false;
+  while (true) {
+    if (waitpid(pid, &status, WNOHANG) == pid) break;
+    if (FileCount(dir) >= files || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(60)) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      killed = WIFSIGNALED(status);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  return killed;
+}
+
+// docs/cli.md's "Summary" table: | `key` | type | meaning |, the keys every summary has.
+std::map<std::string, std::string> DocumentedSummaryKeys() {
+  const std::string doc = testing::ReadTextFile(testing::SourceDir() / "docs/cli.md");
+  const size_t start = doc.find("### Summary");
+  EXPECT_NE(start, std::string::npos) << "docs/cli.md has no ### Summary section";
+  const size_t end = doc.find("\n#", start + 1);
+  const std::string section = doc.substr(start, end == std::string::npos ? std::string::npos : end - start);
+  std::map<std::string, std::string> keys;
+  const std::regex row(R"(\|\s*`([a-z_]+)`\s*\|\s*(string|number|integer|boolean|array|object)\s*\|)");
+  for (std::sregex_iterator it(section.begin(), section.end(), row), e; it != e; ++it) keys[(*it)[1]] = (*it)[2];
+  return keys;
+}
+
+bool HasType(const nlohmann::json& v, const std::string& type) {
+  if (type == "string") return v.is_string();
+  if (type == "number") return v.is_number();
+  if (type == "integer") return v.is_number_unsigned() || v.is_number_integer();
+  if (type == "boolean") return v.is_boolean();
+  if (type == "array") return v.is_array();
+  return v.is_object();
+}
+
+class JobsCli : public ::testing::TestWithParam<JobCase> {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(JobInputs::Get().ok) << JobInputs::Get().error;
+  }
+  std::string Command(const fs::path& out, const std::string& extra = "") const {
+    std::string a = GetParam().args;
+    a = Replace(a, "{DS}", ShellQuote(JobInputs::Get().ds().string()));
+    a = Replace(a, "{LOC}", ShellQuote((JobInputs::Get().root() / "loc").string()));
+    a = Replace(a, "{OUT}", ShellQuote(out.string()));
+    return testing::VircamCommand(GetParam().name + " " + a + extra);
+  }
+  testing::TempDir dir_;
+};
+
+TEST_P(JobsCli, KilledThreeTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
+  // A plain run, with its summary.
+  const fs::path plain = dir_ / "plain", summary = dir_ / "summary.json";
+  auto r = RunCommand(Command(plain, " --summary " + ShellQuote(summary.string())));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto expected = Tree(plain);
+  ASSERT_GE(expected.size(), 3u);
+
+  // The summary: every key docs/cli.md lists, with its type; the counts add up.
+  const auto keys = DocumentedSummaryKeys();
+  ASSERT_GE(keys.size(), 10u) << "docs/cli.md's Summary table";
+  const auto j = nlohmann::json::parse(testing::ReadTextFile(summary));
+  for (const auto& [key, type] : keys) {
+    ASSERT_TRUE(j.contains(key)) << key << " in " << j.dump();
+    EXPECT_TRUE(HasType(j[key], type)) << key << " should be a " << type << ": " << j.dump();
+  }
+  for (const auto& [key, value] : j.items()) EXPECT_TRUE(keys.count(key)) << "undocumented summary key " << key;
+  EXPECT_EQ(j["schema"], "vircam.job.v1");
+  EXPECT_EQ(j["command"], GetParam().name);
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["shard"], "0/1");
+  EXPECT_EQ(j["items"].get<size_t>(), j["written"].get<size_t>() + j["skipped"].get<size_t>() + j["failed"].get<size_t>());
+  EXPECT_GT(j["written"].get<size_t>(), 0u);
+  EXPECT_EQ(j["skipped"], 0);
+  EXPECT_EQ(j["failures"].size(), 0u);
+
+  // Killed at three moments (the first file there, a third, two thirds of the files), each run
+  // resuming the one before, then run to the end.
+  const fs::path resumed = dir_ / "resumed";
+  int kills = 0;
+  for (size_t files : {size_t(1), std::max<size_t>(2, expected.size() / 3), std::max<size_t>(3, 2 * expected.size() / 3)})
+    kills += RunAndKill(Command(resumed), resumed, files);
+  r = RunCommand(Command(resumed));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_GE(kills, 1) << "no run was killed before it ended";
+  EXPECT_EQ(Temps(resumed), std::vector<fs::path>{});
+  const auto got = Tree(resumed);
+  EXPECT_EQ(got.size(), expected.size());
+  for (const auto& [file, bytes] : expected) {
+    auto it = got.find(file);
+    if (it == got.end()) {
+      ADD_FAILURE() << file << " missing after the resumed runs";
+      continue;
+    }
+    EXPECT_TRUE(it->second == bytes) << file << " differs from the plain run's";
+  }
+  // A rerun of the finished job skips everything.
+  r = RunCommand(Command(resumed, " --summary " + ShellQuote((dir_ / "again.json").string())));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto again = nlohmann::json::parse(testing::ReadTextFile(dir_ / "again.json"));
+  EXPECT_EQ(again["written"], 0) << again.dump();
+  EXPECT_EQ(again["skipped"], again["items"]) << again.dump();
+
+  // The two shards of 2, into one folder, are the plain run.
+  const fs::path sharded = dir_ / "sharded";
+  size_t shard_items = 0;
+  for (const char* shard : {"0/2", "1/2"}) {
+    const fs::path s = dir_ / (std::string("shard") + shard[0] + ".json");
+    r = RunCommand(Command(sharded, std::string(" --shard ") + shard + " --summary " + ShellQuote(s.string())));
+    ASSERT_EQ(r.exit_code, 0) << shard << "\n" << r.out << r.err;
+    const auto js = nlohmann::json::parse(testing::ReadTextFile(s));
+    EXPECT_EQ(js["shard"], shard);
+    EXPECT_EQ(js["skipped"], 0) << "the shards share no item";
+    shard_items += js["items"].get<size_t>();
+  }
+  EXPECT_EQ(shard_items, j["items"].get<size_t>());
+  EXPECT_TRUE(Tree(sharded) == expected) << "the union of the shards differs from the plain run";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryWriter, JobsCli,
+    ::testing::Values(
+        JobCase{"crop", "{DS} --sample 2 --cameras pinhole --ext png --batch 1 --threads 1 --out {OUT}"},
+        JobCase{"vc1", "{DS} --to equirect:32x16 --batch 1 --threads 1 --out {OUT}"},
+        JobCase{"vc2", "{DS} --face-size 16 --faces 5 --batch 1 --threads 1 --out {OUT}"},
+        JobCase{"depth", "--mesh {DS}/scene/hall.gltf --camera equirect:32x16 --poses {DS}/mapping/daytime_360_0/camera_pose.json "
+                         "--png-mm --batch 1 --out {OUT}"},
+        JobCase{"render", "--scene {DS}/scene/hall.gltf --camera equirect:32x16 --poses {DS}/mapping/daytime_360_0/camera_pose.json "
+                          "--depth --batch 1 --out {OUT}"},
+        JobCase{"synth", "--scene hall --frames 4 --width 32 --cameras pinhole --batch 1 --out {OUT}"},
+        JobCase{"localize", "{DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}"},
+        JobCase{"eval", "{DS} --results {LOC} --out {OUT}"}),
+    [](const ::testing::TestParamInfo<JobCase>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace vircam
