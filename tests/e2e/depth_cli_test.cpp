@@ -49,7 +49,7 @@ class DepthCli : public ::testing::Test {
     return t;
   }
   std::string Args() const {
-    return "depth --mesh " + ShellQuote(dir_ / "room.obj") + " --camera equirect:64x32 --poses " +
+    return "depth --scene " + ShellQuote(dir_ / "room.obj") + " --camera equirect:64x32 --poses " +
            ShellQuote(dir_ / "poses.txt") + " --format hloc --out " + ShellQuote(dir_ / "out");
   }
   testing::TempDir dir_;
@@ -106,16 +106,16 @@ TEST_F(DepthCli, ABadPoseIsReportedAndTheOthersWritten) {
 
 TEST_F(DepthCli, BadInputsAreClearErrors) {
   testing::WriteTextFile(dir_ / "junk.ply", "ply\nformat ascii 1.0\nelement vertex 2\nend_header\n1 2\n");
-  auto r = RunCommand(Vircam("depth --mesh " + ShellQuote(dir_ / "junk.ply") + " --camera equirect:8x4 --poses " +
+  auto r = RunCommand(Vircam("depth --scene " + ShellQuote(dir_ / "junk.ply") + " --camera equirect:8x4 --poses " +
                              ShellQuote(dir_ / "poses.txt") + " --format hloc --out " + ShellQuote(dir_ / "o")));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("junk.ply"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
-  r = RunCommand(Vircam("depth --mesh " + ShellQuote(dir_ / "room.obj") + " --camera equirect:8x4 --poses " +
+  r = RunCommand(Vircam("depth --scene " + ShellQuote(dir_ / "room.obj") + " --camera equirect:8x4 --poses " +
                         ShellQuote(dir_ / "poses.txt") + " --format 360loc --out " + ShellQuote(dir_ / "o")));
   EXPECT_EQ(r.exit_code, 1);  // an hloc file read as 360Loc txt: its quaternion check fails
   EXPECT_NE(r.err.find("poses.txt"), std::string::npos) << r.err;
-  r = RunCommand(Vircam("depth --mesh x.obj"));
+  r = RunCommand(Vircam("depth --scene x.obj"));
   EXPECT_EQ(r.exit_code, 2);
 }
 

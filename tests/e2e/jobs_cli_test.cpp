@@ -245,7 +245,7 @@ INSTANTIATE_TEST_SUITE_P(
         JobCase{"crop", "{DS} --sample 2 --cameras pinhole --ext png --batch 1 --threads 1 --out {OUT}"},
         JobCase{"vc1", "{DS} --to equirect:32x16 --batch 1 --threads 1 --out {OUT}"},
         JobCase{"vc2", "{DS} --face-size 16 --faces 5 --batch 1 --threads 1 --out {OUT}"},
-        JobCase{"depth", "--mesh {DS}/scene/hall.gltf --camera equirect:32x16 --poses {DS}/mapping/daytime_360_0/camera_pose.json "
+        JobCase{"depth", "--scene {DS}/scene/hall.gltf --camera equirect:32x16 --poses {DS}/mapping/daytime_360_0/camera_pose.json "
                          "--png-mm --batch 1 --out {OUT}"},
         JobCase{"render", "--scene {DS}/scene/hall.gltf --camera equirect:32x16 --poses {DS}/mapping/daytime_360_0/camera_pose.json "
                           "--depth --batch 1 --out {OUT}"},

@@ -69,7 +69,7 @@ class RetrieveCli : public ::testing::Test {
   // Runs vircam retrieve and checks every query's first reference is the one it was taken at.
   static void Retrieve(const std::string& mode, const fs::path& out, int top_k, const std::string& cameras = "360,pinhole") {
     const auto r = RunCommand(testing::VircamCommand("retrieve " + ShellQuote(scene()) + " --out " + ShellQuote(out) + " --mode " + mode +
-                                                     " --top-k " + std::to_string(top_k) + " --width 512 --features 1000 --clusters 32" +
+                                                     " --top-k " + std::to_string(top_k) + " --width 512 --max-features 1000 --clusters 32" +
                                                      " --sphere-width 512 --cameras " + cameras));
     EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
     const RetrievalPairs pairs = ReadPairs(out);
@@ -103,7 +103,7 @@ TEST_F(RetrieveCli, LocalizeWithoutPairsRetrievesItself) {
   const fs::path res = *dir_ / "res";
   const auto r = RunCommand(testing::VircamCommand("localize " + ShellQuote(scene()) + " --out " + ShellQuote(res) +
                                                    " --cameras 360 --top-k 1 --max-features 1500 --retrieval-width 512"
-                                                   " --retrieval-features 1500 --retrieval-clusters 32"));
+                                                   " --retrieval-max-features 1500 --retrieval-clusters 32"));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("4 queries, 4 localized, 0 failed"), std::string::npos) << r.out;
   const RetrievalPairs pairs = ReadPairs(res / "pairs-retrieval-plain.txt");

@@ -17,61 +17,52 @@ namespace vircam::cli {
 
 Runner AddCropCommand(CLI::App& app) {
   struct Options {
-    std::string scene, cameras, interp = "bilinear", device, ext = "jpg", memory;
-    std::string out, pitch = "-30,30", roll = "-10,10", images, poses, format = "hloc", sequence = "daytime_360_0";
-    int quality = 95, threads = 0, batch = 8, sample = 0;
+    std::string scene, interp = "bilinear", device, ext = "jpg";
+    std::vector<std::string> cameras;
+    std::string out, pitch = "-30,30", roll = "-10,10", images, sequence = "daytime_360_0";
+    int quality = 95, sample = 0;
     uint64_t seed = 0;
     bool so3 = false;
+    PoseFileCli poses;
+    StreamCli stream;
     JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "crop", "Render a 360Loc scene's query_<camera> crops from its query_360 frames (360Loc's process.py)");
   cmd->add_option("SCENE", o->scene, "the scene folder (camera_config/, query_360/, query_<camera>/)");
-  cmd->add_option("--cameras", o->cameras, "comma-separated cameras, e.g. pinhole,fisheye1 (default: all found)");
-  cmd->add_option("--interp", o->interp,
-                  "nearest | bilinear | bicubic | lanczos3 | aa (default bilinear: 360Loc's own crops)")
-      ->check(CLI::IsMember([] {
-        auto names = InterpNames();
-        return std::vector<std::string>(names.begin(), names.end());
-      }()));
+  AddListOption(cmd, "--cameras", o->cameras, "comma-separated cameras, e.g. pinhole,fisheye1 (default: all found)");
+  AddInterpOption(cmd, o->interp, "default bilinear (360Loc's own crops)");
   cmd->add_option("--quality", o->quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
-  cmd->add_option("--ext", o->ext, "output extension: jpg (default, 360Loc's), png, tif")
-      ->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
+  AddImageExtOption(cmd, o->ext, "output extension: jpg (default, 360Loc's), png, tif");
   cmd->add_option("--sample", o->sample,
                   "instead of the shipped crop poses: N random crops per 360° frame per camera (needs --out)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "with --sample: the folder of the new scene (query_<camera>/, camera_config/)");
   cmd->add_option("--images", o->images, "with --sample, instead of SCENE: a folder of 360° images (the plain form)");
-  cmd->add_option("--poses", o->poses, "with --images: their pose file");
-  cmd->add_option("--format", o->format, "with --images: the pose file's format: hloc (default), 360loc-json, 360loc-txt");
+  o->poses.Add(cmd, "with --images: their pose file", "hloc", false);
   cmd->add_option("--sequence", o->sequence, "with --images: the sequence they form (default daytime_360_0)");
   cmd->add_option("--seed", o->seed, "with --sample: the random seed (default 0); the same seed gives the same bytes");
   cmd->add_option("--pitch", o->pitch, "with --sample: pitch range MIN,MAX in degrees (default -30,30)");
   cmd->add_option("--roll", o->roll, "with --sample: roll range MIN,MAX in degrees (default -10,10)");
   cmd->add_flag("--so3", o->so3, "with --sample: rotations uniform on SO(3) instead of yaw/pitch/roll ranges");
-  cmd->add_option("--memory", o->memory, "memory for frames and crops in flight, e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
-  cmd->add_option("--threads", o->threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--batch", o->batch, "360° frames per GPU submission (default 8)")->check(CLI::PositiveNumber);
+  o->stream.Add(cmd, "360° frames");
   o->job.Add(cmd, "360° frames");
   AddDeviceOption(cmd, o->device);
   return [o]() -> int {
     CropOptions opt;
-    std::stringstream s(o->cameras);
-    for (std::string c; std::getline(s, c, ',');)
-      if (!c.empty()) opt.cameras.push_back(c);
+    opt.cameras = NonEmpty(o->cameras);
     opt.interp = *InterpFromName(o->interp);
     opt.jpeg_quality = o->quality;
     opt.extension = o->ext;
-    JobOptions jo;
-    try {
-      jo = o->job.Make();
+    const JobOptions jo = o->job.Make();
+    AsUsage([&] {
       if (o->sample == 0 && (!o->out.empty() || o->so3 || !o->images.empty()))
         throw std::invalid_argument("--out, --so3 and --images go with --sample N");
       if (o->scene.empty() == o->images.empty()) throw std::invalid_argument("give either SCENE or --images (with --sample)");
       if (!o->images.empty()) {
-        if (o->poses.empty()) throw std::invalid_argument("--images needs --poses FILE");
-        opt.sample.plain = PlainFrames{o->images, o->poses, PoseFormatFromName(o->format), o->sequence};
+        if (o->poses.poses.empty()) throw std::invalid_argument("--images needs --poses FILE");
+        opt.sample.plain = PlainFrames{o->images, o->poses.poses, o->poses.Format(), o->sequence};
       }
       opt.sample.count = o->sample;
       opt.sample.out = o->out;
@@ -93,15 +84,10 @@ Runner AddCropCommand(CLI::App& app) {
       range(o->pitch, "--pitch", opt.sample.distribution.pitch_min, opt.sample.distribution.pitch_max);
       range(o->roll, "--roll", opt.sample.distribution.roll_min, opt.sample.distribution.roll_max);
       if (o->sample > 0) opt.sample.distribution.Check();
-      opt.shard = jo.shard;
-      opt.force = jo.force;
-      if (!o->memory.empty()) opt.stream.memory_budget = ParseByteSize(o->memory);
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "vircam crop: error: %s\n", e.what());
-      return kExitUsage;
-    }
-    opt.stream.decode_threads = opt.stream.encode_threads = o->threads;
-    opt.stream.max_frames_per_submit = size_t(o->batch);
+    });
+    opt.shard = jo.shard;
+    opt.force = jo.force;
+    o->stream.Apply(opt.stream);
     ProgressPrinter progress(stderr, "vircam crop");
     opt.on_progress = [&](const StreamProgress& p) { progress.Update({p.frames_done, p.frames_total, p.seconds}); };
     opt.on_failure = [&](const CropFailure& f) {
@@ -119,19 +105,11 @@ Runner AddCropCommand(CLI::App& app) {
       scene = OpenLoc360Scene(o->scene);
     } else {
       scene.root = o->images;
-      if (opt.cameras.empty()) {
-        std::fprintf(stderr, "vircam crop: error: --images needs --cameras (presets, e.g. pinhole,fisheye2)\n");
-        return kExitUsage;
-      }
+      if (opt.cameras.empty()) throw UsageError("--images needs --cameras (presets, e.g. pinhole,fisheye2)");
     }
     gpu::Context ctx({.device = o->device});
-    CropSummary sum;
-    try {
-      sum = RenderQueryCrops(scene, opt, ctx);
-    } catch (const std::invalid_argument& e) {  // an option that does not fit the scene: a usage error
-      std::fprintf(stderr, "vircam crop: error: %s\n", e.what());
-      return kExitUsage;
-    }
+    // An option that does not fit the scene (an unknown camera) is a usage error.
+    const CropSummary sum = AsUsage([&] { return RenderQueryCrops(scene, opt, ctx); });
     progress.Finish();
     std::printf("%s: %zu sequences, %zu frames read, %zu crops written, %zu skipped, %zu failed (%zu errors) in %s "
                 "(%.2f frames/s) on %s\n",

@@ -20,6 +20,7 @@
 #include "host/metrics/report.h"
 #include "host/synth/synth.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 
@@ -43,9 +44,9 @@ Runner AddDemoCommand(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
   cmd->add_option("--retrieval", o->retrieval, "retrieval mode: plain, vc1, vc2")
       ->capture_default_str()
-      ->check(CLI::IsMember({"plain", "vc1", "vc2"}));
+      ->check(CLI::IsMember(EnumNames<RetrievalMode>(RetrievalModeName, RetrievalModeFromName)));
   cmd->add_flag("--no-localize", o->no_localize, "stop after the dataset and the contact sheet");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  AddDeviceOption(cmd, o->device);
   return [o]() -> int {
     namespace fs = std::filesystem;
     using Clock = std::chrono::steady_clock;

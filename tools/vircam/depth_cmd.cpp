@@ -54,21 +54,21 @@ Image MillimetrePng(const Image& depth) {
 
 Runner AddDepthCommand(CLI::App& app) {
   struct Options {
-    std::string mesh, camera, poses, format = "360loc", out, kind = "range", device;
+    std::string mesh, camera, out, kind = "range", device;
+    PoseFileCli poses;
     bool png_mm = false, normals = false, ids = false, force = false;
     int batch = 4;
     JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("depth", "Depth maps of a mesh (glTF, PLY, OBJ) for a camera at every pose of a pose file");
-  cmd->add_option("--mesh", o->mesh, "the scene's mesh: .gltf .glb .ply .obj (world frame of the poses)")->required();
+  // --mesh: the name before --scene was the rule (docs/cli.md), kept for scripts that use it.
+  cmd->add_option("--scene,--mesh", o->mesh, "the scene's mesh: .gltf .glb .ply .obj (world frame of the poses)")->required();
   cmd->add_option("--camera", o->camera, "camera: preset name, camera file, or equirect:WxH")->required();
-  cmd->add_option("--poses", o->poses, "pose file: 360Loc camera_pose.json / pose txt, or hloc")->required();
-  cmd->add_option("--format", o->format, "pose format: 360loc (json or txt by extension), 360loc-json, 360loc-txt, hloc")
-      ->check(CLI::IsMember({"360loc", "360loc-json", "360loc-txt", "hloc"}));
+  o->poses.Add(cmd, "pose file: 360Loc camera_pose.json / pose txt, or hloc", "360loc", true);
   cmd->add_option("--out", o->out, "output folder: <name>.exr per pose (float32 metres, 0 = no hit)")->required();
   cmd->add_option("--kind", o->kind, "range (distance along the ray, default) or z (camera-frame z)")
-      ->check(CLI::IsMember({"range", "z"}));
+      ->check(CLI::IsMember(EnumNames<DepthKind>(DepthKindName, DepthKindFromName)));
   cmd->add_flag("--png-mm", o->png_mm, "also <name>.png: 16-bit millimetres (0 = no hit, saturates at 65.535 m)");
   cmd->add_flag("--normals", o->normals, "also <name>_normal.exr: world-frame normals facing the camera (RGB)");
   cmd->add_flag("--ids", o->ids, "also <name>_ids.npy: uint32 triangle index per pixel (0xffffffff = no hit)");
@@ -78,7 +78,7 @@ Runner AddDepthCommand(CLI::App& app) {
   return [o]() -> int {
     Job job("depth", o->job.Make(), "poses");
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
+    const PoseList poses = ReadPoses(o->poses.poses, o->poses.Format());
     MeshFileStats ms;
     const Mesh mesh = ReadMesh(o->mesh, &ms);
     std::printf("%s: %zu vertices, %zu triangles", o->mesh.c_str(), ms.vertices, ms.triangles);
@@ -91,7 +91,7 @@ Runner AddDepthCommand(CLI::App& app) {
     opt.kind = *DepthKindFromName(o->kind);
     opt.want_normals = o->normals;
 
-    const PoseJobs plan = PlanPoseJobs(job, poses, o->poses, o->out,
+    const PoseJobs plan = PlanPoseJobs(job, poses, o->poses.poses, o->out,
                                        {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
                                         o->ids ? "_ids.npy" : ""});
     gpu::Context ctx({.device = o->device});

@@ -1,7 +1,6 @@
 // vircam eval: the 360Loc benchmark's metrics of a results folder (docs/cli.md).
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
 #include "host/dataset/loc360.h"
@@ -12,14 +11,6 @@
 
 namespace vircam::cli {
 namespace {
-
-std::vector<std::string> SplitComma(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string part; std::getline(ss, part, ',');)
-    if (!part.empty()) out.push_back(part);
-  return out;
-}
 
 double ParseNumber(const std::string& s, const std::string& option) {
   size_t used = 0;
@@ -37,7 +28,8 @@ double ParseNumber(const std::string& s, const std::string& option) {
 
 Runner AddEvalCommand(CLI::App& app) {
   struct Options {
-    std::string scene, results, out, thresholds, ks = "1,5,10", format = "hloc";
+    std::string scene, results, out, format = "hloc";
+    std::vector<std::string> thresholds, ks = {"1", "5", "10"};
     std::vector<std::string> pairs;
     double distance = 0;
     JobCli job;
@@ -47,32 +39,31 @@ Runner AddEvalCommand(CLI::App& app) {
       "eval", "Score localization results (hloc files per query sequence) against a 360Loc scene's ground truth");
   cmd->add_option("SCENE", o->scene, "the scene folder (mapping/, query_360/, query_<camera>/ with camera_pose.json)")->required();
   cmd->add_option("--results", o->results, "results folder: <query_folder>/<sequence>.txt (hloc or 360loc-txt) or .json (360loc-json)")->required();
-  cmd->add_option("--format", o->format, "the results' pose form: hloc (default; vircam localize's DIR), 360loc-txt (its DIR/360loc) or 360loc-json")
-      ->check(CLI::IsMember({"hloc", "360loc-txt", "360loc-json"}));
+  cmd->add_option("--format", o->format,
+                  "the results' format: hloc (default; vircam localize's DIR), 360loc-txt (its DIR/360loc) or 360loc-json")
+      ->check(CLI::IsMember(EnumNames<PoseFormat>(PoseFormatName, PoseFormatFromName)));
   cmd->add_option("--out", o->out, "report folder: metrics.json, table.md, metrics.csv, queries.csv, *.png")->required();
   cmd->add_option("--pairs", o->pairs, "hloc retrieval pairs file(s), for Recall@k / Precision@k (repeatable)");
   cmd->add_option("--retrieval-distance", o->distance,
                   "metres within which a retrieved reference counts (default 5 for concourse, 10 otherwise)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--k", o->ks, "comma-separated k of Recall@k / Precision@k (default 1,5,10)");
-  cmd->add_option("--thresholds", o->thresholds,
-                  "accuracy levels as metres:degrees, comma-separated (default 0.25:2,0.5:5,5:10)");
+  AddListOption(cmd, "--k", o->ks, "comma-separated k of Recall@k / Precision@k (default 1,5,10)");
+  AddListOption(cmd, "--thresholds", o->thresholds, "accuracy levels as metres:degrees, comma-separated (default 0.25:2,0.5:5,5:10)");
   o->job.Add(cmd, "report files");
   return [o]() -> int {
     EvalOptions opt;
-    JobOptions jo;
-    try {
-      jo = o->job.Make();
-      if (!o->thresholds.empty()) {
+    const JobOptions jo = o->job.Make();
+    AsUsage([&] {
+      if (!NonEmpty(o->thresholds).empty()) {
         opt.thresholds.clear();
-        for (const std::string& t : SplitComma(o->thresholds)) {
+        for (const std::string& t : NonEmpty(o->thresholds)) {
           const size_t colon = t.find(':');
           if (colon == std::string::npos) throw std::invalid_argument("--thresholds: \"" + t + "\" is not metres:degrees");
           opt.thresholds.push_back({ParseNumber(t.substr(0, colon), "--thresholds"), ParseNumber(t.substr(colon + 1), "--thresholds")});
         }
       }
       opt.ks.clear();
-      for (const std::string& k : SplitComma(o->ks)) {
+      for (const std::string& k : NonEmpty(o->ks)) {
         const double v = ParseNumber(k, "--k");
         if (v != double(int(v))) throw std::invalid_argument("--k: \"" + k + "\" is not an integer");
         opt.ks.push_back(int(v));
@@ -81,10 +72,7 @@ Runner AddEvalCommand(CLI::App& app) {
       for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
       opt.results_format = PoseFormatFromName(o->format);
       opt.Check();
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "vircam eval: error: %s\n", e.what());
-      return kExitUsage;
-    }
+    });
     if (!std::filesystem::is_directory(o->results))
       throw std::runtime_error(o->results + ": results folder is not a directory");
     const Loc360Scene scene = OpenLoc360Scene(o->scene);

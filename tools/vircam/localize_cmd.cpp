@@ -1,7 +1,6 @@
 // vircam localize: a 360Loc scene's queries localized against its 360° references (docs/cli.md).
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
 #include "host/dataset/loc360.h"
@@ -15,7 +14,8 @@ namespace vircam::cli {
 
 Runner AddLocalizeCommand(CLI::App& app) {
   struct Options {
-    std::string scene, out, cameras, hloc_features, hloc_matches;
+    std::string scene, out, hloc_features, hloc_matches;
+    std::vector<std::string> cameras;
     std::vector<std::string> pairs;
     int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
     double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
@@ -31,7 +31,7 @@ Runner AddLocalizeCommand(CLI::App& app) {
   cmd->add_option("--pairs", o->pairs,
                   "hloc retrieval pairs file(s): query reference, ranked (repeatable); without it, built-in retrieval "
                   "(the --retrieval-* options) writes OUT/pairs-retrieval-<mode>.txt and uses it");
-  cmd->add_option("--cameras", o->cameras, "comma-separated query cameras, e.g. 360,pinhole (default: all)");
+  AddListOption(cmd, "--cameras", o->cameras, "comma-separated query cameras, e.g. 360,pinhole (default: all)");
   cmd->add_option("--top-k", o->top_k, "references per query, from the pairs (default 5)")->check(CLI::PositiveNumber);
   cmd->add_option("--reference-width", o->reference_width, "references resized to this width for features (default 1228)")
       ->check(CLI::NonNegativeNumber);
@@ -55,20 +55,11 @@ Runner AddLocalizeCommand(CLI::App& app) {
   o->job.Add(cmd, "query sequences");
   return [o]() -> int {
     LocalizeOptions opt;
-    JobOptions jo;
-    try {
-      jo = o->job.Make();
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "vircam localize: error: %s\n", e.what());
-      return kExitUsage;
-    }
-    Job job("localize", jo, "sequences");
+    Job job("localize", o->job.Make(), "sequences");
     job.summary().input = o->scene;
     job.summary().output = o->out;
     opt.job = &job;
-    std::stringstream s(o->cameras);
-    for (std::string c; std::getline(s, c, ',');)
-      if (!c.empty()) opt.cameras.push_back(c);
+    opt.cameras = NonEmpty(o->cameras);
     for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
     opt.top_k = o->top_k;
     opt.hloc_features = o->hloc_features;
@@ -86,8 +77,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
       std::fflush(stdout);
     };
     const Loc360Scene scene = OpenLoc360Scene(o->scene);
-    LocalizeSummary sum;
-    try {
+    // Options that do not fit the scene (an unknown camera) are usage errors.
+    const LocalizeSummary sum = AsUsage([&] {
       if (opt.pairs.empty()) {
         const RetrievalPairs pairs = o->retrieval.Run(scene, o->retrieval.Make(opt.cameras, opt.top_k));
         const std::filesystem::path file = std::filesystem::path(o->out) / ("pairs-retrieval-" + o->retrieval.mode + ".txt");
@@ -98,11 +89,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
                     file.c_str());
         opt.pairs.push_back(file);
       }
-      sum = LocalizeScene(scene, o->out, opt);
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "vircam localize: error: %s\n", e.what());
-      return kExitUsage;
-    }
+      return LocalizeScene(scene, o->out, opt);
+    });
     std::printf("%s: %zu sequences, %zu queries, %zu localized, %zu failed (see the .log files in %s); %zu sequences skipped\n",
                 o->scene.c_str(), sum.sequences, sum.queries, sum.localized, sum.failed, o->out.c_str(), sum.skipped);
     job.summary().details = "{\"queries\": " + std::to_string(sum.queries) + ", \"localized\": " + std::to_string(sum.localized) +

@@ -1,4 +1,7 @@
 // vircam: the command line. See docs/cli.md.
+// The one place that maps errors to exit codes: CLI11's parse errors and a command's UsageError or
+// CLI::Error are usage errors (2); any other exception is a data error (1); a command's own return
+// value (0, or 1 when an item of its job failed) otherwise.
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -41,6 +44,9 @@ int main(int argc, char** argv) {
     try {
       return runners.at(sub)();
     } catch (const UsageError& e) {
+      std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
+      return kExitUsage;
+    } catch (const CLI::Error& e) {  // a value a command checks itself (CLI::ValidationError)
       std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
       return kExitUsage;
     } catch (const std::exception& e) {

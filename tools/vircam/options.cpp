@@ -2,11 +2,17 @@
 
 #include <cstdio>
 
-#include "tools/vircam/commands.h"
+#include "engine/ops/remap.h"
 
 namespace vircam::cli {
 
 namespace fs = std::filesystem;
+
+std::string JoinNames(const std::vector<std::string>& names, const std::string& separator) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : separator) + n;
+  return s;
+}
 
 void JobCli::Add(CLI::App* cmd, const std::string& what) {
   cmd->add_flag("--force", force, "rewrite outputs that exist (default: skip them, so a rerun resumes)");
@@ -27,13 +33,65 @@ JobOptions JobCli::Make() const {
   return o;
 }
 
+void StreamCli::Add(CLI::App* cmd, const std::string& what) {
+  cmd->add_option("--memory", memory, "memory for images in flight, e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
+  cmd->add_option("--threads", threads, "decode and encode threads each (default: one per hardware thread)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--batch", batch, what + " per GPU submission (default 8)")->check(CLI::PositiveNumber);
+}
+
+void StreamCli::Apply(StreamOptions& s) const {
+  if (!memory.empty()) s.memory_budget = AsUsage([&] { return ParseByteSize(memory); });
+  s.decode_threads = s.encode_threads = threads;
+  s.max_frames_per_submit = size_t(batch);
+}
+
+std::vector<std::string> PoseFormatChoices() {
+  std::vector<std::string> names = {"360loc"};
+  for (const std::string& n : EnumNames<PoseFormat>(PoseFormatName, PoseFormatFromName)) names.push_back(n);
+  return names;
+}
+
+void PoseFileCli::Add(CLI::App* cmd, const std::string& poses_help, const std::string& default_format, bool required) {
+  format = default_format;
+  CLI::Option* p = cmd->add_option("--poses", poses, poses_help);
+  if (required) p->required();
+  cmd->add_option("--format", format,
+                  "the pose file's format: 360loc (360loc-json or 360loc-txt by the extension), 360loc-json, 360loc-txt, hloc "
+                  "(default " + default_format + ")")
+      ->check(CLI::IsMember(PoseFormatChoices()));
+}
+
+PoseFormat PoseFileCli::Format() const { return PoseFormatFor(format, poses); }
+
+PoseFormat PoseFormatFor(const std::string& name, const fs::path& poses) {
+  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
+  return AsUsage([&] { return PoseFormatFromName(name); });
+}
+
 void AddDeviceOption(CLI::App* cmd, std::string& device) {
   cmd->add_option("--device", device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
 }
 
-PoseFormat PoseFormatFor(const std::string& name, const fs::path& poses) {
-  if (name == "360loc") return poses.extension() == ".json" ? PoseFormat::Loc360Json : PoseFormat::Loc360Txt;
-  return PoseFormatFromName(name);
+void AddImageExtOption(CLI::App* cmd, std::string& ext, const std::string& help) {
+  cmd->add_option("--ext", ext, help)->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
+}
+
+void AddInterpOption(CLI::App* cmd, std::string& interp, const std::string& help) {
+  std::vector<std::string> names;
+  for (std::string_view n : InterpNames()) names.emplace_back(n);
+  cmd->add_option("--interp", interp, JoinNames(names) + ": " + help)->check(CLI::IsMember(names));
+}
+
+CLI::Option* AddListOption(CLI::App* cmd, const std::string& name, std::vector<std::string>& values, const std::string& help) {
+  return cmd->add_option(name, values, help)->delimiter(',');
+}
+
+std::vector<std::string> NonEmpty(const std::vector<std::string>& values) {
+  std::vector<std::string> out;
+  for (const std::string& v : values)
+    if (!v.empty()) out.push_back(v);
+  return out;
 }
 
 }  // namespace vircam::cli

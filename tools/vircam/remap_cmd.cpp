@@ -13,6 +13,7 @@
 #include "host/views/cube_faces.h"
 #include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
@@ -68,15 +69,10 @@ Runner AddRemapCommand(CLI::App& app) {
                 "use the inverse rotation: paints back (--from CAM --to equirect) a crop made with the same --rotate");
   // aa by default: a virtual camera usually minifies the panorama, where bilinear aliases; where it
   // does not minify, aa is exactly bilinear (docs/cli.md).
-  cmd->add_option("--interp", o->interp,
-                  "nearest | bilinear | bicubic | lanczos3 | aa (default: footprint-adaptive antialiasing)")
-      ->check(CLI::IsMember([] {
-        auto names = InterpNames();
-        return std::vector<std::string>(names.begin(), names.end());
-      }()));
+  AddInterpOption(cmd, o->interp, "default aa (footprint-adaptive antialiasing)");
   cmd->add_option("--out", o->out, "output image (a cube map's six faces: a path with {face})")->required();
   cmd->add_option("--mask", o->mask, "also write the validity mask (8-bit, 255 valid, 0 not)");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  AddDeviceOption(cmd, o->device);
   return [o]() -> int {
     Mat3 input_from_output = RotationFromCli(o->rotate, o->quat);
     if (o->invert) input_from_output.transposeInPlace();

@@ -54,7 +54,8 @@ Eigen::Vector3f Colour(const std::string& text, const std::string& what) {
 
 Runner AddRenderCommand(CLI::App& app) {
   struct Options {
-    std::string scene, camera, poses, format = "360loc", out, kind = "range", device, ext = "png", tone = "filmic";
+    std::string scene, camera, out, kind = "range", device, ext = "png", tone = "filmic";
+    PoseFileCli poses;
     std::string ambient = "0.3", background = "0", sun;
     bool depth = false, mask = false, force = false, no_shadows = false, no_scene_lights = false, no_mips = false,
          cpu = false;
@@ -66,18 +67,17 @@ Runner AddRenderCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Shaded images (and depth) of a scene (glTF, PLY, OBJ) for a camera at every pose of a pose file");
   cmd->add_option("--scene", o->scene, "the scene: .gltf .glb (materials, textures, lights) or .ply .obj ... (white)")->required();
   cmd->add_option("--camera", o->camera, "camera: preset name, camera file, or equirect:WxH")->required();
-  cmd->add_option("--poses", o->poses, "pose file: 360Loc camera_pose.json / pose txt, or hloc")->required();
-  cmd->add_option("--format", o->format, "pose format: 360loc (json or txt by extension), 360loc-json, 360loc-txt, hloc")
-      ->check(CLI::IsMember({"360loc", "360loc-json", "360loc-txt", "hloc"}));
+  o->poses.Add(cmd, "pose file: 360Loc camera_pose.json / pose txt, or hloc", "360loc", true);
   cmd->add_option("--out", o->out, "output folder: <name>.png per pose (8-bit sRGB)")->required();
-  cmd->add_option("--image-format", o->ext, "png (default) or jpg")->check(CLI::IsMember({"png", "jpg"}));
+  AddImageExtOption(cmd, o->ext, "image extension: png (default), jpg, tif");
   cmd->add_flag("--depth", o->depth, "also <name>.exr: depth of the same rays (float32 metres, 0 = no hit, as vircam depth)");
-  cmd->add_option("--kind", o->kind, "depth: range (default) or z")->check(CLI::IsMember({"range", "z"}));
+  cmd->add_option("--kind", o->kind, "depth: range (default) or z")
+      ->check(CLI::IsMember(EnumNames<DepthKind>(DepthKindName, DepthKindFromName)));
   cmd->add_flag("--mask", o->mask, "also <name>_mask.png: 255 where the ray hit the scene");
   cmd->add_option("--ambient", o->ambient, "ambient light: V or R,G,B (linear, default 0.3)");
   cmd->add_option("--exposure", o->exposure, "multiplies the radiance before the tone curve (default 1)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--tone", o->tone, "tone curve: filmic (default, ACES fit), reinhard, clamp")
-      ->check(CLI::IsMember({"filmic", "reinhard", "clamp"}));
+      ->check(CLI::IsMember(EnumNames<ToneCurve>(ToneCurveName, ToneCurveFromName)));
   cmd->add_option("--sun", o->sun, "add a directional light: X,Y,Z[,INTENSITY] (world direction it shines along; default intensity 1)");
   cmd->add_flag("--no-scene-lights", o->no_scene_lights, "ignore the scene file's lights");
   cmd->add_flag("--no-shadows", o->no_shadows, "no shadow rays");
@@ -118,17 +118,10 @@ Runner AddRenderCommand(CLI::App& app) {
   };
   return [o, parse_options]() -> int {
     Job job("render", o->job.Make(), "poses");
-    // Malformed lighting options are usage errors (exit 2), like CLI11's own checks.
-    std::optional<RenderOptions> parsed;
-    try {
-      parsed = parse_options(*o);
-    } catch (const CLI::ValidationError& e) {
-      std::fprintf(stderr, "vircam render: error: %s\n", e.what());
-      return kExitUsage;
-    }
-    const RenderOptions& opt = *parsed;
+    // Malformed lighting options are usage errors (exit 2): main() maps CLI11's errors.
+    const RenderOptions opt = parse_options(*o);
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
+    const PoseList poses = ReadPoses(o->poses.poses, o->poses.Format());
     SceneFileStats ss;
     const Scene scene = ReadScene(o->scene, &ss);
     std::printf("%s: %zu vertices, %zu triangles, %zu materials, %zu textures, %zu lights", o->scene.c_str(), ss.vertices,
@@ -140,7 +133,7 @@ Runner AddRenderCommand(CLI::App& app) {
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
 
     const PoseJobs plan =
-        PlanPoseJobs(job, poses, o->poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""});
+        PlanPoseJobs(job, poses, o->poses.poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""});
     auto write = [&](const PoseJob& p, const RenderResult& r) {
       const std::vector<fs::path>& f = p.outputs;  // image, depth, mask
       try {

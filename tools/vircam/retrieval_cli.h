@@ -3,7 +3,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -11,6 +10,7 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
 #include "host/localize/retrieval.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 
@@ -22,10 +22,10 @@ struct RetrievalCli {
   // `prefix` is "" for vircam retrieve and "retrieval-" inside vircam localize.
   void Add(CLI::App* cmd, const std::string& prefix) {
     cmd->add_option("--" + prefix + "mode", mode, "retrieval: plain, vc1 (queries onto the sphere) or vc2 (max over each reference's virtual views); default plain")
-        ->check(CLI::IsMember({"plain", "vc1", "vc2"}));
+        ->check(CLI::IsMember(EnumNames<RetrievalMode>(RetrievalModeName, RetrievalModeFromName)));
     cmd->add_option("--" + prefix + "width", width, "retrieval: images resized to at most this width for features (default 1024)")
         ->check(CLI::PositiveNumber);
-    cmd->add_option("--" + prefix + "features", max_features, "retrieval: RootSIFT features per image (default 3000)")->check(CLI::PositiveNumber);
+    cmd->add_option("--" + prefix + "max-features", max_features, "retrieval: RootSIFT features per image (default 3000)")->check(CLI::PositiveNumber);
     cmd->add_option("--" + prefix + "clusters", clusters, "retrieval: VLAD codebook size, k-means on the references (default 64)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--" + prefix + "sphere-width", sphere_width, "retrieval: vc1's equirect width, vc2's cube faces are a quarter (default 1024)")
@@ -35,7 +35,7 @@ struct RetrievalCli {
     cmd->add_option("--" + prefix + "vc2-yaws", vc2_yaws, "retrieval: vc2 views per query camera and reference (default 4)")
         ->check(CLI::NonNegativeNumber);
     cmd->add_option("--" + prefix + "seed", seed, "retrieval: k-means seed (default 0)");
-    cmd->add_option("--device", device, "Vulkan device for vc1/vc2: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+    AddDeviceOption(cmd, device);
   }
 
   RetrievalOptions Make(const std::vector<std::string>& cameras, int top_k) const {
@@ -65,13 +65,5 @@ struct RetrievalCli {
     return RetrieveScene(scene, o, &remapper);
   }
 };
-
-inline std::vector<std::string> SplitCommaList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string c; std::getline(ss, c, ',');)
-    if (!c.empty()) out.push_back(c);
-  return out;
-}
 
 }  // namespace vircam::cli

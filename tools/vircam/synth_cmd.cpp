@@ -13,7 +13,8 @@ namespace vircam::cli {
 Runner AddSynthCommand(CLI::App& app) {
   struct Opts {
     synth::SynthOptions s;
-    std::string out, cameras = "pinhole,fisheye1,fisheye2,fisheye3", device, renderer = "auto", contact_sheet;
+    std::string out, device, renderer = "auto", contact_sheet;
+    std::vector<std::string> cameras = {"pinhole", "fisheye1", "fisheye2", "fisheye3"};
     JobCli job;
   };
   auto o = std::make_shared<Opts>();
@@ -28,7 +29,7 @@ Runner AddSynthCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--crops", o->s.crops_per_frame, "crops per 360° query and virtual camera (default 1)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--cameras", o->cameras, "virtual cameras, comma-separated (default pinhole,fisheye1,fisheye2,fisheye3; '' for none)");
+  AddListOption(cmd, "--cameras", o->cameras, "virtual cameras, comma-separated (default pinhole,fisheye1,fisheye2,fisheye3; '' for none)");
   cmd->add_option("--camera-scale", o->s.camera_scale, "virtual cameras' size relative to their presets (default width / 2048)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--night-noise", o->s.night_noise, "night sensor noise at mid grey, 0..1 (default 0.03)")->check(CLI::Range(0.0, 1.0));
@@ -47,23 +48,11 @@ Runner AddSynthCommand(CLI::App& app) {
     o->s.backend = o->renderer == "gpu"   ? synth::SynthOptions::Backend::Gpu
                    : o->renderer == "cpu" ? synth::SynthOptions::Backend::Cpu
                                           : synth::SynthOptions::Backend::Auto;
-    o->s.cameras.clear();
-    for (size_t a = 0; a < o->cameras.size();) {
-      size_t b = o->cameras.find(',', a);
-      if (b == std::string::npos) b = o->cameras.size();
-      if (b > a) o->s.cameras.push_back(o->cameras.substr(a, b - a));
-      a = b + 1;
-    }
-    JobOptions jo;
-    try {
-      o->s.Check();
-      jo = o->job.Make();
-      if (jo.shard.count > 1 && !o->contact_sheet.empty())
-        throw std::invalid_argument("synth: --contact-sheet needs the whole dataset: run it without --shard");
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "vircam synth: %s\n", e.what());
-      return kExitUsage;
-    }
+    o->s.cameras = NonEmpty(o->cameras);
+    AsUsage([&] { o->s.Check(); });
+    const JobOptions jo = o->job.Make();
+    if (jo.shard.count > 1 && !o->contact_sheet.empty())
+      throw UsageError("--contact-sheet needs the whole dataset: run it without --shard");
     Job job("synth", jo, "frames");
     gpu::Context ctx({.device = o->device});
     const synth::SynthSummary s =

@@ -18,53 +18,43 @@ namespace vircam::cli {
 namespace {
 
 struct Common {
-  std::string scene, out, cameras, interp = "bilinear", ext = "jpg", memory, device;
-  int quality = 95, threads = 0, batch = 8;
+  std::string scene, out, interp = "bilinear", ext = "jpg", device;
+  std::vector<std::string> cameras;
+  int quality = 95;
+  StreamCli stream;
   JobCli job;
 };
 
 void AddCommon(CLI::App* cmd, Common& c, const char* cameras_help) {
   cmd->add_option("SCENE", c.scene, "the 360Loc scene folder")->required();
   cmd->add_option("--out", c.out, "the output folder")->required();
-  cmd->add_option("--cameras", c.cameras, cameras_help);
-  cmd->add_option("--interp", c.interp, "nearest | bilinear | bicubic")->check(CLI::IsMember({"nearest", "bilinear", "bicubic"}));
-  cmd->add_option("--ext", c.ext, "image extension: jpg (default), png, tif")->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));
+  AddListOption(cmd, "--cameras", c.cameras, cameras_help);
+  AddInterpOption(cmd, c.interp, "default bilinear");
+  AddImageExtOption(cmd, c.ext, "image extension: jpg (default), png, tif");
   cmd->add_option("--quality", c.quality, "JPEG quality 1..100 (default 95)")->check(CLI::Range(1, 100));
-  cmd->add_option("--memory", c.memory, "memory for images in flight, e.g. 2G (default: a quarter of RAM, at most 8G)");
-  cmd->add_option("--threads", c.threads, "decode and encode threads each (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--batch", c.batch, "input images per GPU submission (default 8)")->check(CLI::PositiveNumber);
+  c.stream.Add(cmd, "input images");
   c.job.Add(cmd, "input images");
   AddDeviceOption(cmd, c.device);
 }
 
-// Options -> ViewJobOptions; throws std::invalid_argument for bad values (a usage error).
+// Options -> ViewJobOptions; throws UsageError for bad values.
 ViewJobOptions ViewOptions(const Common& c) {
   ViewJobOptions o;
   o.out = c.out;
-  std::stringstream s(c.cameras);
-  for (std::string x; std::getline(s, x, ',');)
-    if (!x.empty()) o.cameras.push_back(x);
+  o.cameras = NonEmpty(c.cameras);
   o.interp = *InterpFromName(c.interp);
   o.extension = c.ext;
   o.jpeg_quality = c.quality;
   const JobOptions j = c.job.Make();
   o.force = j.force;
   o.shard = j.shard;
-  if (!c.memory.empty()) o.stream.memory_budget = ParseByteSize(c.memory);
-  o.stream.decode_threads = o.stream.encode_threads = c.threads;
-  o.stream.max_frames_per_submit = size_t(c.batch);
+  c.stream.Apply(o.stream);
   return o;
 }
 
 template <class Render>
 int RunJob(const char* name, const Common& c, Render&& render) {
-  ViewJobOptions o;
-  try {
-    o = ViewOptions(c);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "vircam %s: error: %s\n", name, e.what());
-    return kExitUsage;
-  }
+  ViewJobOptions o = ViewOptions(c);
   const std::string label = std::string("vircam ") + name;
   ProgressPrinter progress(stderr, label);
   o.on_progress = [&](const StreamProgress& p) { progress.Update({p.frames_done, p.frames_total, p.seconds}); };
@@ -74,13 +64,8 @@ int RunJob(const char* name, const Common& c, Render&& render) {
   };
   const Loc360Scene scene = OpenLoc360Scene(c.scene);
   gpu::Context ctx({.device = c.device});
-  ViewJobSummary sum;
-  try {
-    sum = render(scene, o, ctx);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "%s: error: %s\n", label.c_str(), e.what());
-    return kExitUsage;
-  }
+  // Options that do not fit the scene (an unknown camera) are usage errors.
+  const ViewJobSummary sum = AsUsage([&] { return render(scene, o, ctx); });
   progress.Finish();
   std::printf("%s: %zu images read, %zu views written, %zu skipped, %zu failed (%zu errors) in %s (%.2f images/s) on %s\n",
               c.scene.c_str(), sum.inputs_read, sum.written, sum.skipped, sum.failed, sum.failures.size(),
@@ -109,8 +94,7 @@ Runner AddVc1Command(CLI::App& app) {
     try {
       vc1.sphere = ResolveCamera(*to, std::make_pair(2048, 1024));
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "vircam vc1: error: --to: %s\n", e.what());
-      return kExitUsage;
+      throw UsageError(std::string("--to: ") + e.what());
     }
     return RunJob("vc1", *c, [&](const Loc360Scene& s, const ViewJobOptions& o, gpu::Context& ctx) { return RenderVc1(s, vc1, o, ctx); });
   };
