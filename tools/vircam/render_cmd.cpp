@@ -17,9 +17,10 @@
 #include "engine/gpu/context.h"
 #include "engine/ops/render.h"
 #include "host/dataset/pose.h"
+#include "host/jobs/pose_jobs.h"
 #include "host/io/image_io.h"
 #include "tools/vircam/commands.h"
-#include "tools/vircam/pose_jobs.h"
+#include "tools/vircam/options.h"
 
 namespace vircam::cli {
 namespace {
@@ -53,38 +54,39 @@ Eigen::Vector3f Colour(const std::string& text, const std::string& what) {
 
 Runner AddRenderCommand(CLI::App& app) {
   struct Options {
-    std::string scene, camera, poses, format = "360loc", out, kind = "range", device, ext = "png", tone = "filmic";
+    std::string scene, camera, out, kind = "range", device, ext = "png", tone = "filmic";
+    PoseFileCli poses;
     std::string ambient = "0.3", background = "0", sun;
     bool depth = false, mask = false, force = false, no_shadows = false, no_scene_lights = false, no_mips = false,
          cpu = false;
     float exposure = 1.f;
     int batch = 4;
+    JobCli job;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("render", "Shaded images (and depth) of a scene (glTF, PLY, OBJ) for a camera at every pose of a pose file");
   cmd->add_option("--scene", o->scene, "the scene: .gltf .glb (materials, textures, lights) or .ply .obj ... (white)")->required();
   cmd->add_option("--camera", o->camera, "camera: preset name, camera file, or equirect:WxH")->required();
-  cmd->add_option("--poses", o->poses, "pose file: 360Loc camera_pose.json / pose txt, or hloc")->required();
-  cmd->add_option("--format", o->format, "pose format: 360loc (json or txt by extension), 360loc-json, 360loc-txt, hloc")
-      ->check(CLI::IsMember({"360loc", "360loc-json", "360loc-txt", "hloc"}));
+  o->poses.Add(cmd, "pose file: 360Loc camera_pose.json / pose txt, or hloc", "360loc", true);
   cmd->add_option("--out", o->out, "output folder: <name>.png per pose (8-bit sRGB)")->required();
-  cmd->add_option("--image-format", o->ext, "png (default) or jpg")->check(CLI::IsMember({"png", "jpg"}));
+  AddImageExtOption(cmd, o->ext, "image extension: png (default), jpg, tif");
   cmd->add_flag("--depth", o->depth, "also <name>.exr: depth of the same rays (float32 metres, 0 = no hit, as vircam depth)");
-  cmd->add_option("--kind", o->kind, "depth: range (default) or z")->check(CLI::IsMember({"range", "z"}));
+  cmd->add_option("--kind", o->kind, "depth: range (default) or z")
+      ->check(CLI::IsMember(EnumNames<DepthKind>(DepthKindName, DepthKindFromName)));
   cmd->add_flag("--mask", o->mask, "also <name>_mask.png: 255 where the ray hit the scene");
   cmd->add_option("--ambient", o->ambient, "ambient light: V or R,G,B (linear, default 0.3)");
   cmd->add_option("--exposure", o->exposure, "multiplies the radiance before the tone curve (default 1)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--tone", o->tone, "tone curve: filmic (default, ACES fit), reinhard, clamp")
-      ->check(CLI::IsMember({"filmic", "reinhard", "clamp"}));
+      ->check(CLI::IsMember(EnumNames<ToneCurve>(ToneCurveName, ToneCurveFromName)));
   cmd->add_option("--sun", o->sun, "add a directional light: X,Y,Z[,INTENSITY] (world direction it shines along; default intensity 1)");
   cmd->add_flag("--no-scene-lights", o->no_scene_lights, "ignore the scene file's lights");
   cmd->add_flag("--no-shadows", o->no_shadows, "no shadow rays");
   cmd->add_flag("--no-mips", o->no_mips, "bilinear textures without mip-maps (aliases; for comparisons)");
   cmd->add_option("--background", o->background, "colour of pixels that see nothing: V or R,G,B in 0..1 (default 0)");
-  cmd->add_flag("--force", o->force, "re-render poses whose outputs exist (default: skip them, so a rerun resumes)");
   cmd->add_option("--batch", o->batch, "poses per GPU submission (default 4)")->check(CLI::Range(1, 256));
   cmd->add_flag("--cpu", o->cpu, "render with the CPU reference instead of the GPU (slow; for checks)");
-  cmd->add_option("--device", o->device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
+  o->job.Add(cmd, "poses");
+  AddDeviceOption(cmd, o->device);
   // The lighting and output options, checked (CLI::ValidationError names the option).
   auto parse_options = [](const Options& o) {
     RenderOptions opt;
@@ -115,18 +117,11 @@ Runner AddRenderCommand(CLI::App& app) {
     return opt;
   };
   return [o, parse_options]() -> int {
-    const auto t0 = std::chrono::steady_clock::now();
-    // Malformed lighting options are usage errors (exit 2), like CLI11's own checks.
-    std::optional<RenderOptions> parsed;
-    try {
-      parsed = parse_options(*o);
-    } catch (const CLI::ValidationError& e) {
-      std::fprintf(stderr, "vircam render: error: %s\n", e.what());
-      return kExitUsage;
-    }
-    const RenderOptions& opt = *parsed;
+    Job job("render", o->job.Make(), "poses");
+    // Malformed lighting options are usage errors (exit 2): main() maps CLI11's errors.
+    const RenderOptions opt = parse_options(*o);
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses, PoseFormatFor(o->format, o->poses));
+    const PoseList poses = ReadPoses(o->poses.poses, o->poses.Format());
     SceneFileStats ss;
     const Scene scene = ReadScene(o->scene, &ss);
     std::printf("%s: %zu vertices, %zu triangles, %zu materials, %zu textures, %zu lights", o->scene.c_str(), ss.vertices,
@@ -137,29 +132,28 @@ Runner AddRenderCommand(CLI::App& app) {
     const Bvh bvh = BuildBvh(scene.mesh);
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
 
-    PoseJobPlan plan = PlanPoseJobs(poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""},
-                                    o->force, "vircam render", o->poses);
-    PoseRunCounts counts{.skipped = plan.skipped, .failed = plan.failed};
-    auto write = [&](const PoseJob& job, const RenderResult& r) {
-      const std::vector<fs::path>& f = job.outputs;  // image, depth, mask
+    const PoseJobs plan =
+        PlanPoseJobs(job, poses, o->poses.poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""});
+    auto write = [&](const PoseJob& p, const RenderResult& r) {
+      const std::vector<fs::path>& f = p.outputs;  // image, depth, mask
       try {
         WriteImage(f[0], r.rgb);
         if (!f[1].empty()) WriteImage(f[1], r.depth);
         if (!f[2].empty()) WriteImage(f[2], r.mask);
-        ++counts.written;
+        job.Written();
       } catch (const std::exception& ex) {
-        std::fprintf(stderr, "vircam render: error: pose \"%s\": %s\n", job.pose->name.c_str(), ex.what());
-        ++counts.failed;
+        job.Fail({f[0], std::string("pose \"") + p.pose->name + "\": " + ex.what()});
       }
     };
-    std::string device_name = "the CPU reference";
+    job.summary().device = "the CPU reference";
     if (o->cpu) {
-      ForEachBatch(plan.todo.size(), 1, [&](size_t i, size_t) {
+      ForEachBatch(plan.todo.size(), 1, [&](size_t i, size_t e) {
         write(plan.todo[i], RenderCpu(scene, bvh, {camera, plan.todo[i].pose->pose.cam_from_world()}, opt));
+        job.Progress(e, plan.todo.size());
       });
     } else if (!plan.todo.empty()) {
       gpu::Context ctx({.device = o->device});
-      device_name = ctx.info().name;
+      job.summary().device = ctx.info().name;
       Renderer renderer(ctx);
       const Renderer::SceneData data = renderer.Upload(scene, bvh);
       ForEachBatch(plan.todo.size(), size_t(o->batch), [&](size_t b, size_t e) {
@@ -167,11 +161,12 @@ Runner AddRenderCommand(CLI::App& app) {
         for (size_t i = b; i < e; ++i) jobs.push_back({camera, plan.todo[i].pose->pose.cam_from_world()});
         const std::vector<RenderResult> results = renderer.Run(data, jobs, opt);
         for (size_t i = b; i < e; ++i) write(plan.todo[i], results[i - b]);
+        job.Progress(e, plan.todo.size());
       });
     }
-    PrintPoseRunSummary(o->poses, poses.size(), counts,
-                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), device_name);
-    return counts.failed == 0 ? kExitOk : kExitFailure;
+    const int status = job.Finish();
+    std::printf("%s\n", job.summary().Line().c_str());
+    return status;
   };
 }
 
