@@ -15,7 +15,7 @@
 #include "engine/gpu/gpu.h"
 #include "host/dataset/loc360.h"
 #include "host/dataset/pose.h"
-#include "host/stream/shard.h"
+#include "host/jobs/shard.h"
 #include "host/views/crop.h"
 #include "host/views/query_sampling.h"
 #include "tools/python/bindings.h"
