@@ -9,17 +9,13 @@
 layout(constant_id = 0) const int MODEL = 0;
 layout(constant_id = 1) const int HAS_FOV = 0;
 
+// One plain `if` per model on MODEL (shared/camera_math.h's CAM_DEFINE_UNPROJECT, from the model
+// registry), folded when the pipeline is created.
+CAM_DEFINE_UNPROJECT(cam_model_unproject, MODEL)
+
 bool cam_unproject_px(CameraParams c, vec2 px, out vec3 ray) {
   if (HAS_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
-  if (MODEL == CAM_EQUIRECT) return equirect_unproject(c, px, ray);
-  if (MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
-  if (MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
-  if (MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
-  if (MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
-  if (MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
-  if (MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
-  if (MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
-  return fov_unproject(c, px, ray);
+  return cam_model_unproject(c, px, ray);
 }
 
 // The rays through the pixel centres of a packet: BVH_PACKET pixels, packet_x per row, from

@@ -203,36 +203,22 @@ vec4 sample_input(vec2 px) {
   return v;
 }
 
-// The input and output cameras. The model tests are on specialization constants, so they fold
-// when the pipeline is created. (Calling camera_math.h's cam_project(model, ...) with the
-// constant as an argument did not fold on Mesa 22.3's lavapipe: every model's code ran, with
-// masks, several times slower.)
+// The input and output cameras: one plain `if` per model on the specialization constant
+// (shared/camera_math.h's CAM_DEFINE_PROJECT, from the model registry), folded when the pipeline
+// is created.
+CAM_DEFINE_PROJECT(src_model_project, SRC_MODEL)
+CAM_DEFINE_UNPROJECT(dst_model_unproject, DST_MODEL)
+
 bool src_project(vec3 p, out vec2 px) {
   CameraParams c = job.src;
   if (SRC_FOV == 0) c.cos_half_fov = -2.0;  // no fov limit: lets the check fold away
-  if (SRC_MODEL == CAM_EQUIRECT) return equirect_project(c, p, px);
-  if (SRC_MODEL == CAM_PINHOLE) return pinhole_project(c, p, px);
-  if (SRC_MODEL == CAM_DOUBLE_SPHERE) return ds_project(c, p, px);
-  if (SRC_MODEL == CAM_KANNALA_BRANDT) return kb_project(c, p, px);
-  if (SRC_MODEL == CAM_UNIFIED) return ucm_project(c, p, px);
-  if (SRC_MODEL == CAM_EXT_UNIFIED) return eucm_project(c, p, px);
-  if (SRC_MODEL == CAM_RADTAN) return rt_project(c, p, px);
-  if (SRC_MODEL == CAM_CUBE) return cube_project(c, p, px);
-  return fov_project(c, p, px);
+  return src_model_project(c, p, px);
 }
 
 bool dst_unproject(vec2 px, out vec3 ray) {
   CameraParams c = job.dst;
   if (DST_FOV == 0) c.cos_half_fov = -2.0;
-  if (DST_MODEL == CAM_EQUIRECT) return equirect_unproject(c, px, ray);
-  if (DST_MODEL == CAM_PINHOLE) return pinhole_unproject(c, px, ray);
-  if (DST_MODEL == CAM_DOUBLE_SPHERE) return ds_unproject(c, px, ray);
-  if (DST_MODEL == CAM_KANNALA_BRANDT) return kb_unproject(c, px, ray);
-  if (DST_MODEL == CAM_UNIFIED) return ucm_unproject(c, px, ray);
-  if (DST_MODEL == CAM_EXT_UNIFIED) return eucm_unproject(c, px, ray);
-  if (DST_MODEL == CAM_RADTAN) return rt_unproject(c, px, ray);
-  if (DST_MODEL == CAM_CUBE) return cube_unproject(c, px, ray);
-  return fov_unproject(c, px, ray);
+  return dst_model_unproject(c, px, ray);
 }
 
 // Output pixel (flat index) -> value and validity.

@@ -5,14 +5,18 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace vircam {
 namespace {
 
-template <class... Ts> struct Overload : Ts... { using Ts::operator()...; };
-template <class... Ts> Overload(Ts...) -> Overload<Ts...>;
-
 bool Finite(double v) { return std::isfinite(v); }
+
+std::string KnownModels() {
+  std::string s;
+  for (std::string_view n : CameraModelNames()) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
 
 std::string CheckFocal(double fx, double fy, double cx, double cy) {
   if (!Finite(fx) || !Finite(fy) || fx <= 0 || fy <= 0)
@@ -100,72 +104,152 @@ double RtRadiusMax(const shared::f64::CameraParams& p) {
   return kRtRadiusCap;
 }
 
-shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& model,
-                                     std::optional<double> fov_deg) {
+// Applies f to each (key, field) of a model, in file order.
+template <class M, class F> void ForEachKey(M& m, F&& f) {
+  using Model = std::remove_const_t<M>;
+  auto fields = Model::Fields(m);
+  static_assert(std::tuple_size_v<decltype(fields)> == Model::kKeys.size(), "kKeys and Fields must agree");
+  [&]<size_t... I>(std::index_sequence<I...>) { (f(std::string_view(Model::kKeys[I]), std::get<I>(fields)), ...); }(
+      std::make_index_sequence<Model::kKeys.size()>());
+}
+
+shared::f64::CameraParams MakeParams(int width, int height, const CameraModel& model, std::optional<double> fov_deg) {
   shared::f64::CameraParams p{};
   p.width = width;
   p.height = height;
   p.cos_half_fov = fov_deg ? std::cos(*fov_deg * M_PI / 360.0) : -2.0;
-  std::visit(Overload{
-                 [&](const EquirectModel&) {
-                   p.model = CAM_EQUIRECT;
-                   p.fx = width / (2 * M_PI);  // for reference only; the math uses width/height
-                   p.fy = height / M_PI;
-                   p.cx = width / 2.0;
-                   p.cy = height / 2.0;
-                 },
-                 [&](const PinholeModel& m) {
-                   p.model = CAM_PINHOLE;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
-                 },
-                 [&](const DoubleSphereModel& m) {
-                   p.model = CAM_DOUBLE_SPHERE;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.xi, p.k1 = m.alpha;
-                   UnifiedBounds(m.alpha, 1.0, p);
-                 },
-                 [&](const KannalaBrandtModel& m) {
-                   p.model = CAM_KANNALA_BRANDT;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
-                   p.k0 = m.k[0], p.k1 = m.k[1], p.k2 = m.k[2], p.k3 = m.k[3];
-                   p.theta_max = KbThetaMax(p);
-                   p.r_max = shared::f64::kb_d(p, p.theta_max);
-                 },
-                 [&](const UnifiedModel& m) {
-                   p.model = CAM_UNIFIED;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.alpha, p.k1 = 1.0;
-                   UnifiedBounds(m.alpha, 1.0, p);
-                 },
-                 [&](const ExtUnifiedModel& m) {
-                   p.model = CAM_EXT_UNIFIED;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.alpha, p.k1 = m.beta;
-                   UnifiedBounds(m.alpha, m.beta, p);
-                 },
-                 [&](const RadTanModel& m) {
-                   p.model = CAM_RADTAN;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy;
-                   p.k0 = m.k1, p.k1 = m.k2, p.k2 = m.p1, p.k3 = m.p2, p.theta_max = m.k3;
-                   p.r_max = RtRadiusMax(p);
-                 },
-                 [&](const CubeModel& m) {
-                   p.model = CAM_CUBE;
-                   p.k0 = m.layout == CubeLayout::Dice ? 1 : 0;
-                   const double face = m.layout == CubeLayout::Dice ? height / 3 : height;
-                   p.fx = p.fy = face / 2;  // each face's focal length, for reference only
-                   p.cx = width / 2.0;
-                   p.cy = height / 2.0;
-                 },
-                 [&](const FovModel& m) {
-                   p.model = CAM_FOV;
-                   p.fx = m.fx, p.fy = m.fy, p.cx = m.cx, p.cy = m.cy, p.k0 = m.w;
-                   p.w1 = 2 * std::tan(m.w / 2);
-                   p.r_max = M_PI / m.w;
-                 },
-             },
-             model);
+  std::visit(
+      [&](const auto& m) {
+        p.model = kCameraModelId<std::decay_t<decltype(m)>>;
+        m.SetParams(p, width, height);
+      },
+      model);
   return p;
 }
 
+void SetFocal(shared::f64::CameraParams& p, double fx, double fy, double cx, double cy) {
+  p.fx = fx, p.fy = fy, p.cx = cx, p.cy = cy;
+}
+
 }  // namespace
+
+// ---- the models' own parts (camera.h) ----
+
+std::string EquirectModel::Check(int width, int height) const {
+  return width == 2 * height ? "" : "an equirect image must be twice as wide as high (got " + std::to_string(width) +
+                                        "x" + std::to_string(height) + ")";
+}
+void EquirectModel::SetParams(shared::f64::CameraParams& p, int width, int height) const {
+  p.fx = width / (2 * M_PI);  // for reference only; the math uses width/height
+  p.fy = height / M_PI;
+  p.cx = width / 2.0;
+  p.cy = height / 2.0;
+}
+
+std::string PinholeModel::Check(int, int) const { return CheckFocal(fx, fy, cx, cy); }
+void PinholeModel::SetParams(shared::f64::CameraParams& p, int, int) const { SetFocal(p, fx, fy, cx, cy); }
+
+std::string DoubleSphereModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  if (e.empty() && (!Finite(xi) || xi < -1 || xi > 1)) e = "xi must be in [-1, 1] (xi=" + std::to_string(xi) + ")";
+  return e.empty() ? CheckAlpha(alpha) : e;
+}
+void DoubleSphereModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = xi, p.k1 = alpha;
+  UnifiedBounds(alpha, 1.0, p);
+}
+
+std::string KannalaBrandtModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  for (double v : k)
+    if (e.empty() && !Finite(v)) e = "distortion coefficients k1..k4 must be finite";
+  return e;
+}
+void KannalaBrandtModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = k[0], p.k1 = k[1], p.k2 = k[2], p.k3 = k[3];
+  p.theta_max = KbThetaMax(p);
+  p.r_max = shared::f64::kb_d(p, p.theta_max);
+}
+void KannalaBrandtModel::Describe(std::ostream& s, int, int) const {
+  s << " fx=" << fx << " fy=" << fy << " cx=" << cx << " cy=" << cy << " k=" << k[0] << ',' << k[1] << ',' << k[2]
+    << ',' << k[3];
+}
+
+std::string UnifiedModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  return e.empty() ? CheckAlpha(alpha) : e;
+}
+void UnifiedModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = alpha, p.k1 = 1.0;
+  UnifiedBounds(alpha, 1.0, p);
+}
+
+std::string ExtUnifiedModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  if (e.empty()) e = CheckAlpha(alpha);
+  if (e.empty() && (!Finite(beta) || beta <= 0)) e = "beta must be positive (beta=" + std::to_string(beta) + ")";
+  return e;
+}
+void ExtUnifiedModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = alpha, p.k1 = beta;
+  UnifiedBounds(alpha, beta, p);
+}
+
+std::string RadTanModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  for (double v : {k1, k2, p1, p2, k3})
+    if (e.empty() && !Finite(v)) e = "distortion coefficients k1, k2, p1, p2, k3 must be finite";
+  return e;
+}
+void RadTanModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = k1, p.k1 = k2, p.k2 = p1, p.k3 = p2, p.theta_max = k3;
+  p.r_max = RtRadiusMax(p);
+}
+
+std::string FovModel::Check(int, int) const {
+  std::string e = CheckFocal(fx, fy, cx, cy);
+  if (e.empty() && (!Finite(w) || w <= 0 || w >= M_PI)) e = "w must be in (0, pi) radians (w=" + std::to_string(w) + ")";
+  return e;
+}
+void FovModel::SetParams(shared::f64::CameraParams& p, int, int) const {
+  SetFocal(p, fx, fy, cx, cy);
+  p.k0 = w;
+  p.w1 = 2 * std::tan(w / 2);
+  p.r_max = M_PI / w;
+}
+
+void CubeModel::FitSize(int width, int height) {
+  layout = CubeLayoutOf(width, height).value_or(CubeLayout::Horizon);  // a bad size fails in Check
+}
+std::string CubeModel::Check(int width, int height) const {
+  auto size_layout = CubeLayoutOf(width, height);
+  if (!size_layout)
+    return "a cube map image must be 6 x 1 (horizon) or 4 x 3 (dice) square faces (got " + std::to_string(width) + "x" +
+           std::to_string(height) + ")";
+  if (*size_layout != layout)
+    return std::string("a ") + (layout == CubeLayout::Dice ? "dice" : "horizon") + " cube map must be " +
+           (layout == CubeLayout::Dice ? "4 x 3" : "6 x 1") + " faces (got " + std::to_string(width) + "x" +
+           std::to_string(height) + ")";
+  return "";
+}
+void CubeModel::SetParams(shared::f64::CameraParams& p, int width, int height) const {
+  p.k0 = layout == CubeLayout::Dice ? 1 : 0;
+  const double face = layout == CubeLayout::Dice ? height / 3 : height;
+  p.fx = p.fy = face / 2;  // each face's focal length, for reference only
+  p.cx = width / 2.0;
+  p.cy = height / 2.0;
+}
+void CubeModel::Describe(std::ostream& s, int, int height) const {
+  s << (layout == CubeLayout::Dice ? " dice" : " horizon") << " faces " << (layout == CubeLayout::Dice ? height / 3 : height)
+    << "px";
+}
+
+// ---- from the registry ----
 
 std::optional<CubeLayout> CubeLayoutOf(int width, int height) {
   if (width > 0 && height > 0 && width == 6 * height) return CubeLayout::Horizon;
@@ -185,9 +269,83 @@ std::string_view CubeFaceName(int face) {
 }
 
 std::array<std::string_view, std::variant_size_v<CameraModel>> CameraModelNames() {
-  return {EquirectModel::kName,      PinholeModel::kName, DoubleSphereModel::kName,
-          KannalaBrandtModel::kName, UnifiedModel::kName, ExtUnifiedModel::kName,
-          RadTanModel::kName,        FovModel::kName,     CubeModel::kName};
+  std::array<std::string_view, std::variant_size_v<CameraModel>> names;
+  [&]<size_t... I>(std::index_sequence<I...>) {
+    ((names[I] = kCameraModelName<std::variant_alternative_t<I, CameraModel>>), ...);
+  }(std::make_index_sequence<names.size()>());
+  return names;
+}
+
+std::optional<CameraModel> CameraModelNamed(std::string_view name) {
+  std::optional<CameraModel> model;
+  [&]<size_t... I>(std::index_sequence<I...>) {
+    ((name == kCameraModelName<std::variant_alternative_t<I, CameraModel>> ? void(model.emplace(std::in_place_index<I>))
+                                                                           : void()),
+     ...);
+  }(std::make_index_sequence<std::variant_size_v<CameraModel>>());
+  return model;
+}
+
+std::vector<std::string_view> CameraModelKeys(const CameraModel& model) {
+  return std::visit(
+      [](const auto& m) {
+        using M = std::decay_t<decltype(m)>;
+        return std::vector<std::string_view>(M::kKeys.begin(), M::kKeys.end());
+      },
+      model);
+}
+
+std::string CameraModelNeeds(const CameraModel& model) {
+  std::string s = "imgw, imgh";
+  for (std::string_view k : CameraModelKeys(model)) s += ", " + std::string(k);
+  std::visit(
+      [&](const auto& m) {
+        if constexpr (requires { std::decay_t<decltype(m)>::kSizeNote; }) s += std::decay_t<decltype(m)>::kSizeNote;
+      },
+      model);
+  return s;
+}
+
+std::vector<std::pair<std::string_view, double>> CameraModelValues(const CameraModel& model) {
+  std::vector<std::pair<std::string_view, double>> kv;
+  std::visit([&](const auto& m) { ForEachKey(m, [&](std::string_view key, double v) { kv.emplace_back(key, v); }); },
+             model);
+  return kv;
+}
+
+CameraModel CameraModelFromKeys(std::string_view name, int width, int height,
+                                const std::function<double(std::string_view key)>& need) {
+  std::optional<CameraModel> model = CameraModelNamed(name);
+  if (!model) throw std::invalid_argument("unknown camera model '" + std::string(name) + "' (known: " + KnownModels() + ")");
+  std::visit(
+      [&](auto& m) {
+        ForEachKey(m, [&](std::string_view key, double& v) { v = need(key); });
+        if constexpr (requires { m.FitSize(width, height); }) m.FitSize(width, height);
+      },
+      *model);
+  return *model;
+}
+
+Camera CameraFromKeys(std::string_view model, int width, int height, const std::map<std::string, double, std::less<>>& keys,
+                      std::optional<double> fov_deg) {
+  const std::optional<CameraModel> named = CameraModelNamed(model);
+  if (!named) throw std::invalid_argument("unknown camera model '" + std::string(model) + "' (known: " + KnownModels() + ")");
+  const std::vector<std::string_view> known = CameraModelKeys(*named);
+  for (const auto& [key, value] : keys)
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      throw std::invalid_argument("unknown key '" + key + "' for a " + std::string(model) + " camera (" +
+                                  (list.empty() ? "it has no keys beyond the size" : "its keys: " + list) + ")");
+    }
+  CameraModel m = CameraModelFromKeys(model, width, height, [&](std::string_view key) {
+    auto it = keys.find(key);
+    if (it == keys.end())
+      throw std::invalid_argument("missing key '" + std::string(key) + "' (a " + std::string(model) + " camera needs " +
+                                  CameraModelNeeds(*named) + ")");
+    return it->second;
+  });
+  return Camera(width, height, std::move(m), fov_deg);
 }
 
 std::string CheckCamera(int width, int height, const CameraModel& model, std::optional<double> fov_deg) {
@@ -196,60 +354,7 @@ std::string CheckCamera(int width, int height, const CameraModel& model, std::op
            " is invalid (need 1..65536 per side)";
   if (fov_deg && (!Finite(*fov_deg) || *fov_deg <= 0 || *fov_deg > 360))
     return "fov must be in (0, 360] degrees (fov=" + std::to_string(*fov_deg) + ")";
-  return std::visit(
-      Overload{
-          [&](const EquirectModel&) -> std::string {
-            return width == 2 * height ? "" : "an equirect image must be twice as wide as high (got " +
-                                                  std::to_string(width) + "x" + std::to_string(height) + ")";
-          },
-          [&](const PinholeModel& m) { return CheckFocal(m.fx, m.fy, m.cx, m.cy); },
-          [&](const DoubleSphereModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            if (e.empty() && (!Finite(m.xi) || m.xi < -1 || m.xi > 1))
-              e = "xi must be in [-1, 1] (xi=" + std::to_string(m.xi) + ")";
-            return e.empty() ? CheckAlpha(m.alpha) : e;
-          },
-          [&](const KannalaBrandtModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            for (double k : m.k)
-              if (e.empty() && !Finite(k)) e = "distortion coefficients k1..k4 must be finite";
-            return e;
-          },
-          [&](const UnifiedModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            return e.empty() ? CheckAlpha(m.alpha) : e;
-          },
-          [&](const ExtUnifiedModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            if (e.empty()) e = CheckAlpha(m.alpha);
-            if (e.empty() && (!Finite(m.beta) || m.beta <= 0))
-              e = "beta must be positive (beta=" + std::to_string(m.beta) + ")";
-            return e;
-          },
-          [&](const RadTanModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            for (double k : {m.k1, m.k2, m.p1, m.p2, m.k3})
-              if (e.empty() && !Finite(k)) e = "distortion coefficients k1, k2, p1, p2, k3 must be finite";
-            return e;
-          },
-          [&](const CubeModel& m) -> std::string {
-            auto layout = CubeLayoutOf(width, height);
-            if (!layout) return "a cube map image must be 6 x 1 (horizon) or 4 x 3 (dice) square faces (got " +
-                                std::to_string(width) + "x" + std::to_string(height) + ")";
-            if (*layout != m.layout)
-              return std::string("a ") + (m.layout == CubeLayout::Dice ? "dice" : "horizon") + " cube map must be " +
-                     (m.layout == CubeLayout::Dice ? "4 x 3" : "6 x 1") + " faces (got " + std::to_string(width) +
-                     "x" + std::to_string(height) + ")";
-            return "";
-          },
-          [&](const FovModel& m) {
-            std::string e = CheckFocal(m.fx, m.fy, m.cx, m.cy);
-            if (e.empty() && (!Finite(m.w) || m.w <= 0 || m.w >= M_PI))
-              e = "w must be in (0, pi) radians (w=" + std::to_string(m.w) + ")";
-            return e;
-          },
-      },
-      model);
+  return std::visit([&](const auto& m) { return m.Check(width, height); }, model);
 }
 
 Camera::Camera(int width, int height, CameraModel model, std::optional<double> fov_deg)
@@ -260,34 +365,32 @@ Camera::Camera(int width, int height, CameraModel model, std::optional<double> f
 }
 
 std::string_view Camera::model_name() const {
-  return std::visit([](const auto& m) { return std::decay_t<decltype(m)>::kName; }, model_);
+  return std::visit([](const auto& m) { return kCameraModelName<std::decay_t<decltype(m)>>; }, model_);
 }
 
 std::optional<Vec2> Camera::project(const Vec3& p) const {
-  shared::f64::real2 px;
-  if (!shared::f64::cam_project(params_.model, params_, {p.x(), p.y(), p.z()}, px)) return std::nullopt;
-  return Vec2(px.x, px.y);
+  return VisitMath([&](const auto& math) { return math.project(p); });
 }
 
 std::optional<Vec3> Camera::unproject(const Vec2& px) const {
-  shared::f64::real3 r;
-  if (!shared::f64::cam_unproject(params_.model, params_, {px.x(), px.y()}, r)) return std::nullopt;
-  return Vec3(r.x, r.y, r.z);
+  return VisitMath([&](const auto& math) { return math.unproject(px); });
 }
 
 double Camera::field_of_view_deg() const {
   if (is_equirect()) return fov_deg_.value_or(360.0);
-  double max_angle = 0;
-  auto visit_px = [&](double u, double v) {
-    if (auto r = unproject({u, v})) max_angle = std::max(max_angle, std::acos(std::clamp(r->z(), -1.0, 1.0)));
-  };
-  const int n = 2048;
-  for (int i = 0; i <= n; ++i) {
-    double u = width_ * double(i) / n, v = height_ * double(i) / n;
-    visit_px(u, 0), visit_px(u, height_), visit_px(0, v), visit_px(width_, v);
-    visit_px(u, height_ / 2.0), visit_px(width_ / 2.0, v);
-  }
-  return 2 * max_angle * 180.0 / M_PI;
+  return VisitMath([&](const auto& math) {
+    double max_angle = 0;
+    auto visit_px = [&](double u, double v) {
+      if (auto r = math.unproject({u, v})) max_angle = std::max(max_angle, std::acos(std::clamp(r->z(), -1.0, 1.0)));
+    };
+    const int n = 2048;
+    for (int i = 0; i <= n; ++i) {
+      double u = width_ * double(i) / n, v = height_ * double(i) / n;
+      visit_px(u, 0), visit_px(u, height_), visit_px(0, v), visit_px(width_, v);
+      visit_px(u, height_ / 2.0), visit_px(width_ / 2.0, v);
+    }
+    return 2 * max_angle * 180.0 / M_PI;
+  });
 }
 
 shared::f32::CameraParams Camera::gpu_params() const {
@@ -304,37 +407,12 @@ shared::f32::CameraParams Camera::gpu_params() const {
 std::string Camera::Describe() const {
   std::ostringstream s;
   s << model_name() << ' ' << width_ << 'x' << height_;
-  std::visit(Overload{
-                 [&](const EquirectModel&) {},
-                 [&](const PinholeModel& m) { s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy; },
-                 [&](const DoubleSphereModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " xi=" << m.xi
-                     << " alpha=" << m.alpha;
-                 },
-                 [&](const KannalaBrandtModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " k=" << m.k[0]
-                     << ',' << m.k[1] << ',' << m.k[2] << ',' << m.k[3];
-                 },
-                 [&](const UnifiedModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " alpha=" << m.alpha;
-                 },
-                 [&](const ExtUnifiedModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " alpha=" << m.alpha
-                     << " beta=" << m.beta;
-                 },
-                 [&](const RadTanModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " k1=" << m.k1
-                     << " k2=" << m.k2 << " p1=" << m.p1 << " p2=" << m.p2 << " k3=" << m.k3;
-                 },
- [&](const CubeModel& m) {
-                   s << (m.layout == CubeLayout::Dice ? " dice" : " horizon") << " faces "
-                     << (m.layout == CubeLayout::Dice ? height_ / 3 : height_) << "px";
-                 },
-                 [&](const FovModel& m) {
-                   s << " fx=" << m.fx << " fy=" << m.fy << " cx=" << m.cx << " cy=" << m.cy << " w=" << m.w;
-                 },
-             },
-             model_);
+  std::visit(
+      [&](const auto& m) {
+        if constexpr (requires { m.Describe(s, width_, height_); }) m.Describe(s, width_, height_);
+        else ForEachKey(m, [&](std::string_view key, double v) { s << ' ' << key << '=' << v; });
+      },
+      model_);
   if (fov_deg_) s << " fov=" << *fov_deg_;
   return s.str();
 }

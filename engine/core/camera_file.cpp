@@ -22,9 +22,6 @@
 namespace vircam {
 namespace {
 
-template <class... Ts> struct Overload : Ts... { using Ts::operator()...; };
-template <class... Ts> Overload(Ts...) -> Overload<Ts...>;
-
 [[noreturn]] void Fail(std::string_view origin, const std::string& reason) {
   throw std::runtime_error(std::string(origin) + ": " + reason);
 }
@@ -55,81 +52,44 @@ std::string FormatDouble(double v) {
   return s;
 }
 
-// ---- one description of the file keys per model, shared by the readers and the writers ----
+// ---- the file keys: imgw, imgh, the model's keys (its struct's kKeys, camera.h), fov ----
 
 // The value source of a reader: a function returning a key's number, or nullopt if it is absent
 // (it throws itself for a present but non-numeric value).
 using GetNumber = std::function<std::optional<double>(const char* key)>;
 
-struct Keys {
-  std::string_view origin;
-  std::string_view model;
-  const GetNumber& get;
-
-  double Need(const char* key) const {
-    if (auto v = get(key)) return *v;
-    Fail(origin, std::string("missing key '") + key + "' (a " + std::string(model) + " camera needs " +
-                     std::string(Required(model)) + ")");
-  }
-  int NeedInt(const char* key) const {
-    double v = Need(key);
-    if (v != std::floor(v) || v < 1 || v > std::numeric_limits<int>::max())
-      Fail(origin, std::string("'") + key + "' must be a positive whole number of pixels (" + key + "=" +
-                       FormatDouble(v) + ")");
-    return int(v);
-  }
-  static std::string_view Required(std::string_view model) {
-    if (model == EquirectModel::kName) return "imgw, imgh";
-    if (model == PinholeModel::kName) return "imgw, imgh, fx, fy, cx, cy";
-    if (model == DoubleSphereModel::kName) return "imgw, imgh, fx, fy, cx, cy, xi, alpha";
-    if (model == KannalaBrandtModel::kName) return "imgw, imgh, fx, fy, cx, cy, k1, k2, k3, k4";
-    if (model == UnifiedModel::kName) return "imgw, imgh, fx, fy, cx, cy, alpha";
-    if (model == RadTanModel::kName) return "imgw, imgh, fx, fy, cx, cy, k1, k2, p1, p2, k3";
-    if (model == FovModel::kName) return "imgw, imgh, fx, fy, cx, cy, w";
-    if (model == CubeModel::kName) return "imgw, imgh (6:1 horizon or 4:3 dice faces)";
-    return "imgw, imgh, fx, fy, cx, cy, alpha, beta";
-  }
-};
-
-// Builds the camera from the keys; `model` may be empty (then inferred). `has` says whether a key
-// is present (for the inference).
-Camera CameraFromKeys(std::string_view origin, std::string model, const std::function<bool(const char*)>& has,
-                      const GetNumber& get) {
+// Builds the camera from the keys; `model` may be empty (then inferred as 360Loc's files need).
+// `has` says whether a key is present (for the inference).
+Camera CameraFromFileKeys(std::string_view origin, std::string model, const std::function<bool(const char*)>& has,
+                          const GetNumber& get) {
   if (model.empty()) {
     if (has("xi") && has("alpha")) {
-      model = DoubleSphereModel::kName;
+      model = kCameraModelName<DoubleSphereModel>;
     } else if (has("xi") || has("alpha")) {
       Fail(origin, std::string("has '") + (has("xi") ? "xi" : "alpha") + "' but not '" +
                        (has("xi") ? "alpha" : "xi") + "': say which camera it is with 'model:' (" +
                        KnownModels() + ")");
     } else {
-      model = PinholeModel::kName;
+      model = kCameraModelName<PinholeModel>;
     }
   }
-  const auto names = CameraModelNames();
-  if (std::find(names.begin(), names.end(), model) == names.end())
-    Fail(origin, "unknown camera model '" + model + "' (known: " + KnownModels() + ")");
+  const std::optional<CameraModel> named = CameraModelNamed(model);
+  if (!named) Fail(origin, "unknown camera model '" + model + "' (known: " + KnownModels() + ")");
 
-  Keys k{origin, model, get};
-  int w = k.NeedInt("imgw");
-  int h = k.NeedInt("imgh");
-  CameraModel m;
-  if (model == EquirectModel::kName) {
-    m = EquirectModel{};
-  } else if (model == CubeModel::kName) {
-    m = CubeModel{CubeLayoutOf(w, h).value_or(CubeLayout::Horizon)};  // a bad size fails in Camera()
-  } else {
-    double fx = k.Need("fx"), fy = k.Need("fy"), cx = k.Need("cx"), cy = k.Need("cy");
-    if (model == PinholeModel::kName) m = PinholeModel{fx, fy, cx, cy};
-    else if (model == DoubleSphereModel::kName) m = DoubleSphereModel{fx, fy, cx, cy, k.Need("xi"), k.Need("alpha")};
-    else if (model == KannalaBrandtModel::kName)
-      m = KannalaBrandtModel{fx, fy, cx, cy, {k.Need("k1"), k.Need("k2"), k.Need("k3"), k.Need("k4")}};
-    else if (model == UnifiedModel::kName) m = UnifiedModel{fx, fy, cx, cy, k.Need("alpha")};
-    else if (model == RadTanModel::kName)
-      m = RadTanModel{fx, fy, cx, cy, k.Need("k1"), k.Need("k2"), k.Need("p1"), k.Need("p2"), k.Need("k3")};
-    else if (model == FovModel::kName) m = FovModel{fx, fy, cx, cy, k.Need("w")};
-    else m = ExtUnifiedModel{fx, fy, cx, cy, k.Need("alpha"), k.Need("beta")};
-  }
+  auto need = [&](std::string_view key) {
+    if (auto v = get(std::string(key).c_str())) return *v;
+    Fail(origin, "missing key '" + std::string(key) + "' (a " + model + " camera needs " + CameraModelNeeds(*named) + ")");
+  };
+  auto need_int = [&](const char* key) {
+    double v = need(key);
+    if (v != std::floor(v) || v < 1 || v > std::numeric_limits<int>::max())
+      Fail(origin, std::string("'") + key + "' must be a positive whole number of pixels (" + key + "=" +
+                       FormatDouble(v) + ")");
+    return int(v);
+  };
+  int w = need_int("imgw");
+  int h = need_int("imgh");
+  CameraModel m = CameraModelFromKeys(model, w, h, need);
   try {
     return Camera(w, h, std::move(m), get("fov"));
   } catch (const std::invalid_argument& e) {
@@ -140,46 +100,14 @@ Camera CameraFromKeys(std::string_view origin, std::string model, const std::fun
 // The keys of a camera in file order: 360Loc's (imgw imgh fx fy cx cy xi alpha), then the others,
 // then fov. Integers are the image size.
 struct KeyValue {
-  const char* key;
+  std::string_view key;
   double value;
   bool is_int = false;
 };
 
 std::vector<KeyValue> KeysOf(const Camera& c) {
   std::vector<KeyValue> kv = {{"imgw", double(c.width()), true}, {"imgh", double(c.height()), true}};
-  auto focal = [&](const auto& m) {
-    kv.insert(kv.end(), {{"fx", m.fx}, {"fy", m.fy}, {"cx", m.cx}, {"cy", m.cy}});
-  };
-  std::visit(Overload{
-                 [&](const EquirectModel&) {},
-                 [&](const PinholeModel& m) { focal(m); },
-                 [&](const DoubleSphereModel& m) {
-                   focal(m);
-                   kv.insert(kv.end(), {{"xi", m.xi}, {"alpha", m.alpha}});
-                 },
-                 [&](const KannalaBrandtModel& m) {
-                   focal(m);
-                   kv.insert(kv.end(), {{"k1", m.k[0]}, {"k2", m.k[1]}, {"k3", m.k[2]}, {"k4", m.k[3]}});
-                 },
-                 [&](const UnifiedModel& m) {
-                   focal(m);
-                   kv.push_back({"alpha", m.alpha});
-                 },
-                 [&](const ExtUnifiedModel& m) {
-                   focal(m);
-                   kv.insert(kv.end(), {{"alpha", m.alpha}, {"beta", m.beta}});
-                 },
-                 [&](const RadTanModel& m) {
-                   focal(m);
-                   kv.insert(kv.end(), {{"k1", m.k1}, {"k2", m.k2}, {"p1", m.p1}, {"p2", m.p2}, {"k3", m.k3}});
-                 },
-                 [&](const FovModel& m) {
-                   focal(m);
-                   kv.push_back({"w", m.w});
-                 },
-                 [&](const CubeModel&) {},  // the layout follows from imgw x imgh
-             },
-             c.model());
+  for (const auto& [key, value] : CameraModelValues(c.model())) kv.push_back({key, value});
   if (auto fov = c.fov_limit_deg()) kv.push_back({"fov", *fov});
   return kv;
 }
@@ -274,7 +202,7 @@ Camera CameraFromYaml(std::string_view text, std::string_view origin) {
     model = m.Scalar();
     if (model.empty()) Fail(YamlWhere(origin, m.Mark()), "'model' is empty (" + KnownModels() + ")");
   }
-  return CameraFromKeys(origin, model, has, get);
+  return CameraFromFileKeys(origin, model, has, get);
 }
 
 std::string CameraToYaml(const Camera& camera) {
@@ -305,15 +233,15 @@ Camera CameraFromJson(std::string_view text, std::string_view origin) {
       Fail(origin, "'model' must be a name (" + KnownModels() + "), got " + it->dump());
     model = it->get<std::string>();
   }
-  return CameraFromKeys(origin, model, has, get);
+  return CameraFromFileKeys(origin, model, has, get);
 }
 
 std::string CameraToJson(const Camera& camera) {
   nlohmann::ordered_json j;
   j["model"] = std::string(camera.model_name());
   for (const KeyValue& kv : KeysOf(camera)) {
-    if (kv.is_int) j[kv.key] = int(kv.value);
-    else j[kv.key] = kv.value;  // nlohmann writes the shortest round-trip form
+    if (kv.is_int) j[std::string(kv.key)] = int(kv.value);
+    else j[std::string(kv.key)] = kv.value;  // nlohmann writes the shortest round-trip form
   }
   return j.dump(2) + "\n";
 }

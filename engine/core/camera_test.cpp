@@ -98,6 +98,15 @@ TEST(CameraGolden, RemapSamples) {
 
 class CameraProperty : public ::testing::TestWithParam<Camera> {};
 
+// A pixel on the boundary of two cube-map tiles is on the edge of two faces (or of a face and a
+// dice's empty tile): its ray projects onto either, not necessarily onto this pixel. Like the
+// equirect's poles, such pixels are degenerate and skipped.
+bool OnCubeTileEdge(const Camera& cam, const Vec2& px) {
+  if (!std::holds_alternative<CubeModel>(cam.model())) return false;
+  const double s = 2 * cam.params().fx;  // the face size (fx is each face's focal length, s / 2)
+  return std::fmod(px.x(), s) == 0 || std::fmod(px.y(), s) == 0;
+}
+
 // Every valid pixel's ray projects back onto the pixel.
 TEST_P(CameraProperty, PixelRoundTrip) {
   const Camera& cam = GetParam();
@@ -106,6 +115,7 @@ TEST_P(CameraProperty, PixelRoundTrip) {
     for (int i = 0; i <= 64; ++i) {
       Vec2 px(cam.width() * (i + 0.0) / 64.0, cam.height() * (j + 0.0) / 64.0);
       if (cam.is_equirect() && (j == 0 || j == 64)) continue;  // the poles have no longitude
+      if (OnCubeTileEdge(cam, px)) continue;
       auto ray = cam.unproject(px);
       if (!ray) continue;
       ++valid;
@@ -160,7 +170,7 @@ TEST_P(CameraProperty, FloatMatchesDouble) {
     for (int i = 1; i < 32; ++i) {
       Vec2 px(cam.width() * i / 32.0, cam.height() * j / 32.0);
       auto ray = cam.unproject(px);
-      if (!ray) continue;
+      if (!ray || OnCubeTileEdge(cam, px)) continue;
       shared::f32::real2 q;
       if (!shared::f32::cam_project(cam.model_id(), pf, {float(ray->x()), float(ray->y()), float(ray->z())}, q))
         continue;  // at the very edge of the domain float may disagree on validity

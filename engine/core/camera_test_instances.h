@@ -1,8 +1,11 @@
 #pragma once
 // The cameras property tests run over: every model, parameters on both sides of the unified
 // models' alpha = 1/2 switch, positive and negative xi, radtan domains that end at the cap and
-// inside the image, with and without a fov limit.
+// inside the image, cube maps of both layouts, with and without a fov limit. Every model of the registry
+// (shaders/shared/camera_models.h) must be here: CameraRegistry.EveryModelHasTestInstances.
+#include <algorithm>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/core/camera.h"
@@ -38,7 +41,20 @@ inline std::vector<Camera> CameraTestInstances() {
       Camera(800, 800, FovModel{300, 300, 400, 400, 0.9}),
       Camera(1000, 800, FovModel{250, 252, 501, 398, 2.0}),
       Camera(800, 800, FovModel{230, 230, 400, 400, 2.0}, 200.0),
+      // Cube maps: horizon and dice, and a fov limit that cuts the side faces.
+      Camera(96, 16, CubeModel{}),
+      Camera(64, 48, CubeModel{CubeLayout::Dice}),
+      Camera(240, 40, CubeModel{}, 170.0),
   };
+}
+
+// The registry's models that no camera of `cameras` has (tests over "every model" assert none).
+inline std::vector<std::string_view> ModelsMissingFrom(const std::vector<Camera>& cameras) {
+  std::vector<std::string_view> missing;
+  for (std::string_view name : CameraModelNames())
+    if (std::none_of(cameras.begin(), cameras.end(), [&](const Camera& c) { return c.model_name() == name; }))
+      missing.push_back(name);
+  return missing;
 }
 
 inline std::string CameraTestName(size_t index, const Camera& c) {

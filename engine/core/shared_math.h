@@ -3,6 +3,8 @@
 // kernels compute (float), vircam::shared::f64 is the same formulas in double (CPU references and
 // property tests). Nothing else in C++ re-implements these formulas.
 #include "shaders/shared/shim.h"
+// The model ids and the list of models, once, in namespace vircam (camera_math.h uses them).
+#include "shaders/shared/camera_models.h"
 
 namespace vircam::shared::f32 {
 using real = float;

@@ -88,29 +88,33 @@ RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOpt
     leaf_of.resize(bvh.triangles.size());
     for (size_t i = 0; i < bvh.triangles.size(); ++i) leaf_of[bvh.triangles[i].id] = uint32_t(i);
   }
-  for (int y = 0; y < cam.height(); ++y) {
-    for (int x = 0; x < cam.width(); ++x) {
-      shared::f32::real3 ray;
-      if (!shared::f32::cam_unproject(cam.model_id(), cp, {float(x) + 0.5f, float(y) + 0.5f}, ray)) continue;
-      const Eigen::Vector3f dir(p.r00 * ray.x + p.r01 * ray.y + p.r02 * ray.z, p.r10 * ray.x + p.r11 * ray.y + p.r12 * ray.z,
-                                p.r20 * ray.x + p.r21 * ray.y + p.r22 * ray.z);
-      const std::optional<RayHit> h = Intersect(bvh, f.center, dir, o.t_min, o.t_max);
-      if (!h) continue;
-      const size_t i = size_t(y) * cam.width() + x;
-      r.depth.at<float>(x, y, 0) = o.kind == DepthKind::Z ? h->t * ray.z : h->t;
-      r.mask.at<uint8_t>(x, y, 0) = 255;
-      r.triangle[i] = h->triangle;
-      if (o.want_barycentrics) r.barycentrics.at<float>(x, y, 0) = h->u, r.barycentrics.at<float>(x, y, 1) = h->v;
-      if (o.want_normals) {
-        // The triangle as the BVH stores it (its vertex order), like the kernel.
-        const shared::BvhTriangle& tr = bvh.triangles[leaf_of[h->triangle]];
-        const Eigen::Vector3f a(tr.v0), b(tr.v1), c(tr.v2);
-        Eigen::Vector3f n = (b - a).cross(c - a).normalized();
-        if (n.dot(dir) > 0) n = -n;
-        for (int k = 0; k < 3; ++k) r.normals.at<float>(x, y, k) = n[k];
+  // The camera's model is chosen once per image: the loop is compiled for each model.
+  shared::f32::cam_visit(cam.model_id(), [&](auto model) {
+    using Model = decltype(model);
+    for (int y = 0; y < cam.height(); ++y) {
+      for (int x = 0; x < cam.width(); ++x) {
+        shared::f32::real3 ray;
+        if (!Model::unproject(cp, {float(x) + 0.5f, float(y) + 0.5f}, ray)) continue;
+        const Eigen::Vector3f dir(p.r00 * ray.x + p.r01 * ray.y + p.r02 * ray.z, p.r10 * ray.x + p.r11 * ray.y + p.r12 * ray.z,
+                                  p.r20 * ray.x + p.r21 * ray.y + p.r22 * ray.z);
+        const std::optional<RayHit> h = Intersect(bvh, f.center, dir, o.t_min, o.t_max);
+        if (!h) continue;
+        const size_t i = size_t(y) * cam.width() + x;
+        r.depth.at<float>(x, y, 0) = o.kind == DepthKind::Z ? h->t * ray.z : h->t;
+        r.mask.at<uint8_t>(x, y, 0) = 255;
+        r.triangle[i] = h->triangle;
+        if (o.want_barycentrics) r.barycentrics.at<float>(x, y, 0) = h->u, r.barycentrics.at<float>(x, y, 1) = h->v;
+        if (o.want_normals) {
+          // The triangle as the BVH stores it (its vertex order), like the kernel.
+          const shared::BvhTriangle& tr = bvh.triangles[leaf_of[h->triangle]];
+          const Eigen::Vector3f a(tr.v0), b(tr.v1), c(tr.v2);
+          Eigen::Vector3f n = (b - a).cross(c - a).normalized();
+          if (n.dot(dir) > 0) n = -n;
+          for (int k = 0; k < 3; ++k) r.normals.at<float>(x, y, k) = n[k];
+        }
       }
     }
-  }
+  });
   return r;
 }
 

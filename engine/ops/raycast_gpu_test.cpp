@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "engine/core/camera_test_instances.h"
 #include "engine/core/rotation.h"
 #include "tests/support/gpu_fixture.h"
 
@@ -31,6 +32,11 @@ std::vector<Camera> TinyCameras() {
       Camera(96, 16, CubeModel{}),  // six 16 x 16 faces side by side (cube:16)
       Camera(42, 21, EquirectModel{}),  // not a whole number of tiles or of 4 x 2 packets
   };
+}
+
+// The GPU-CPU agreement tests below run over every model of the registry.
+TEST(RaycastCameras, CoverEveryModel) {
+  for (std::string_view missing : testing::ModelsMissingFrom(TinyCameras())) ADD_FAILURE() << "no " << missing << " camera";
 }
 
 Eigen::Isometry3d CamFromWorld(const Mat3& world_from_cam_rotation, const Eigen::Vector3d& center) {

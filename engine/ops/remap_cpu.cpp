@@ -211,23 +211,14 @@ std::vector<Image> MipLevels(const Image& image) {
   return levels;
 }
 
-RemapResult RemapCpu(const Image& input, const Camera& input_camera, const RemapOutput& output) {
-  if (input.width != input_camera.width() || input.height != input_camera.height())
-    throw std::invalid_argument("input image is " + std::to_string(input.width) + "x" + std::to_string(input.height) +
-                                " but its camera is " + std::to_string(input_camera.width()) + "x" +
-                                std::to_string(input_camera.height()));
+namespace {
+
+// The remap's loop over output pixels; position(u, v) maps an output position to the input's.
+template <class Position>
+void RemapPixels(RemapResult& r, const Camera& input_camera, const RemapOutput& output, Sampler& sampler,
+                 const Position& position) {
   const Camera& out_cam = output.camera;
-  RemapResult r{Image(out_cam.width(), out_cam.height(), input.channels, input.type),
-                Image(out_cam.width(), out_cam.height(), 1, PixelType::U8)};
-  Sampler sampler{input, input_camera.is_equirect()};
-  if (std::holds_alternative<CubeModel>(input_camera.model())) sampler.cube = &input_camera;
   const bool aa = output.interp == Interp::Aa;
-  if (aa) sampler.levels = MipLevels(input);
-  auto position = [&](double u, double v) -> std::optional<Vec2> {
-    auto ray_out = out_cam.unproject({u, v});
-    if (!ray_out) return std::nullopt;
-    return input_camera.project(output.input_from_output * *ray_out);
-  };
   // d px_in / d px_out along one axis by a forward difference a quarter pixel long (it stays in
   // the pixel, so in the same cube face or fisheye circle); 0 where the neighbour is not seen.
   // An equirect's difference is taken across the seam the short way round.
@@ -254,6 +245,34 @@ RemapResult RemapCpu(const Image& input, const Camera& input_camera, const Remap
       }
       r.mask.at<uint8_t>(x, y, 0) = 255;
     }
+}
+
+}  // namespace
+
+RemapResult RemapCpu(const Image& input, const Camera& input_camera, const RemapOutput& output) {
+  if (input.width != input_camera.width() || input.height != input_camera.height())
+    throw std::invalid_argument("input image is " + std::to_string(input.width) + "x" + std::to_string(input.height) +
+                                " but its camera is " + std::to_string(input_camera.width()) + "x" +
+                                std::to_string(input_camera.height()));
+  const Camera& out_cam = output.camera;
+  RemapResult r{Image(out_cam.width(), out_cam.height(), input.channels, input.type),
+                Image(out_cam.width(), out_cam.height(), 1, PixelType::U8)};
+  Sampler sampler{input, input_camera.is_equirect()};
+  if (std::holds_alternative<CubeModel>(input_camera.model())) sampler.cube = &input_camera;
+  const bool aa = output.interp == Interp::Aa;
+  if (aa) sampler.levels = MipLevels(input);
+  // The two cameras' models are chosen here, once per image (Camera::VisitMath): the loop is
+  // compiled for each pair of models, with their math inlined.
+  out_cam.VisitMath([&](const auto& out_math) {
+    input_camera.VisitMath([&](const auto& in_math) {
+      auto position = [&](double u, double v) -> std::optional<Vec2> {
+        auto ray_out = out_math.unproject({u, v});
+        if (!ray_out) return std::nullopt;
+        return in_math.project(output.input_from_output * *ray_out);
+      };
+      RemapPixels(r, input_camera, output, sampler, position);
+    });
+  });
   return r;
 }
 

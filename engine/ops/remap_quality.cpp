@@ -52,13 +52,15 @@ Image RenderPatternPanorama(int width, int supersample, int threads) {
   const Camera pano = Camera::Equirect(width, height);
   Image img(width, height, 1, PixelType::F32);
   const int s = std::max(1, supersample);
-  ParallelRows(height, threads, [&](int y) {
-    for (int x = 0; x < width; ++x) {
-      double sum = 0;
-      for (int j = 0; j < s; ++j)
-        for (int i = 0; i < s; ++i) sum += PatternValue(*pano.unproject({x + (i + 0.5) / s, y + (j + 0.5) / s}), width);
-      img.at<float>(x, y, 0) = float(sum / (s * s));
-    }
+  pano.VisitMath([&](const auto& math) {  // the model chosen once, not per pixel
+    ParallelRows(height, threads, [&](int y) {
+      for (int x = 0; x < width; ++x) {
+        double sum = 0;
+        for (int j = 0; j < s; ++j)
+          for (int i = 0; i < s; ++i) sum += PatternValue(*math.unproject({x + (i + 0.5) / s, y + (j + 0.5) / s}), width);
+        img.at<float>(x, y, 0) = float(sum / (s * s));
+      }
+    });
   });
   return img;
 }
@@ -66,21 +68,23 @@ Image RenderPatternPanorama(int width, int supersample, int threads) {
 Truth RenderPatternTruth(const Camera& camera, const Mat3& input_from_output, int pano_width, int n, int threads) {
   Truth t{Image(camera.width(), camera.height(), 1, PixelType::F32),
           Image(camera.width(), camera.height(), 1, PixelType::U8)};
-  ParallelRows(camera.height(), threads, [&](int y) {
-    for (int x = 0; x < camera.width(); ++x) {
-      if (!camera.unproject({x + 0.5, y + 0.5})) continue;
-      double sum = 0;
-      int count = 0;
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          auto ray = camera.unproject({x + (i + 0.5) / n, y + (j + 0.5) / n});
-          if (!ray) continue;
-          sum += PatternValue(input_from_output * *ray, pano_width);
-          ++count;
-        }
-      t.image.at<float>(x, y, 0) = float(sum / std::max(count, 1));
-      t.mask.at<uint8_t>(x, y, 0) = 255;
-    }
+  camera.VisitMath([&](const auto& math) {  // the model chosen once, not per pixel
+    ParallelRows(camera.height(), threads, [&](int y) {
+      for (int x = 0; x < camera.width(); ++x) {
+        if (!math.unproject({x + 0.5, y + 0.5})) continue;
+        double sum = 0;
+        int count = 0;
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i) {
+            auto ray = math.unproject({x + (i + 0.5) / n, y + (j + 0.5) / n});
+            if (!ray) continue;
+            sum += PatternValue(input_from_output * *ray, pano_width);
+            ++count;
+          }
+        t.image.at<float>(x, y, 0) = float(sum / std::max(count, 1));
+        t.mask.at<uint8_t>(x, y, 0) = 255;
+      }
+    });
   });
   return t;
 }

@@ -429,38 +429,42 @@ RenderResult RenderCpu(const Scene& scene, const Bvh& bvh, const RenderJob& job,
   const int tone = int(o.lighting.tone);
   std::array<uint8_t, 3> bg;
   for (int k = 0; k < 3; ++k) bg[k] = uint8_t(std::lround(o.background[k] * 255.f));
-  auto unproject = [&](float x, float y, Eigen::Vector3f& ray) {
-    shared::f32::real3 r3;
-    if (!shared::f32::cam_unproject(cam.model_id(), cp, {x, y}, r3)) return false;
-    ray = {r3.x, r3.y, r3.z};
-    return true;
-  };
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      for (int k = 0; k < 3; ++k) r.rgb.at<uint8_t>(x, y, k) = bg[k];
-      const float px = float(x) + 0.5f, py = float(y) + 0.5f;
-      Eigen::Vector3f ray;
-      if (!unproject(px, py, ray)) continue;
-      // The ray exactly as RaycastCpu / raycast.comp form it (row . ray, in float).
-      const Eigen::Vector3f dir(rot(0, 0) * ray.x() + rot(0, 1) * ray.y() + rot(0, 2) * ray.z(),
-                                rot(1, 0) * ray.x() + rot(1, 1) * ray.y() + rot(1, 2) * ray.z(),
-                                rot(2, 0) * ray.x() + rot(2, 1) * ray.y() + rot(2, 2) * ray.z());
-      const std::optional<RayHit> hit = Intersect(bvh, center, dir);
-      if (!hit) continue;
-      // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
-      float spread = 0.f;
-      Eigen::Vector3f nb;
-      if (unproject(px + 1.f, py, nb) || unproject(px - 1.f, py, nb)) spread = std::max(spread, (nb - ray).norm());
-      if (unproject(px, py + 1.f, nb) || unproject(px, py - 1.f, nb)) spread = std::max(spread, (nb - ray).norm());
-      const Eigen::Vector3f rad = shader.Shade(center, dir, spread, hit->t, hit->triangle, hit->u, hit->v);
-      for (int k = 0; k < 3; ++k) {
-        const float d = shared::f32::linear_to_srgb(shared::f32::tone_map(tone, o.lighting.exposure * rad[k]));
-        r.rgb.at<uint8_t>(x, y, k) = uint8_t(std::lround(d * 255.f));
+  // The camera's model is chosen once per image: the loop is compiled for each model.
+  shared::f32::cam_visit(cam.model_id(), [&](auto model) {
+    using Model = decltype(model);
+    auto unproject = [&](float x, float y, Eigen::Vector3f& ray) {
+      shared::f32::real3 r3;
+      if (!Model::unproject(cp, {x, y}, r3)) return false;
+      ray = {r3.x, r3.y, r3.z};
+      return true;
+    };
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        for (int k = 0; k < 3; ++k) r.rgb.at<uint8_t>(x, y, k) = bg[k];
+        const float px = float(x) + 0.5f, py = float(y) + 0.5f;
+        Eigen::Vector3f ray;
+        if (!unproject(px, py, ray)) continue;
+        // The ray exactly as RaycastCpu / raycast.comp form it (row . ray, in float).
+        const Eigen::Vector3f dir(rot(0, 0) * ray.x() + rot(0, 1) * ray.y() + rot(0, 2) * ray.z(),
+                                  rot(1, 0) * ray.x() + rot(1, 1) * ray.y() + rot(1, 2) * ray.z(),
+                                  rot(2, 0) * ray.x() + rot(2, 1) * ray.y() + rot(2, 2) * ray.z());
+        const std::optional<RayHit> hit = Intersect(bvh, center, dir);
+        if (!hit) continue;
+        // Spread angle: the chord to the neighbouring pixel centres' rays (camera frame), the larger.
+        float spread = 0.f;
+        Eigen::Vector3f nb;
+        if (unproject(px + 1.f, py, nb) || unproject(px - 1.f, py, nb)) spread = std::max(spread, (nb - ray).norm());
+        if (unproject(px, py + 1.f, nb) || unproject(px, py - 1.f, nb)) spread = std::max(spread, (nb - ray).norm());
+        const Eigen::Vector3f rad = shader.Shade(center, dir, spread, hit->t, hit->triangle, hit->u, hit->v);
+        for (int k = 0; k < 3; ++k) {
+          const float d = shared::f32::linear_to_srgb(shared::f32::tone_map(tone, o.lighting.exposure * rad[k]));
+          r.rgb.at<uint8_t>(x, y, k) = uint8_t(std::lround(d * 255.f));
+        }
+        r.mask.at<uint8_t>(x, y, 0) = 255;
+        if (o.want_depth) r.depth.at<float>(x, y, 0) = o.depth_kind == DepthKind::Z ? hit->t * ray.z() : hit->t;
       }
-      r.mask.at<uint8_t>(x, y, 0) = 255;
-      if (o.want_depth) r.depth.at<float>(x, y, 0) = o.depth_kind == DepthKind::Z ? hit->t * ray.z() : hit->t;
     }
-  }
+  });
   return r;
 }
 

@@ -78,16 +78,11 @@
 #endif
 // (In C++ this header is included once per scalar type, inside a namespace; no include guard.)
 
-#define CAM_EQUIRECT 0
-#define CAM_PINHOLE 1
-#define CAM_DOUBLE_SPHERE 2
-#define CAM_KANNALA_BRANDT 3
-#define CAM_UNIFIED 4
-#define CAM_EXT_UNIFIED 5
-#define CAM_RADTAN 6
-#define CAM_FOV 7
-#define CAM_CUBE 8
-#define CAM_MODEL_COUNT 9
+// The model ids CAM_<ID> and the list of models: camera_models.h (C++ reads it once, outside the
+// namespaces this header is included in: engine/core/shared_math.h).
+#ifndef __cplusplus
+#include "camera_models.h"
+#endif
 
 // GPU layout: 16 four-byte scalars (64 bytes), no vectors, so std430 / scalar / C++ agree.
 struct CameraParams {
@@ -444,38 +439,71 @@ VC_INLINE int cube_tile_y0(CameraParams c, real2 px) {
   return clamp(int(floor(px.y / real(s))), 0, c.k0 > real(0.5) ? 2 : 0) * s;
 }
 
-// ---- dispatch on a model id. Kernels pass a specialization constant, so the switch folds away;
-// C++ hot loops dispatch once per image (engine/core/camera.h), not per pixel. ----
-VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px) {
-  switch (model) {
-    case CAM_EQUIRECT: return equirect_project(c, p, px);
-    case CAM_PINHOLE: return pinhole_project(c, p, px);
-    case CAM_DOUBLE_SPHERE: return ds_project(c, p, px);
-    case CAM_KANNALA_BRANDT: return kb_project(c, p, px);
-    case CAM_UNIFIED: return ucm_project(c, p, px);
-    case CAM_EXT_UNIFIED: return eucm_project(c, p, px);
-    case CAM_RADTAN: return rt_project(c, p, px);
-    case CAM_FOV: return fov_project(c, p, px);
-    case CAM_CUBE: return cube_project(c, p, px);
+// ---- dispatch, expanded from the registry (camera_models.h) ----
+
+#define CAM_PROJECT_IF_(M, ID, N, NAME, PREFIX, TYPE) \
+  if ((M) == CAM_##ID) return PREFIX##_project(c, p, px);
+#define CAM_UNPROJECT_IF_(M, ID, N, NAME, PREFIX, TYPE) \
+  if ((M) == CAM_##ID) return PREFIX##_unproject(c, px, ray);
+
+// Kernels: CAM_DEFINE_PROJECT(name, M) defines bool name(CameraParams c, real3 p, out real2 px),
+// the projection of the model M, a specialization constant, as one plain `if (M == CAM_<ID>)` per
+// model, which fold when the pipeline is created. (Calling cam_project(M, ...) below with the
+// constant as an argument did not fold on Mesa 22.3's lavapipe: every model's code ran, with
+// masks, several times slower; docs/performance.md.) CAM_DEFINE_UNPROJECT likewise.
+#define CAM_DEFINE_PROJECT(NAME, M)                                 \
+  bool NAME(CameraParams c, real3 p, VC_OUT(real2) px) {            \
+    VC_CAMERA_MODELS(CAM_PROJECT_IF_, M)                            \
+    px = real2(real(0), real(0));                                   \
+    return false;                                                   \
   }
+#define CAM_DEFINE_UNPROJECT(NAME, M)                               \
+  bool NAME(CameraParams c, real2 px, VC_OUT(real3) ray) {          \
+    VC_CAMERA_MODELS(CAM_UNPROJECT_IF_, M)                          \
+    ray = real3(real(0), real(0), real(1));                         \
+    return false;                                                   \
+  }
+
+// A model id known only at run time (C++ callers that handle a point or two; loops over pixels
+// dispatch once per image with cam_visit below).
+VC_INLINE bool cam_project(int model, CameraParams c, real3 p, VC_OUT(real2) px) {
+  VC_CAMERA_MODELS(CAM_PROJECT_IF_, model)
   px = real2(real(0), real(0));
   return false;
 }
 
 VC_INLINE bool cam_unproject(int model, CameraParams c, real2 px, VC_OUT(real3) ray) {
-  switch (model) {
-    case CAM_EQUIRECT: return equirect_unproject(c, px, ray);
-    case CAM_PINHOLE: return pinhole_unproject(c, px, ray);
-    case CAM_DOUBLE_SPHERE: return ds_unproject(c, px, ray);
-    case CAM_KANNALA_BRANDT: return kb_unproject(c, px, ray);
-    case CAM_UNIFIED: return ucm_unproject(c, px, ray);
-    case CAM_EXT_UNIFIED: return eucm_unproject(c, px, ray);
-    case CAM_RADTAN: return rt_unproject(c, px, ray);
-    case CAM_FOV: return fov_unproject(c, px, ray);
-    case CAM_CUBE: return cube_unproject(c, px, ray);
-  }
+  VC_CAMERA_MODELS(CAM_UNPROJECT_IF_, model)
   ray = real3(real(0), real(0), real(1));
   return false;
 }
+
+#ifdef __cplusplus
+// C++ loops over pixels dispatch once per image: cam_visit(model, f) calls f(CamModel_<ID>{}),
+// whose static project / unproject are the model's functions, so the loop inside f is compiled
+// once per model with the model's math inlined, and nothing switches per pixel. An unknown id
+// gets CamModelNone, which sees nothing (as cam_project does).
+#define CAM_MODEL_TYPE_(A, ID, N, NAME, PREFIX, TYPE)                                                      \
+  struct CamModel_##ID {                                                                                  \
+    static constexpr int id = N;                                                                          \
+    static bool project(const CameraParams& c, real3 p, real2& px) { return PREFIX##_project(c, p, px); }  \
+    static bool unproject(const CameraParams& c, real2 px, real3& ray) { return PREFIX##_unproject(c, px, ray); } \
+  };
+VC_CAMERA_MODELS(CAM_MODEL_TYPE_, _)
+#undef CAM_MODEL_TYPE_
+struct CamModelNone {
+  static constexpr int id = -1;
+  static bool project(const CameraParams&, real3, real2& px) { return px = real2(), false; }
+  static bool unproject(const CameraParams&, real2, real3& ray) { return ray = real3(0, 0, 1), false; }
+};
+
+#define CAM_VISIT_CASE_(F, ID, N, NAME, PREFIX, TYPE) \
+  case N: return F(CamModel_##ID{});
+template <class F> decltype(auto) cam_visit(int model, F&& f) {
+  switch (model) { VC_CAMERA_MODELS(CAM_VISIT_CASE_, f) }
+  return f(CamModelNone{});
+}
+#undef CAM_VISIT_CASE_
+#endif
 
 #endif  // VIRCAM_CAMERA_MATH_GLSL_GUARD
