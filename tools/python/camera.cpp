@@ -7,6 +7,7 @@
 #include <pybind11/operators.h>
 
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -22,37 +23,22 @@ using namespace pybind11::literals;
 
 namespace {
 
+// The model's keys and values in file order (the registry's, engine/core/camera.h).
 py::dict CameraParams(const Camera& camera) {
   py::dict d;
-  std::visit(
-      [&](const auto& m) {
-        using M = std::decay_t<decltype(m)>;
-        if constexpr (!std::is_same_v<M, EquirectModel> && !std::is_same_v<M, CubeModel>) {
-          d["fx"] = m.fx, d["fy"] = m.fy, d["cx"] = m.cx, d["cy"] = m.cy;
-        }
-        if constexpr (std::is_same_v<M, DoubleSphereModel>) d["xi"] = m.xi, d["alpha"] = m.alpha;
-        if constexpr (std::is_same_v<M, KannalaBrandtModel>)
-          d["k1"] = m.k[0], d["k2"] = m.k[1], d["k3"] = m.k[2], d["k4"] = m.k[3];
-        if constexpr (std::is_same_v<M, UnifiedModel>) d["alpha"] = m.alpha;
-        if constexpr (std::is_same_v<M, ExtUnifiedModel>) d["alpha"] = m.alpha, d["beta"] = m.beta;
-        if constexpr (std::is_same_v<M, RadTanModel>)
-          d["k1"] = m.k1, d["k2"] = m.k2, d["p1"] = m.p1, d["p2"] = m.p2, d["k3"] = m.k3;
-        if constexpr (std::is_same_v<M, FovModel>) d["w"] = m.w;
-      },
-      camera.model());
+  for (const auto& [key, value] : CameraModelValues(camera.model())) d[py::str(std::string(key))] = value;
   return d;
 }
 
-// Through the camera-file reader, so the checks and their messages are those of a camera file.
+// CameraFromKeys: the checks and messages of a camera file, and a key the model lacks is an error.
 Camera CameraFromParams(const std::string& model, int width, int height, const py::dict& params,
                         std::optional<double> fov) {
-  std::string yaml = "model: " + model + "\nimgw: " + std::to_string(width) + "\nimgh: " + std::to_string(height) + "\n";
-  for (auto [key, value] : params) yaml += py::str(key).cast<std::string>() + ": " + Number(value.cast<double>()) + "\n";
-  if (fov) yaml += "fov: " + Number(*fov) + "\n";
+  std::map<std::string, double, std::less<>> keys;
+  for (auto [key, value] : params) keys[py::str(key).cast<std::string>()] = value.cast<double>();
   try {
-    return CameraFromYaml(yaml, "Camera.from_params");
-  } catch (const std::runtime_error& e) {
-    throw py::value_error(e.what());  // an impossible parameter is a bad argument here, not a bad file
+    return CameraFromKeys(model, width, height, keys, fov);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());  // an impossible parameter is a bad argument here
   }
 }
 

@@ -34,6 +34,11 @@ def test_bad_cameras(tmp_path):
         vircam.Camera.from_params("pinhole", 64, 64, dict(fx=-20, fy=20, cx=32, cy=32))
     with pytest.raises(ValueError, match="missing|fx"):
         vircam.Camera.from_params("pinhole", 64, 64, dict(fy=20, cx=32, cy=32))
+    # A key the model does not have (a camera file ignores it; from_params says so).
+    with pytest.raises(ValueError, match=r"unknown key 'xi' for a pinhole camera \(its keys: fx, fy, cx, cy\)"):
+        vircam.Camera.from_params("pinhole", 64, 64, dict(fx=20, fy=20, cx=32, cy=32, xi=0.1))
+    with pytest.raises(ValueError, match="unknown camera model 'fisheye'"):
+        vircam.Camera.from_params("fisheye", 64, 64, dict())
     with pytest.raises(ValueError, match="unknown camera preset 'fisheye9'.*fisheye3"):
         vircam.Camera.preset("fisheye9")
     with pytest.raises(RuntimeError, match="unknown camera 'nope': not a preset"):
