@@ -148,6 +148,8 @@ TEST(CameraFile, Reads360LocYamlWithOpenCvHeaderAndNoModel) {
 
 TEST(CameraFile, ErrorsNameTheFileAndTheReason) {
   ScratchDir dir;
+  std::string all_models;
+  for (std::string_view name : CameraModelNames()) all_models += (all_models.empty() ? "" : ", ") + std::string(name);
   const std::string ds = "model: double_sphere\nimgw: 1280\nimgh: 1024\ncx: 640\ncy: 512\nxi: -0.18\n";
   struct Case {
     const char* name;
@@ -167,9 +169,8 @@ TEST(CameraFile, ErrorsNameTheFileAndTheReason) {
       {"empty_value.yaml", ds + "fx:\nfy: 300\nalpha: 0.59\n", "'fx' has no value"},
       {"abc.json", R"({"imgw": 10, "imgh": 10, "fx": "abc", "fy": 5, "cx": 5, "cy": 5})",
        "'fx' must be a number, got \"abc\""},
-      {"model.yaml", "model: fisheye\nimgw: 10\nimgh: 10\n",
-       "unknown camera model 'fisheye' (known: equirect, pinhole, double_sphere, kannala_brandt, unified, "
-       "extended_unified, pinhole_radtan, fov, cube)"},
+      // Every model of the registry, in its order (a model added there is listed without editing this).
+      {"model.yaml", "model: fisheye\nimgw: 10\nimgh: 10\n", "unknown camera model 'fisheye' (known: " + all_models + ")"},
       {"model.json", R"({"model": "ds", "imgw": 10, "imgh": 10})", "unknown camera model 'ds' (known: equirect,"},
       {"size.yaml", "model: equirect\nimgw: 100.5\nimgh: 50\n", "'imgw' must be a positive whole number"},
       {"equi.yaml", "model: equirect\nimgw: 100\nimgh: 100\n",

@@ -1,5 +1,7 @@
 #include "engine/core/rotation.h"
 
+#include "engine/core/number_list.h"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -61,18 +63,7 @@ Mat3 RotationFromValues(RotationForm form, std::span<const double> v) {
 
 Mat3 ParseRotation(RotationForm form, std::string_view text, std::string_view what) {
   const std::string quoted = std::string(what) + " '" + std::string(text) + "': ";
-  std::vector<double> v;
-  std::stringstream s{std::string(text)};
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(quoted + "'" + item + "' is not a number");
-    }
-  }
+  const std::vector<double> v = ParseNumberList(text, what);
   if (v.size() != RotationFormSize(form))
     throw std::invalid_argument(quoted + "expected " + std::to_string(RotationFormSize(form)) +
                                 " comma-separated numbers");

@@ -4,7 +4,9 @@
 #include <span>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
+#include "engine/core/number_list.h"
 #include "engine/gpu/context.h"
 #include "host/views/crop.h"
 #include "host/io/atomic_file.h"
@@ -69,17 +71,14 @@ Runner AddCropCommand(CLI::App& app) {
       opt.sample.seed = o->seed;
       if (o->so3) opt.sample.distribution.kind = RotationDistribution::Kind::SO3;
       auto range = [](const std::string& text, const char* what, double& lo, double& hi) {
-        const size_t comma = text.find(',');
-        size_t a = 0, b = 0;
+        std::vector<double> v;
         try {
-          if (comma == std::string::npos) throw std::invalid_argument("");
-          lo = std::stod(text.substr(0, comma), &a);
-          hi = std::stod(text.substr(comma + 1), &b);
-        } catch (const std::exception&) {
-          a = 0;
+          v = ParseNumberList(text, what);
+        } catch (const std::invalid_argument&) {
         }
-        if (comma == std::string::npos || a != comma || b != text.size() - comma - 1)
+        if (v.size() != 2 || text.empty() || text.back() == ',')
           throw std::invalid_argument(std::string(what) + " '" + text + "': expected MIN,MAX in degrees, e.g. -30,30");
+        lo = v[0], hi = v[1];
       };
       range(o->pitch, "--pitch", opt.sample.distribution.pitch_min, opt.sample.distribution.pitch_max);
       range(o->roll, "--roll", opt.sample.distribution.roll_min, opt.sample.distribution.roll_max);

@@ -6,12 +6,12 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "engine/core/bvh.h"
+#include "engine/core/number_list.h"
 #include "engine/core/camera_file.h"
 #include "engine/core/scene_io.h"
 #include "engine/gpu/context.h"
@@ -27,21 +27,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// "a" or "a,b,c" (what: the option, for the message) -> n floats.
+// "a" or "a,b,c" (what: the option, for the message) -> n floats; a malformed list is a usage error.
 std::vector<float> ParseFloats(const std::string& text, const std::string& what) {
-  std::vector<float> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stof(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw CLI::ValidationError(what, "\"" + text + "\" is not a comma-separated list of numbers");
-    }
+  try {
+    const std::vector<double> d = ParseNumberList(text, what);
+    return std::vector<float>(d.begin(), d.end());
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(what, e.what());
   }
-  return v;
 }
 Eigen::Vector3f Colour(const std::string& text, const std::string& what) {
   const std::vector<float> v = ParseFloats(text, what);
