@@ -13,6 +13,7 @@
 
 #include "engine/core/camera.h"
 #include "engine/core/camera_file.h"
+#include "engine/core/names.h"
 #include "engine/core/rotation.h"
 #include "tools/python/array.h"
 #include "tools/python/bindings.h"
@@ -92,16 +93,17 @@ Camera CameraArg(const py::handle& obj, const char* what, std::pair<int, int> de
 }
 
 void BindCamera(py::module_& m) {
-  py::class_<Camera>(m, "Camera", R"doc(A camera model: an image size, one model's parameters and an optional fov limit.
+  // The model list comes from the registry (shaders/shared/camera_models.h), so it cannot drift.
+  static const std::string camera_doc = R"doc(A camera model: an image size, one model's parameters and an optional fov limit.
 
 Camera frame x right, y down, z forward; pixel (0, 0) is the top-left corner of the image, pixel
-(i, j) is centred at (i + 0.5, j + 0.5). Models: equirect, pinhole, double_sphere,
-kannala_brandt, unified, extended_unified, pinhole_radtan, fov (docs/cameras.md).
+(i, j) is centred at (i + 0.5, j + 0.5). Models: )doc" + ChoiceList(CameraModelNames()) + R"doc( (docs/cameras.md).
 
 Camera(spec) takes what the command line's --to / --from take: a preset name ("360", "pinhole",
 "fisheye1", "fisheye2", "fisheye3"), a camera file (yaml / json), or "equirect:WxH".
 A spec or file that cannot be read or has an impossible parameter raises RuntimeError naming the
-file and the reason; Camera.from_params raises ValueError.)doc")
+file and the reason; Camera.from_params raises ValueError.)doc";
+  py::class_<Camera>(m, "Camera", camera_doc.c_str())
       .def(py::init([](const std::string& spec) { return ResolveCamera(spec); }), "spec"_a)
       .def_static("preset", [](const std::string& name) {
             auto c = CameraPreset(name);
