@@ -214,8 +214,8 @@ TEST(RenderCpu, AreaLightPenumbraMatchesTheGeometry) {
   const double full = PolygonIrradiance(RectXY(-0.5, 0.5, -0.5, 0.5, 1), {0, 0, 4}, {0, 0, -1}, area.intensity);
   int umbra = 0, penumbra = 0, lit = 0;
   double lo_soft = INFINITY, hi_soft = -INFINITY;  // the floor's x range of partly lit pixels
-  for (int y = 0; y < 48; ++y)
-    for (int x = 0; x < 96; ++x) {
+  for (int y = 0; y < job.camera.height(); ++y)
+    for (int x = 0; x < job.camera.width(); ++x) {
       if (!r.mask.at<uint8_t>(x, y, 0)) continue;
       const Vector3d p = c + double(r.depth.at<float>(x, y, 0)) * WorldRay(job, x, y);
       if (std::abs(p.z() - 4) > 1e-3 || std::abs(p.y()) > 1.5) continue;  // the floor near the light
