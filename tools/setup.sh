@@ -12,7 +12,7 @@ VIRCAM_PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
-  libopengv-dev libhdf5-dev
+  libopengv-dev libhdf5-dev python3-h5py
   libtinygltf-dev libassimp-dev libembree-dev ffmpeg
 )
 

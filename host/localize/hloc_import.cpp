@@ -1,6 +1,7 @@
 #include "host/localize/hloc_import.h"
 
 #include <algorithm>
+#include <map>
 #include <stdexcept>
 
 #include <hdf5.h>
@@ -55,23 +56,41 @@ struct Array {
   }
 };
 
+enum class Kind { Float, Integer };
+
 // The whole dataset `path` converted to `mem_type` (HDF5 converts float16, doubles, int16, ...).
+// `kind` is what hloc stores there: a dataset of the other class (descriptors of int type, float
+// match indices) or a group in its place is an error naming the file, the dataset and what was
+// expected.
 template <class T>
-std::vector<T> ReadDataset(hid_t file, const fs::path& file_path, const std::string& path, hid_t mem_type, Array& shape) {
+std::vector<T> ReadDataset(hid_t file, const fs::path& file_path, const std::string& path, hid_t mem_type, Kind kind,
+                           const char* expected, Array& shape) {
   const std::string where = file_path.string() + ": " + path;
+  {
+    // H5Oopen + H5Iget_type, not H5Oget_info (its signature differs between HDF5 1.10 and 1.12).
+    Id object(H5Oopen(file, path.c_str(), H5P_DEFAULT), H5Oclose);
+    if (!object.ok()) throw std::runtime_error(where + ": cannot be opened, expected a dataset (" + expected + ")");
+    const H5I_type_t t = H5Iget_type(object.get());
+    if (t != H5I_DATASET)
+      throw std::runtime_error(where + ": is a " + (t == H5I_GROUP ? "group" : "named type") + ", expected a dataset (" + expected + ")");
+  }
   Id d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!d.ok()) throw std::runtime_error(where + ": not a dataset");
+  if (!d.ok()) throw std::runtime_error(where + ": cannot be opened, expected a dataset (" + expected + ")");
   Id type(H5Dget_type(d.get()), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.get());
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER) throw std::runtime_error(where + ": not numbers");
+  const bool is_float = cls == H5T_FLOAT, is_int = cls == H5T_INTEGER;
+  if (kind == Kind::Float && !is_float)
+    throw std::runtime_error(where + ": " + (is_int ? "integer" : "non-numeric") + " data, expected float (" + expected + ")");
+  if (kind == Kind::Integer && !is_int)
+    throw std::runtime_error(where + ": " + (is_float ? "float" : "non-numeric") + " data, expected integers (" + expected + ")");
   Id space(H5Dget_space(d.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank < 0 || rank > 4) throw std::runtime_error(where + ": unreadable shape");
+  if (rank < 0 || rank > 4) throw std::runtime_error(where + ": unreadable shape, expected " + expected);
   shape.dims.assign(size_t(rank), 0);
   H5Sget_simple_extent_dims(space.get(), shape.dims.data(), nullptr);
   std::vector<T> out(shape.count());
   if (!out.empty() && H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
-    throw std::runtime_error(where + ": cannot be read as " + (cls == H5T_FLOAT ? "float" : "int"));
+    throw std::runtime_error(where + ": cannot be read as " + (kind == Kind::Float ? "float" : "integers"));
   return out;
 }
 
@@ -92,6 +111,17 @@ std::string Shape(const Array& a) {
   return s.empty() ? "scalar" : s;
 }
 
+// image_size (width, height), as extract_features stores the original size; nullopt when absent.
+std::optional<std::array<int, 2>> ReadHlocImageSize(hid_t f, const fs::path& file, const std::string& name) {
+  const std::string path = name + "/image_size";
+  if (!PathExists(f, path)) return std::nullopt;
+  Array shape;
+  const std::vector<double> v = ReadDataset<double>(f, file, path, H5T_NATIVE_DOUBLE, Kind::Integer, "2 ints: width height", shape);
+  if (shape.dims.size() != 1 || v.size() != 2 || !(v[0] >= 1 && v[1] >= 1))
+    throw std::runtime_error(file.string() + ": " + path + ": shape " + Shape(shape) + ", expected 2 positive ints (width height)");
+  return std::array<int, 2>{int(v[0]), int(v[1])};
+}
+
 }  // namespace
 
 std::string HlocPairKey(const std::string& a, const std::string& b) { return Replace(a, '/', '-') + "/" + Replace(b, '/', '-'); }
@@ -108,25 +138,41 @@ HlocFeatureFile::HlocFeatureFile(HlocFeatureFile&&) noexcept = default;
 HlocFeatureFile& HlocFeatureFile::operator=(HlocFeatureFile&&) noexcept = default;
 const fs::path& HlocFeatureFile::path() const { return impl_->path; }
 
+// The image's group `name`: nullopt when the file has no such link; an error when it is not a group.
+bool ImageGroupExists(hid_t f, const fs::path& file, const std::string& name) {
+  if (!PathExists(f, name)) return false;
+  Id object(H5Oopen(f, name.c_str(), H5P_DEFAULT), H5Oclose);
+  if (!object.ok() || H5Iget_type(object.get()) != H5I_GROUP)
+    throw std::runtime_error(file.string() + ": " + name + ": is not a group, expected the image's group (keypoints, descriptors, ...)");
+  return true;
+}
+
 std::optional<Features> HlocFeatureFile::Read(const std::string& name) const {
   const hid_t f = impl_->file.get();
-  if (!PathExists(f, name)) return std::nullopt;
+  const std::string file = impl_->path.string();
+  if (!ImageGroupExists(f, impl_->path, name)) return std::nullopt;
   const std::string kp_path = name + "/keypoints";
-  if (!PathExists(f, kp_path)) throw std::runtime_error(impl_->path.string() + ": " + name + ": no keypoints dataset");
+  if (!PathExists(f, kp_path)) throw std::runtime_error(file + ": " + kp_path + ": missing, expected a dataset (N x 2 float keypoints)");
   Array shape;
-  const std::vector<float> kp = ReadDataset<float>(f, impl_->path, kp_path, H5T_NATIVE_FLOAT, shape);
+  const std::vector<float> kp = ReadDataset<float>(f, impl_->path, kp_path, H5T_NATIVE_FLOAT, Kind::Float, "N x 2 float keypoints", shape);
   if (shape.dims.size() != 2 || shape.dims[1] != 2)
-    throw std::runtime_error(impl_->path.string() + ": " + kp_path + ": shape " + Shape(shape) + ", expected N x 2");
+    throw std::runtime_error(file + ": " + kp_path + ": shape " + Shape(shape) + ", expected N x 2");
   Features out;
   const size_t n = size_t(shape.dims[0]);
   out.keypoints.reserve(n);
+  // hloc's keypoints put pixel centres at integers (extract_features.py: (kp + .5) * scale - .5;
+  // triangulation.py adds 0.5 for COLMAP); vircam's are at +0.5 (docs/conventions.md).
   for (size_t i = 0; i < n; ++i) out.keypoints.emplace_back(double(kp[2 * i]) + 0.5, double(kp[2 * i + 1]) + 0.5);
   const std::string desc_path = name + "/descriptors";
   if (PathExists(f, desc_path)) {
     Array ds;
-    const std::vector<float> d = ReadDataset<float>(f, impl_->path, desc_path, H5T_NATIVE_FLOAT, ds);
-    if (ds.dims.size() != 2 || ds.dims[1] != n)
-      throw std::runtime_error(impl_->path.string() + ": " + desc_path + ": shape " + Shape(ds) + ", expected D x " + std::to_string(n));
+    const std::vector<float> d =
+        ReadDataset<float>(f, impl_->path, desc_path, H5T_NATIVE_FLOAT, Kind::Float, "D x N float descriptors", ds);
+    if (ds.dims.size() != 2 || ds.dims[1] != n) {
+      const bool transposed = ds.dims.size() == 2 && ds.dims[0] == n;
+      throw std::runtime_error(file + ": " + desc_path + ": shape " + Shape(ds) + ", expected D x " + std::to_string(n) +
+                               (transposed ? " (hloc stores descriptors transposed, one column per keypoint)" : ""));
+    }
     out.dim = int(ds.dims[0]);
     out.descriptors.resize(d.size());
     for (size_t i = 0; i < n; ++i)  // D x N -> N rows of D
@@ -134,7 +180,18 @@ std::optional<Features> HlocFeatureFile::Read(const std::string& name) const {
   } else {
     out.dim = 0;
   }
+  const std::string scores_path = name + "/scores";
+  if (PathExists(f, scores_path)) {  // not used, but a file whose scores disagree with its keypoints is not hloc's
+    Array ss;
+    ReadDataset<float>(f, impl_->path, scores_path, H5T_NATIVE_FLOAT, Kind::Float, "N float scores", ss);
+    if (ss.dims.size() != 1 || ss.dims[0] != n)
+      throw std::runtime_error(file + ": " + scores_path + ": shape " + Shape(ss) + ", expected " + std::to_string(n) + " (one per keypoint)");
+  }
   return out;
+}
+
+std::optional<std::array<int, 2>> HlocFeatureFile::ImageSize(const std::string& name) const {
+  return ReadHlocImageSize(impl_->file.get(), impl_->path, name);
 }
 
 struct HlocMatchFile::Impl {
@@ -159,26 +216,72 @@ std::optional<std::vector<Match>> HlocMatchFile::Read(const std::string& query, 
   for (const auto& [key, reversed] : candidates) {
     if (!PathExists(f, key)) continue;
     const std::string path = key + "/matches0";
-    if (!PathExists(f, path)) throw std::runtime_error(impl_->path.string() + ": " + key + ": no matches0 dataset");
+    if (!PathExists(f, path))
+      throw std::runtime_error(impl_->path.string() + ": " + path + ": missing, expected a dataset (one int per keypoint of the first image)");
     Array shape;
-    const std::vector<long long> m = ReadDataset<long long>(f, impl_->path, path, H5T_NATIVE_LLONG, shape);
+    const std::vector<long long> m =
+        ReadDataset<long long>(f, impl_->path, path, H5T_NATIVE_LLONG, Kind::Integer, "one int per keypoint of the first image, -1 = none", shape);
     const size_t from_count = reversed ? reference_keypoints : query_keypoints;
     const size_t to_count = reversed ? query_keypoints : reference_keypoints;
     if (shape.dims.size() != 1 || m.size() != from_count)
       throw std::runtime_error(impl_->path.string() + ": " + path + ": shape " + Shape(shape) + ", expected " + std::to_string(from_count) +
-                               " (the keypoints of " + (reversed ? reference : query) + ")");
+                               " (one per keypoint of " + (reversed ? reference : query) + ")");
     std::vector<Match> out;
     for (size_t i = 0; i < m.size(); ++i) {
-      if (m[i] < 0) continue;
-      if (size_t(m[i]) >= to_count)
+      if (m[i] == -1) continue;
+      if (m[i] < -1 || size_t(m[i]) >= to_count)
         throw std::runtime_error(impl_->path.string() + ": " + path + ": match " + std::to_string(i) + " -> " + std::to_string(m[i]) +
-                                 " is out of range (" + std::to_string(to_count) + " keypoints)");
+                                 " is out of range, expected -1 or an index below " + std::to_string(to_count) + " (the keypoints of " +
+                                 (reversed ? query : reference) + ")");
       out.push_back(reversed ? Match{int(m[i]), int(i)} : Match{int(i), int(m[i])});
     }
     if (reversed) std::sort(out.begin(), out.end(), [](const Match& a, const Match& b) { return a.query < b.query; });
     return out;
   }
   return std::nullopt;
+}
+
+}  // namespace vircam
+
+namespace vircam {
+
+HlocGlobalDescriptors ReadHlocGlobalDescriptors(const std::vector<fs::path>& files) {
+  HlocGlobalDescriptors out;
+  std::map<std::string, size_t> seen;
+  for (const fs::path& path : files) {
+    Id file(OpenFile(path), H5Fclose);
+    // Every hard link named global_descriptor, wherever it is (names with '/' are nested groups).
+    std::vector<std::string> groups;
+    H5L_iterate_t visit = [](hid_t, const char* name, const auto* info, void* data) -> herr_t {
+      static const std::string leaf = "global_descriptor";
+      const std::string n = name;
+      if (info->type == H5L_TYPE_HARD && n.size() > leaf.size() && n.compare(n.size() - leaf.size(), leaf.size(), leaf) == 0 &&
+          n[n.size() - leaf.size() - 1] == '/')
+        static_cast<std::vector<std::string>*>(data)->push_back(n.substr(0, n.size() - leaf.size() - 1));
+      return 0;
+    };
+    if (H5Lvisit(file.get(), H5_INDEX_NAME, H5_ITER_INC, visit, &groups) < 0)
+      throw std::runtime_error(path.string() + ": cannot list its groups");
+    for (const std::string& g : groups) {
+      const std::string dpath = g + "/global_descriptor";
+      Array shape;
+      std::vector<float> v = ReadDataset<float>(file.get(), path, dpath, H5T_NATIVE_FLOAT, Kind::Float, "D floats", shape);
+      if (shape.dims.size() != 1 || v.empty())
+        throw std::runtime_error(path.string() + ": " + dpath + ": shape " + Shape(shape) + ", expected D (one vector per image)");
+      if (out.dim == 0) out.dim = int(v.size());
+      if (int(v.size()) != out.dim)
+        throw std::runtime_error(path.string() + ": " + dpath + ": " + std::to_string(v.size()) + " floats, expected " +
+                                 std::to_string(out.dim) + " as in " + out.files[0].string() + ": " + out.names[0]);
+      if (auto [it, inserted] = seen.emplace(g, out.names.size()); !inserted)
+        throw std::runtime_error(path.string() + ": " + g + ": also in " + out.files[it->second].string() +
+                                 " (image names must be unique across the descriptor files)");
+      out.names.push_back(g);
+      out.files.push_back(path);
+      out.image_sizes.push_back(ReadHlocImageSize(file.get(), path, g));
+      out.data.insert(out.data.end(), v.begin(), v.end());
+    }
+  }
+  return out;
 }
 
 }  // namespace vircam
