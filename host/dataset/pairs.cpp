@@ -32,6 +32,8 @@ void RetrievalPairs::Append(const RetrievalPairs& other) {
     auto [it, inserted] = references.try_emplace(q);
     if (inserted) queries.push_back(q);
     for (const std::string& r : other.references.at(q)) it->second.push_back(r);
+    if (auto o = other.origins.find(q); o != other.origins.end())
+      for (const std::string& w : o->second) origins[q].push_back(w);
   }
 }
 
@@ -55,6 +57,7 @@ RetrievalPairs PairsFromText(std::string_view text, std::string_view origin) {
     auto [it, inserted] = pairs.references.try_emplace(q);
     if (inserted) pairs.queries.push_back(q);
     it->second.push_back(std::move(r));
+    pairs.origins[q].push_back(std::string(origin) + ":" + std::to_string(line_no));
   }
   return pairs;
 }

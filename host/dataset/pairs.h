@@ -17,6 +17,7 @@ namespace vircam {
 struct RetrievalPairs {
   std::vector<std::string> queries;                            // in order of first appearance
   std::map<std::string, std::vector<std::string>> references;  // query -> its references, ranked
+  std::map<std::string, std::vector<std::string>> origins;     // "file:line" of each of those pairs (read ones)
 
   // Adds the pairs of `other` after this one's (a query in both keeps this one's first).
   void Append(const RetrievalPairs& other);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "host/dataset/pairs.h"
 #include "host/dataset/pose.h"
 #include "host/io/image_io.h"
+#include "host/io/npy.h"
 #include "host/localize/hloc_import.h"
 
 namespace vircam {
@@ -40,6 +42,32 @@ std::string Fixed(double v, int digits) {
   return buf;
 }
 
+// How the names of a pairs file resolve to the scene's images: relative to the scene root
+// (`query_360/<seq>/image/<file>`, hloc run on the scene), or to the query / mapping folder
+// (`<seq>/image/<file>`, hloc run on that folder); `image/` before the file is optional.
+class NameResolver {
+ public:
+  // Adds an image; `group` is its folder below the scene root.
+  void Add(const std::string& group, const std::string& seq, const std::string& file) {
+    const std::string key = PairsImageKey(group + "/" + seq + "/" + file);
+    by_root_.emplace(key, key);
+    auto [it, inserted] = by_group_.emplace(PairsImageKey(seq + "/" + file), key);
+    if (!inserted) it->second.clear();  // ambiguous
+  }
+  // The image's key (as Add made it) and the rule that found it (0 root, 1 folder); nullopt if none.
+  std::optional<std::pair<std::string, int>> Resolve(const std::string& name) const {
+    const std::string key = PairsImageKey(name);
+    if (auto it = by_root_.find(key); it != by_root_.end()) return std::pair{it->second, 0};
+    if (auto it = by_group_.find(key); it != by_group_.end() && !it->second.empty()) return std::pair{it->second, 1};
+    return std::nullopt;
+  }
+
+ private:
+  std::unordered_map<std::string, std::string> by_root_, by_group_;
+};
+
+double DefaultDepthScale(const std::string& format) { return format == "png" ? 0.001 : 1.0; }
+
 }  // namespace
 
 void LocalizeOptions::Check() const {
@@ -49,6 +77,9 @@ void LocalizeOptions::Check() const {
   if (!(threshold_px > 0)) throw std::invalid_argument("localize: the pixel threshold must be positive");
   if (hloc_features.empty() != hloc_matches.empty())
     throw std::invalid_argument("localize: give both hloc files (--features and --matches) or neither");
+  if (depth_format != "exr" && depth_format != "png" && depth_format != "npy")
+    throw std::invalid_argument("localize: depth format \"" + depth_format + "\": use exr, png (16-bit) or npy");
+  if (!(depth_scale >= 0) || !std::isfinite(depth_scale)) throw std::invalid_argument("localize: the depth scale must be positive");
   reference_features.Check();
   query_features.Check();
   depth.Check();
@@ -61,12 +92,45 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
       throw std::invalid_argument("localize: no camera " + c + " in " + (scene.root / "camera_config").string());
   RetrievalPairs pairs;
   for (const auto& p : options.pairs) pairs.Append(ReadPairs(p));
+  // Every name of the pairs must be an image of the scene (a file made for another layout would
+  // otherwise localize nothing, silently).
+  NameResolver query_names, reference_names;
+  for (const Loc360Sequence* seq : scene.Find(Loc360Kind::Query360))
+    for (const std::string& img : seq->images) query_names.Add(seq->group, seq->name, img);
+  for (const Loc360Sequence* seq : scene.Find(Loc360Kind::QueryCamera))
+    for (const std::string& img : seq->images) query_names.Add(seq->group, seq->name, img);
+  for (const Loc360Sequence* seq : scene.Find(Loc360Kind::Mapping))
+    for (const std::string& img : seq->images) reference_names.Add(seq->group, seq->name, img);
   struct QueryPairs {
     std::string name;  // as the pairs file spells it (hloc's image name)
     const std::vector<std::string>* references;
+    std::vector<std::string> reference_keys;  // resolved
   };
   std::unordered_map<std::string, QueryPairs> pairs_by_key;
-  for (const auto& [q, refs] : pairs.references) pairs_by_key[PairsImageKey(q)] = {q, &refs};
+  size_t rule_count[2] = {0, 0};
+  for (const auto& [q, refs] : pairs.references) {
+    const std::vector<std::string>& where = pairs.origins[q];
+    auto bad = [&](size_t i, const std::string& what, const std::string& name, const std::string& example) {
+      return std::runtime_error((i < where.size() ? where[i] : std::string("pairs")) + ": " + what + " " + name + " is no " + what +
+                                " image of " + scene.root.string() +
+                                " (names must be relative to the scene root, e.g. " + example + ", or to its " +
+                                (what == "query" ? "query_<camera>" : "mapping") + " folder, as hloc names them when run there)");
+    };
+    const auto qr = query_names.Resolve(q);
+    if (!qr) throw bad(0, "query", q, "query_360/daytime_360_1/image/00012.jpg");
+    QueryPairs& entry = pairs_by_key[qr->first];
+    entry = {q, &refs, {}};
+    ++rule_count[qr->second];
+    for (size_t i = 0; i < refs.size(); ++i) {
+      const auto rr = reference_names.Resolve(refs[i]);
+      if (!rr) throw bad(i, "reference", refs[i], "mapping/daytime_360_0/image/00340.jpg");
+      entry.reference_keys.push_back(rr->first);
+      ++rule_count[rr->second];
+    }
+  }
+  if (options.on_sequence && !pairs.queries.empty())
+    options.on_sequence("pairs: " + std::to_string(pairs.queries.size()) + " queries; names resolved relative to the scene root: " +
+                        std::to_string(rule_count[0]) + ", relative to the query / mapping folder: " + std::to_string(rule_count[1]));
   std::optional<HlocFeatureFile> hloc_features;
   std::optional<HlocMatchFile> hloc_matches;
   if (!options.hloc_features.empty()) {
@@ -100,10 +164,38 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     ref->camera = Camera::Equirect(img.width, img.height);
     ref->cam_from_world = pose->second;
     ref->features = hloc_features ? hloc_read(pairs_name) : ExtractFeatures(img, options.reference_features);
-    const fs::path depth_path = r.sequence->dir / "depth" / (fs::path(r.image).stem().string() + ".exr");
-    ref->depth = ReadImage(depth_path);
-    if (ref->depth.channels != 1 || ref->depth.type != PixelType::F32)
-      throw std::runtime_error(depth_path.string() + ": a depth map must be one float channel");
+    fs::path depth_dir = r.sequence->dir / "depth";
+    if (!options.depth_dir.empty()) {
+      std::string d = options.depth_dir;
+      for (size_t at; (at = d.find("{seq}")) != std::string::npos;) d.replace(at, 5, r.sequence->name);
+      depth_dir = d;
+    }
+    const fs::path depth_path = depth_dir / (fs::path(r.image).stem().string() + "." + options.depth_format);
+    if (!fs::exists(depth_path))
+      throw std::runtime_error(depth_path.string() + ": no depth map. Make the references' depth from the scene mesh: vircam depth --scene MESH " +
+                               "--camera 360 --poses " + r.sequence->camera_pose_json->string() + " --out " + (r.sequence->dir / "depth").string() +
+                               " (or name yours: --depth-dir, --depth-format exr|png|npy, --depth-scale)");
+    const double scale = options.depth_scale > 0 ? options.depth_scale : DefaultDepthScale(options.depth_format);
+    if (options.depth_format == "npy") {
+      ref->depth = ReadNpyAsFloatImage(depth_path);
+    } else {
+      ref->depth = ReadImage(depth_path);
+      const PixelType want = options.depth_format == "png" ? PixelType::U16 : PixelType::F32;
+      if (ref->depth.channels != 1 || ref->depth.type != want)
+        throw std::runtime_error(depth_path.string() + ": a depth map must be one " + (want == PixelType::U16 ? "16-bit" : "float") + " channel");
+      if (want == PixelType::U16) {
+        Image f(ref->depth.width, ref->depth.height, 1, PixelType::F32);
+        for (int y = 0; y < f.height; ++y)
+          for (int x = 0; x < f.width; ++x) f.at<float>(x, y, 0) = float(ref->depth.at<uint16_t>(x, y, 0));
+        ref->depth = std::move(f);
+      }
+    }
+    if (scale != 1.0)
+      for (int y = 0; y < ref->depth.height; ++y)
+        for (int x = 0; x < ref->depth.width; ++x) ref->depth.at<float>(x, y, 0) = float(ref->depth.at<float>(x, y, 0) * scale);
+    if (ref->depth.width != img.width || ref->depth.height != img.height)
+      throw std::runtime_error(depth_path.string() + ": depth map is " + std::to_string(ref->depth.width) + "x" +
+                               std::to_string(ref->depth.height) + ", its image " + std::to_string(img.width) + "x" + std::to_string(img.height));
     return *(loaded[key] = std::move(ref));
   };
 
@@ -115,6 +207,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     return std::vector<fs::path>{fs::path(base.string() + ".txt"), out_dir / "360loc" / seq.group / (seq.name + ".txt"),
                                  fs::path(base.string() + ".log")};
   };
+  std::vector<const Loc360Sequence*> all_chosen;  // before the job's shard and resume
   {
     std::vector<const Loc360Sequence*> chosen;
     for (const Loc360Sequence* seq : seqs)
@@ -130,6 +223,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
       summary.skipped = chosen.size() - todo.size();
       chosen = std::move(todo);
     }
+    all_chosen = chosen;
     seqs = std::move(chosen);
   }
   for (const Loc360Sequence* seq : seqs) {
@@ -145,6 +239,9 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
       std::string status = "ok";
       try {
         const Image img = ReadImage(seq->image_dir / name);
+        if (seq->camera != "360" && !scene.cameras.count(seq->camera))
+          throw std::runtime_error((scene.root / "camera_config" / (seq->camera + ".yaml")).string() + ": no camera file for " + seq->group +
+                                   "/" + seq->name + " (360Loc's form: imgw imgh fx fy cx cy, + xi alpha for Double Sphere)");
         const Camera camera = seq->camera == "360" ? Camera::Equirect(img.width, img.height) : scene.cameras.at(seq->camera);
         if (camera.width() != img.width || camera.height() != img.height)
           throw std::runtime_error((seq->image_dir / name).string() + ": image is " + std::to_string(img.width) + "x" +
@@ -155,9 +252,10 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
           status = "no-pairs";
         } else {
           const Features f = hloc_features ? hloc_read(it->second.name) : ExtractFeatures(img, options.query_features);
-          for (const std::string& ref_name : *it->second.references) {
+          for (size_t ri = 0; ri < it->second.references->size(); ++ri) {
             if (int(used) >= options.top_k) break;
-            auto r = references.find(PairsImageKey(ref_name));
+            const std::string& ref_name = (*it->second.references)[ri];
+            auto r = references.find(it->second.reference_keys[ri]);
             if (r == references.end()) throw std::runtime_error("pairs: reference " + ref_name + " is not a mapping image");
             const LoadedReference& ref = load(r->second, ref_name);
             std::vector<Match> m;
@@ -208,6 +306,16 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     if (options.on_sequence)
       options.on_sequence(seq->group + "/" + seq->name + ": " + std::to_string(seq->images.size()) + " queries, " +
                           std::to_string(seq_localized) + " localized, " + std::to_string(seq_failed) + " failed");
+  }
+  if (!options.hloc_results.empty()) {
+    PoseList all;
+    for (const Loc360Sequence* seq : all_chosen) {
+      const fs::path file = out_dir / seq->group / (seq->name + ".txt");
+      if (!fs::is_regular_file(file)) continue;  // another shard's, not written yet
+      for (NamedPose& p : ReadPoses(file, PoseFormat::Hloc)) all.push_back({seq->group + "/" + seq->name + "/image/" + p.name, p.pose});
+    }
+    if (options.hloc_results.has_parent_path()) fs::create_directories(options.hloc_results.parent_path());
+    WritePoses(options.hloc_results, all, PoseFormat::Hloc);
   }
   return summary;
 }

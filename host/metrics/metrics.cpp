@@ -156,13 +156,44 @@ EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& 
 
   std::vector<const Loc360Sequence*> query_seqs = scene.Find(Loc360Kind::Query360);
   for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) query_seqs.push_back(s);
+  // One results file for the whole scene (hloc's localize_sfm output): each line's name is
+  // resolved to the query whose path below the scene ends with it.
+  const bool single_file = std::filesystem::is_regular_file(results_dir);
+  std::map<const Loc360Sequence*, std::unordered_map<std::string, Pose>> single;
+  if (single_file) {
+    std::map<std::string, std::vector<std::pair<const Loc360Sequence*, std::string>>> by_suffix;
+    for (const Loc360Sequence* seq : query_seqs) {
+      if (!seq->camera_pose_json) continue;
+      for (const NamedPose& g : ReadPoses(*seq->camera_pose_json, PoseFormat::Loc360Json))
+        for (const std::string& k : {g.name, seq->name + "/" + g.name, seq->group + "/" + seq->name + "/" + g.name})
+          by_suffix[PairsImageKey(k)].emplace_back(seq, g.name);
+    }
+    report.results_files.push_back(results_dir.filename().string());
+    for (const NamedPose& p : ReadPoses(results_dir, options.results_format)) {
+      auto it = by_suffix.find(PairsImageKey(p.name));
+      if (it == by_suffix.end()) {
+        ++report.unknown_results;
+        continue;
+      }
+      if (it->second.size() > 1)
+        throw std::runtime_error(results_dir.string() + ": " + p.name + " names " + std::to_string(it->second.size()) + " queries (" +
+                                 it->second[0].first->group + "/" + it->second[0].first->name + ", " + it->second[1].first->group + "/" +
+                                 it->second[1].first->name + ", ...): give the names with their folders, e.g. " +
+                                 it->second[0].first->group + "/" + it->second[0].first->name + "/image/" + it->second[0].second +
+                                 " (hloc's localize_sfm writes only the file name)");
+      if (!single[it->second[0].first].emplace(it->second[0].second, p.pose).second)
+        throw std::runtime_error(results_dir.string() + ": " + p.name + ": a second pose for the same query");
+    }
+  }
   for (const Loc360Sequence* seq : query_seqs) {
     if (!seq->camera_pose_json) continue;
     const PoseList gt = ReadPoses(*seq->camera_pose_json, PoseFormat::Loc360Json);
     const std::filesystem::path rel =
         std::filesystem::path(seq->group) / (seq->name + (options.results_format == PoseFormat::Loc360Json ? ".json" : ".txt"));
     std::unordered_map<std::string, Pose> estimates;
-    if (std::filesystem::is_regular_file(results_dir / rel)) {
+    if (single_file) {
+      estimates = std::move(single[seq]);
+    } else if (std::filesystem::is_regular_file(results_dir / rel)) {
       report.results_files.push_back(rel.generic_string());
       for (const NamedPose& p : ReadPoses(results_dir / rel, options.results_format)) estimates.emplace(p.name, p.pose);
     } else {

@@ -112,9 +112,13 @@ struct EvalReport {
 };
 
 // Ground truth from every query sequence's camera_pose.json (query_360 and query_<camera>),
-// estimates from results_dir/<group>/<sequence>.txt (hloc or 360Loc txt) or .json (360Loc json), reference centres from the mapping
+// estimates from results_dir/<group>/<sequence>.txt (hloc or 360Loc txt) or .json (360Loc json),
+// or, when results_dir is a file, from that one file for the whole scene (hloc's localize_sfm
+// results; each name is the query's path below the scene root, or a tail of it that names one
+// query: `query_pinhole/<seq>/image/<file>`, `<seq>/<file>`, `<file>`), reference centres from the mapping
 // sequences' camera_pose.json. Throws std::runtime_error for an unreadable pose or pairs file,
-// std::invalid_argument for bad options; a missing results file makes its queries failed.
+// std::invalid_argument for bad options; a missing results file makes its queries failed; in a
+// single file, a name that fits several queries is an error naming them.
 EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& results_dir,
                          const EvalOptions& options);
 

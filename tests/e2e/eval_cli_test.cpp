@@ -86,7 +86,7 @@ TEST_F(EvalCli, BadInputExitCodes) {
   EXPECT_NE(r.err.find("metres:degrees"), std::string::npos) << r.err;
   r = RunCommand(Vircam(base + " --results " + ShellQuote(dir_ / "nope")));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("nope: results folder is not a directory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nope: no such results folder or file"), std::string::npos) << r.err;
   testing::WriteTextFile(dir_ / "res/query_360/daytime_360_1.txt", "q0.jpg 1 0 0 0 1 2 3\nq0.jpg 1 0 0 0 1 2 3\n");
   r = RunCommand(Vircam(base + " --results " + ShellQuote(dir_ / "res")));
   EXPECT_EQ(r.exit_code, 1);

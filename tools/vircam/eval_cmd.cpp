@@ -38,7 +38,10 @@ Runner AddEvalCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "eval", "Score localization results (hloc files per query sequence) against a 360Loc scene's ground truth");
   cmd->add_option("SCENE", o->scene, "the scene folder (mapping/, query_360/, query_<camera>/ with camera_pose.json)")->required();
-  cmd->add_option("--results", o->results, "results folder: <query_folder>/<sequence>.txt (hloc or 360loc-txt) or .json (360loc-json)")->required();
+  cmd->add_option("--results", o->results,
+                  "results folder: <query_folder>/<sequence>.txt (hloc or 360loc-txt) or .json (360loc-json); or one results file for "
+                  "the scene (hloc's localize_sfm output, names with their folders)")
+      ->required();
   cmd->add_option("--format", o->format,
                   "the results' format: hloc (default; vircam localize's DIR), 360loc-txt (its DIR/360loc) or 360loc-json")
       ->check(CLI::IsMember(EnumNames<PoseFormat>(PoseFormatName, PoseFormatFromName)));
@@ -73,8 +76,8 @@ Runner AddEvalCommand(CLI::App& app) {
       opt.results_format = PoseFormatFromName(o->format);
       opt.Check();
     });
-    if (!std::filesystem::is_directory(o->results))
-      throw std::runtime_error(o->results + ": results folder is not a directory");
+    if (!std::filesystem::is_directory(o->results) && !std::filesystem::is_regular_file(o->results))
+      throw std::runtime_error(o->results + ": no such results folder or file");
     const Loc360Scene scene = OpenLoc360Scene(o->scene);
     const EvalReport report = EvaluateScene(scene, o->results, opt);
     for (const auto& f : report.missing_results_files)

@@ -14,7 +14,8 @@ namespace vircam::cli {
 
 Runner AddLocalizeCommand(CLI::App& app) {
   struct Options {
-    std::string scene, out, hloc_features, hloc_matches;
+    std::string scene, out, hloc_features, hloc_matches, hloc_results, depth_dir, depth_format = "exr";
+    double depth_scale = 0;
     std::vector<std::string> cameras;
     std::vector<std::string> pairs;
     int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
@@ -49,6 +50,15 @@ Runner AddLocalizeCommand(CLI::App& app) {
   auto* matches = cmd->add_option("--matches", o->hloc_matches,
                                   "hloc matches file (HDF5: <pair>/matches0) for the pairs; needs --features")
                       ->check(CLI::ExistingFile);
+  cmd->add_option("--hloc-results", o->hloc_results,
+                  "also write every sequence's poses into this one hloc results file (name qw qx qy qz tx ty tz, cam_from_world; "
+                  "names <query_folder>/<sequence>/image/<file>), as hloc's localize_sfm writes");
+  cmd->add_option("--depth-dir", o->depth_dir,
+                  "the references' depth maps <DIR>/<frame>.<ext>; {seq} is replaced by the mapping sequence (default "
+                  "SCENE/mapping/{seq}/depth)");
+  cmd->add_option("--depth-format", o->depth_format, "exr (float, default), png (16-bit) or npy")->check(CLI::IsMember({"exr", "png", "npy"}));
+  cmd->add_option("--depth-scale", o->depth_scale, "depth values times this are metres (default 1 for exr and npy, 0.001 for png: millimetres)")
+      ->check(CLI::PositiveNumber);
   features->needs(matches);
   matches->needs(features);
   o->retrieval.Add(cmd, "retrieval-");
@@ -64,6 +74,10 @@ Runner AddLocalizeCommand(CLI::App& app) {
     opt.top_k = o->top_k;
     opt.hloc_features = o->hloc_features;
     opt.hloc_matches = o->hloc_matches;
+    opt.hloc_results = o->hloc_results;
+    opt.depth_dir = o->depth_dir;
+    opt.depth_format = o->depth_format;
+    opt.depth_scale = o->depth_scale;
     opt.reference_features.max_width = o->reference_width;
     opt.reference_features.max_features = o->max_features;
     opt.query_features.max_width = o->query_width;
