@@ -89,7 +89,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
   options.Check();
   for (const std::string& c : options.cameras)
     if (c != "360" && !scene.cameras.count(c))
-      throw std::invalid_argument("localize: no camera " + c + " in " + (scene.root / "camera_config").string());
+      throw std::invalid_argument("localize: no camera " + c + ": no camera file " + (scene.root / "camera_config" / (c + ".yaml")).string());
   RetrievalPairs pairs;
   for (const auto& p : options.pairs) pairs.Append(ReadPairs(p));
   // Every name of the pairs must be an image of the scene (a file made for another layout would

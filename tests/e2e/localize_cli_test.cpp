@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -114,6 +115,15 @@ class LocalizeCli : public ::testing::Test {
   Pose q360_, qpin_;
 };
 
+// tests/hloc/hloc_files.py (h5py, following hloc's writers) with `args`.
+testing::RunResult HlocPy(const std::string& args) {
+  return RunCommand("/usr/bin/python3 " + ShellQuote(testing::SourceDir() / "tests/hloc/hloc_files.py") + " " + args);
+}
+
+double RotationErrorDeg(const Pose& a, const Pose& b) {
+  return Eigen::AngleAxisd(a.rotation.conjugate() * b.rotation).angle() * 180 / M_PI;
+}
+
 TEST_F(LocalizeCli, LocalizesEachQueryCameraAndEvalScoresIt) {
   auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs " +
                              ShellQuote(dir_ / "pairs.txt") + " --max-features 1500"));
@@ -165,6 +175,187 @@ TEST_F(LocalizeCli, AMissingDepthMapFailsItsQueriesWithTheFileNamed) {
   EXPECT_NE(log.find("r0.exr"), std::string::npos) << log;
   const auto usage = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs"));
   EXPECT_EQ(usage.exit_code, 2);  // --pairs needs a file
+}
+
+// hloc features and matches written with h5py the way hloc writes them, from exact
+// correspondences: reference keypoints at pixel centres of the panorama (where its range map is
+// exact), query keypoints their exact projections into the pinhole query. With hloc's convention
+// read right the pose is exact; the same files with the half-pixel mistake (vircam's coordinates
+// stored as hloc's) move it by a tenth of a degree, which the tolerance here does not allow.
+TEST_F(LocalizeCli, HlocFilesFromH5pyLocalizeExactlyAndAHalfPixelMistakeDoesNot) {
+  const Camera pano = Camera::Equirect(1024, 512);
+  const Camera pin(480, 360, PinholeModel{260, 260, 240, 180});
+  const Pose ref = At(0, Vec3(0, 0, 0));
+  nlohmann::json rk = nlohmann::json::array(), qk = nlohmann::json::array(), m0 = nlohmann::json::array();
+  for (int y = 40; y < 472; y += 12)
+    for (int x = 0; x < 1024; x += 12) {
+      const Eigen::Vector2d u(x + 0.5, y + 0.5);
+      const Vec3 ray = *pano.unproject(u);
+      const Vec3 p_world = ref.world_from_cam() * (CastRay(ref.center_in_world(), ray).first * ray);
+      const Vec3 p_cam = qpin_.cam_from_world() * p_world;
+      const auto uq = pin.project(p_cam);
+      if (!uq || p_cam.z() < 0.1 || uq->x() < 0 || uq->y() < 0 || uq->x() >= 480 || uq->y() >= 360) continue;
+      m0.push_back(int(rk.size()));
+      rk.push_back({u.x(), u.y()});
+      qk.push_back({uq->x(), uq->y()});
+    }
+  ASSERT_GT(rk.size(), 100u);
+  const std::string q = "query_pinhole/nighttime_pinhole_1/image/p0.png", r = "mapping/daytime_360_0/image/r0.png";
+  testing::WriteTextFile(dir_ / "features.json",
+                         nlohmann::json{{"images", {{q, {{"keypoints", qk}, {"image_size", {480, 360}}, {"scale", 1.5}}},
+                                                    {r, {{"keypoints", rk}, {"image_size", {1024, 512}}, {"scale", 2.0}}}}}}
+                             .dump());
+  testing::WriteTextFile(dir_ / "matches.json",
+                         nlohmann::json{{"pairs", {{{"query", q}, {"reference", r}, {"matches0", m0}, {"reference_keypoints", rk.size()}}}}}.dump());
+  double err_deg[2], err_m[2];
+  for (int mistake = 0; mistake < 2; ++mistake) {
+    SCOPED_TRACE(mistake ? "half-pixel mistake" : "hloc's convention");
+    const fs::path f = dir_ / ("f" + std::to_string(mistake) + ".h5"), m = dir_ / "m.h5", out = dir_ / ("res" + std::to_string(mistake));
+    auto py = HlocPy("features " + ShellQuote(dir_ / "features.json") + " " + ShellQuote(f) + (mistake ? " --half-pixel-mistake" : ""));
+    ASSERT_EQ(py.exit_code, 0) << py.err;
+    // Stored the other way round (reference, query), in the older pair key: read as hloc's find_pair does.
+    py = HlocPy("matches " + ShellQuote(dir_ / "matches.json") + " " + ShellQuote(m) + " --reverse --old");
+    ASSERT_EQ(py.exit_code, 0) << py.err;
+    const auto run = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(out) + " --pairs " +
+                                       ShellQuote(dir_ / "pairs.txt") + " --cameras pinhole --threshold-px 1 --features " + ShellQuote(f) +
+                                       " --matches " + ShellQuote(m)));
+    ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+    const PoseList est = ReadPoses(out / "query_pinhole/nighttime_pinhole_1.txt", PoseFormat::Hloc);
+    ASSERT_EQ(est.size(), 1u);
+    err_m[mistake] = (est[0].pose.center_in_world() - qpin_.center_in_world()).norm();
+    err_deg[mistake] = RotationErrorDeg(qpin_, est[0].pose);
+    std::printf("%s: %.5f m, %.5f deg\n", mistake ? "half-pixel mistake" : "hloc's convention", err_m[mistake], err_deg[mistake]);
+  }
+  EXPECT_LT(err_deg[0], 0.01);  // exact correspondences (float32 keypoints): only the solver's rounding
+  EXPECT_LT(err_m[0], 0.002);
+  EXPECT_GT(err_deg[1], 0.03);  // half a pixel is 0.11 deg in this pinhole, 0.18 deg in the panorama
+}
+
+// The results of a run as one hloc results file: written by localize (--hloc-results, names with
+// their folders) and by h5py's side as hloc's localize_sfm writes them (file names only, as its
+// default), read by eval; both score as the per-sequence folder does.
+TEST_F(LocalizeCli, EvalReadsOneHlocResultsFileAndLocalizeWritesOne) {
+  // The ground truth itself as hloc writes results: cam_from_world qvec (w x y z) and tvec.
+  nlohmann::json poses = nlohmann::json::object();
+  for (const auto& [name, p] : {std::pair{"query_360/daytime_360_1/image/q0.png", q360_}, {"query_pinhole/nighttime_pinhole_1/image/p0.png", qpin_}})
+    poses[name] = {{"qvec", {p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z()}},
+                   {"tvec", {p.translation.x(), p.translation.y(), p.translation.z()}}};
+  testing::WriteTextFile(dir_ / "poses.json", nlohmann::json{{"poses", poses}}.dump());
+  for (const std::string flags : {"", "--basename"}) {
+    SCOPED_TRACE(flags);
+    auto py = HlocPy("results " + ShellQuote(dir_ / "poses.json") + " " + ShellQuote(dir_ / "results.txt") + " " + flags);
+    ASSERT_EQ(py.exit_code, 0) << py.err;
+    const auto r = RunCommand(Vircam("eval " + ShellQuote(scene()) + " --results " + ShellQuote(dir_ / "results.txt") + " --out " +
+                                     ShellQuote(dir_ / ("report" + flags))));
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const auto j = nlohmann::json::parse(testing::ReadTextFile(dir_ / ("report" + flags) / "metrics.json"));
+    for (const auto& g : j["groups"]) {
+      EXPECT_EQ(g["accuracy"][0], 1.0) << g.dump();  // world_from_cam read as cam_from_world would be metres off
+      EXPECT_LT(g["median_translation_m"].get<double>(), 1e-6) << g.dump();
+    }
+  }
+  // A file name that two sequences share is ambiguous without its folders.
+  fs::copy_file(scene() / "query_360/daytime_360_1/image/q0.png", scene() / "query_pinhole/nighttime_pinhole_1/image/q0.png");
+  WritePoses(scene() / "query_pinhole/nighttime_pinhole_1/camera_pose.json", {{"p0.png", qpin_}, {"q0.png", qpin_}}, PoseFormat::Loc360Json);
+  auto r = RunCommand(Vircam("eval " + ShellQuote(scene()) + " --results " + ShellQuote(dir_ / "results.txt") + " --out " +
+                             ShellQuote(dir_ / "report_ambiguous")));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("results.txt: q0.png names 2 queries"), std::string::npos) << r.err;
+  fs::remove(scene() / "query_pinhole/nighttime_pinhole_1/image/q0.png");
+  WritePoses(scene() / "query_pinhole/nighttime_pinhole_1/camera_pose.json", {{"p0.png", qpin_}}, PoseFormat::Loc360Json);
+
+  r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs " + ShellQuote(dir_ / "pairs.txt") +
+                        " --max-features 1500 --hloc-results " + ShellQuote(dir_ / "all.txt")));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const PoseList all = ReadPoses(dir_ / "all.txt", PoseFormat::Hloc);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].name, "query_360/daytime_360_1/image/q0.png");
+  EXPECT_EQ(all[1].name, "query_pinhole/nighttime_pinhole_1/image/p0.png");
+  EXPECT_EQ(ReadPoses(dir_ / "res/query_360/daytime_360_1.txt", PoseFormat::Hloc)[0].pose.translation, all[0].pose.translation);
+  r = RunCommand(Vircam("eval " + ShellQuote(scene()) + " --results " + ShellQuote(dir_ / "all.txt") + " --out " + ShellQuote(dir_ / "r1")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunCommand(Vircam("eval " + ShellQuote(scene()) + " --results " + ShellQuote(dir_ / "res") + " --out " + ShellQuote(dir_ / "r2")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(testing::ReadTextFile(dir_ / "r1/queries.csv"), testing::ReadTextFile(dir_ / "r2/queries.csv"));
+}
+
+TEST_F(LocalizeCli, PairsNamesResolveFromTheSceneRootOrTheQueryFolderElseTheBadLineIsNamed) {
+  // Relative to the query and mapping folders (hloc run on query_360/ and mapping/): accepted, and said.
+  testing::WriteTextFile(dir_ / "pairs_folder.txt", "daytime_360_1/image/q0.png daytime_360_0/image/r0.png\n");
+  auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs " +
+                             ShellQuote(dir_ / "pairs_folder.txt") + " --cameras 360 --max-features 1500"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("relative to the scene root: 0, relative to the query / mapping folder: 2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1 queries, 1 localized"), std::string::npos) << r.out;
+  // A name that resolves by neither rule: exit 1, the line and the rule named, nothing localized silently.
+  testing::WriteTextFile(dir_ / "pairs_bad.txt",
+                         "query_360/daytime_360_1/image/q0.png mapping/daytime_360_0/image/r0.png\n"
+                         "db/query_pinhole/p0.png mapping/daytime_360_0/image/r0.png\n");
+  r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res_bad") + " --pairs " +
+                        ShellQuote(dir_ / "pairs_bad.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("pairs_bad.txt:2: query db/query_pinhole/p0.png is no query image of"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("names must be relative to the scene root"), std::string::npos) << r.err;
+  testing::WriteTextFile(dir_ / "pairs_bad.txt", "query_360/daytime_360_1/image/q0.png mapping/daytime_360_0/image/r9.png\n");
+  r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res_bad") + " --pairs " +
+                        ShellQuote(dir_ / "pairs_bad.txt")));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("pairs_bad.txt:1: reference mapping/daytime_360_0/image/r9.png is no reference image"), std::string::npos) << r.err;
+}
+
+TEST_F(LocalizeCli, AMissingCameraFileIsNamed) {
+  fs::remove(scene() / "camera_config/pinhole.yaml");
+  const auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --pairs " +
+                                   ShellQuote(dir_ / "pairs.txt") + " --max-features 1500"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;  // its queries fail, the 360 query is localized
+  EXPECT_NE(r.out.find("2 queries, 1 localized, 1 failed"), std::string::npos) << r.out;
+  const std::string log = testing::ReadTextFile(dir_ / "res/query_pinhole/nighttime_pinhole_1.log");
+  EXPECT_NE(log.find("camera_config/pinhole.yaml: no camera file for query_pinhole/nighttime_pinhole_1"), std::string::npos) << log << r.err;
+  // Asked for by name, it is a usage error naming the file.
+  const auto usage = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res2") + " --pairs " +
+                                       ShellQuote(dir_ / "pairs.txt") + " --cameras pinhole"));
+  EXPECT_EQ(usage.exit_code, 2);
+  EXPECT_NE(usage.err.find("no camera file " + (scene() / "camera_config/pinhole.yaml").string()), std::string::npos) << usage.err;
+}
+
+// Reference depth the user names: 16-bit PNG in millimetres (as vircam depth --png-mm writes) and
+// NPY written by NumPy (np.save), from the same range map; both localize as the EXR does.
+TEST_F(LocalizeCli, ReferenceDepthFromPngMillimetresAndNpy) {
+  const Image range = ReadImage(scene() / "mapping/daytime_360_0/depth/r0.exr");
+  Image mm(range.width, range.height, 1, PixelType::U16);
+  std::string raw(size_t(range.width) * size_t(range.height) * 4, '\0');
+  for (int y = 0; y < range.height; ++y)
+    for (int x = 0; x < range.width; ++x) {
+      const float v = range.at<float>(x, y, 0);
+      mm.at<uint16_t>(x, y, 0) = uint16_t(std::lround(v * 1000));
+      std::memcpy(raw.data() + (size_t(y) * size_t(range.width) + size_t(x)) * 4, &v, 4);
+    }
+  WriteImage(dir_ / "depth_png/daytime_360_0/r0.png", mm);
+  testing::WriteTextFile(dir_ / "range.f32", raw);
+  fs::create_directories(dir_ / "depth_npy");
+  auto py = RunCommand("/usr/bin/python3 -c " +
+                       ShellQuote("import numpy as np, sys; np.save(sys.argv[2], np.fromfile(sys.argv[1], '<f4').reshape(" +
+                                  std::to_string(range.height) + ", " + std::to_string(range.width) + ").astype(np.float64) * 1000)") +
+                       " " + ShellQuote(dir_ / "range.f32") + " " + ShellQuote(dir_ / "depth_npy/r0.npy"));
+  ASSERT_EQ(py.exit_code, 0) << py.err;
+  for (const std::string opts : {"--depth-dir " + ShellQuote((dir_ / "depth_png").string() + "/{seq}") + " --depth-format png",
+                                 "--depth-dir " + ShellQuote(dir_ / "depth_npy") + " --depth-format npy --depth-scale 0.001"}) {
+    SCOPED_TRACE(opts);
+    const auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --force --pairs " +
+                                     ShellQuote(dir_ / "pairs.txt") + " --cameras 360 --max-features 1500 " + opts));
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    const PoseList est = ReadPoses(dir_ / "res/query_360/daytime_360_1.txt", PoseFormat::Hloc);
+    ASSERT_EQ(est.size(), 1u);
+    EXPECT_LT((est[0].pose.center_in_world() - q360_.center_in_world()).norm(), 0.05);
+    EXPECT_LT(RotationErrorDeg(q360_, est[0].pose), 0.5);
+  }
+  // The wrong format named: the file it looked for, and how to make one.
+  const auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res3") + " --pairs " +
+                                   ShellQuote(dir_ / "pairs.txt") + " --cameras 360 --depth-format npy"));
+  EXPECT_EQ(r.exit_code, 1);
+  const std::string log = testing::ReadTextFile(dir_ / "res3/query_360/daytime_360_1.log");
+  EXPECT_NE(log.find("depth/r0.npy: no depth map. Make the references' depth from the scene mesh: vircam depth --scene MESH --camera 360"),
+            std::string::npos) << log;
 }
 
 }  // namespace
