@@ -193,9 +193,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     if (scale != 1.0)
       for (int y = 0; y < ref->depth.height; ++y)
         for (int x = 0; x < ref->depth.width; ++x) ref->depth.at<float>(x, y, 0) = float(ref->depth.at<float>(x, y, 0) * scale);
-    if (ref->depth.width != img.width || ref->depth.height != img.height)
-      throw std::runtime_error(depth_path.string() + ": depth map is " + std::to_string(ref->depth.width) + "x" +
-                               std::to_string(ref->depth.height) + ", its image " + std::to_string(img.width) + "x" + std::to_string(img.height));
+
     return *(loaded[key] = std::move(ref));
   };
 
@@ -225,6 +223,21 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     }
     all_chosen = chosen;
     seqs = std::move(chosen);
+  }
+  {
+    // Pairs that name none of the queries to run would localize nothing and exit 0.
+    size_t with_pairs = 0, total = 0;
+    for (const Loc360Sequence* seq : all_chosen)
+      for (const std::string& name : seq->images) {
+        ++total;
+        with_pairs += pairs_by_key.count(PairsImageKey(seq->group + "/" + seq->name + "/" + name));
+      }
+    if (total > 0 && with_pairs == 0) {
+      std::string files;
+      for (const auto& p : options.pairs) files += (files.empty() ? "" : ", ") + p.string();
+      throw std::runtime_error(files + ": none of the " + std::to_string(total) + " query images to localize is in the pairs (" +
+                               std::to_string(pairs.queries.size()) + " queries there)");
+    }
   }
   for (const Loc360Sequence* seq : seqs) {
     ++summary.sequences;

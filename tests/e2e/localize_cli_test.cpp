@@ -301,6 +301,12 @@ TEST_F(LocalizeCli, PairsNamesResolveFromTheSceneRootOrTheQueryFolderElseTheBadL
                         ShellQuote(dir_ / "pairs_bad.txt")));
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.err.find("pairs_bad.txt:1: reference mapping/daytime_360_0/image/r9.png is no reference image"), std::string::npos) << r.err;
+  // Pairs that name none of the queries to run: an error, not an exit 0 with nothing localized.
+  testing::WriteTextFile(dir_ / "pairs_other.txt", "query_pinhole/nighttime_pinhole_1/image/p0.png mapping/daytime_360_0/image/r0.png\n");
+  r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res_other") + " --pairs " +
+                        ShellQuote(dir_ / "pairs_other.txt") + " --cameras 360"));
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("pairs_other.txt: none of the 1 query images to localize is in the pairs (1 queries there)"), std::string::npos) << r.err;
 }
 
 TEST_F(LocalizeCli, AMissingCameraFileIsNamed) {
