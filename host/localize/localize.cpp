@@ -137,9 +137,15 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     hloc_features.emplace(options.hloc_features);
     hloc_matches.emplace(options.hloc_matches);
   }
-  auto hloc_read = [&](const std::string& name) {
+  // Keypoints are in the pixels of the image hloc read; a features file made from another size of
+  // the image (a resized copy) would put every keypoint in the wrong place.
+  auto hloc_read = [&](const std::string& name, const Image& image) {
     auto f = hloc_features->Read(name);
     if (!f) throw std::runtime_error(options.hloc_features.string() + ": no features of " + name);
+    if (const auto size = hloc_features->ImageSize(name); size && ((*size)[0] != image.width || (*size)[1] != image.height))
+      throw std::runtime_error(options.hloc_features.string() + ": " + name + "/image_size: " + std::to_string((*size)[0]) + "x" +
+                               std::to_string((*size)[1]) + ", but the image is " + std::to_string(image.width) + "x" +
+                               std::to_string(image.height) + " (features of another copy of it?)");
     return std::move(*f);
   };
 
@@ -163,7 +169,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     const Image img = ReadImage(r.sequence->image_dir / r.image);
     ref->camera = Camera::Equirect(img.width, img.height);
     ref->cam_from_world = pose->second;
-    ref->features = hloc_features ? hloc_read(pairs_name) : ExtractFeatures(img, options.reference_features);
+    ref->features = hloc_features ? hloc_read(pairs_name, img) : ExtractFeatures(img, options.reference_features);
     fs::path depth_dir = r.sequence->dir / "depth";
     if (!options.depth_dir.empty()) {
       std::string d = options.depth_dir;
@@ -264,7 +270,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
         if (it == pairs_by_key.end()) {
           status = "no-pairs";
         } else {
-          const Features f = hloc_features ? hloc_read(it->second.name) : ExtractFeatures(img, options.query_features);
+          const Features f = hloc_features ? hloc_read(it->second.name, img) : ExtractFeatures(img, options.query_features);
           for (size_t ri = 0; ri < it->second.references->size(); ++ri) {
             if (int(used) >= options.top_k) break;
             const std::string& ref_name = (*it->second.references)[ri];

@@ -229,6 +229,18 @@ TEST_F(LocalizeCli, HlocFilesFromH5pyLocalizeExactlyAndAHalfPixelMistakeDoesNot)
   EXPECT_LT(err_deg[0], 0.01);  // exact correspondences (float32 keypoints): only the solver's rounding
   EXPECT_LT(err_m[0], 0.002);
   EXPECT_GT(err_deg[1], 0.03);  // half a pixel is 0.11 deg in this pinhole, 0.18 deg in the panorama
+
+  // Features of another size of the image (its image_size says so) are refused, named.
+  nlohmann::json spec = nlohmann::json::parse(testing::ReadTextFile(dir_ / "features.json"));
+  spec["images"][q]["image_size"] = {960, 720};
+  testing::WriteTextFile(dir_ / "features_big.json", spec.dump());
+  ASSERT_EQ(HlocPy("features " + ShellQuote(dir_ / "features_big.json") + " " + ShellQuote(dir_ / "fbig.h5")).exit_code, 0);
+  const auto run = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "resbig") + " --pairs " +
+                                     ShellQuote(dir_ / "pairs.txt") + " --cameras pinhole --features " + ShellQuote(dir_ / "fbig.h5") +
+                                     " --matches " + ShellQuote(dir_ / "m.h5")));
+  EXPECT_EQ(run.exit_code, 1);
+  const std::string log = testing::ReadTextFile(dir_ / "resbig/query_pinhole/nighttime_pinhole_1.log");
+  EXPECT_NE(log.find("fbig.h5: " + q + "/image_size: 960x720, but the image is 480x360"), std::string::npos) << log;
 }
 
 // The results of a run as one hloc results file: written by localize (--hloc-results, names with
