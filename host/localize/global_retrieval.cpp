@@ -131,13 +131,7 @@ RetrievalPairs RetrieveWithGlobalDescriptors(const Loc360Scene& scene, const Glo
         throw std::runtime_error(options.vc2_index.string() + ": no view of reference " + r.name + " and no descriptor of it in " + files);
   }
 
-  std::vector<const Loc360Sequence*> queries = scene.Find(Loc360Kind::Query360);
-  for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) queries.push_back(s);
-  std::erase_if(queries, [&](const Loc360Sequence* s) {
-    return s->images.empty() ||
-           (!options.cameras.empty() && std::find(options.cameras.begin(), options.cameras.end(), s->camera) == options.cameras.end());
-  });
-  if (queries.empty()) throw std::invalid_argument("retrieval: no query images in " + scene.root.string());
+  const std::vector<const Loc360Sequence*> queries = RetrievalQuerySequences(scene, options.cameras);
 
   RetrievalPairs pairs;
   for (const Loc360Sequence* seq : queries)

@@ -257,6 +257,16 @@ Features MaskedFeatures(const RemapResult& r, const FeatureOptions& options) {
 
 }  // namespace
 
+std::vector<const Loc360Sequence*> RetrievalQuerySequences(const Loc360Scene& scene, const std::vector<std::string>& cameras) {
+  std::vector<const Loc360Sequence*> queries = scene.Find(Loc360Kind::Query360);
+  for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) queries.push_back(s);
+  std::erase_if(queries, [&](const Loc360Sequence* s) {
+    return s->images.empty() || (!cameras.empty() && std::find(cameras.begin(), cameras.end(), s->camera) == cameras.end());
+  });
+  if (queries.empty()) throw std::invalid_argument("retrieval: no query images in " + scene.root.string());
+  return queries;
+}
+
 RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& options, Remapper* remapper) {
   options.Check();
   if (options.mode != RetrievalMode::Plain && remapper == nullptr)
@@ -272,13 +282,7 @@ RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& o
   for (const Loc360Sequence* seq : scene.Find(Loc360Kind::Mapping))
     for (const std::string& img : seq->images) refs.push_back({seq, img});
   if (refs.empty()) throw std::invalid_argument("retrieval: no mapping images in " + (scene.root / "mapping").string());
-  std::vector<const Loc360Sequence*> queries = scene.Find(Loc360Kind::Query360);
-  for (const Loc360Sequence* s : scene.Find(Loc360Kind::QueryCamera)) queries.push_back(s);
-  std::erase_if(queries, [&](const Loc360Sequence* s) {
-    return s->images.empty() ||
-           (!options.cameras.empty() && std::find(options.cameras.begin(), options.cameras.end(), s->camera) == options.cameras.end());
-  });
-  if (queries.empty()) throw std::invalid_argument("retrieval: no query images in " + scene.root.string());
+  const std::vector<const Loc360Sequence*> queries = RetrievalQuerySequences(scene, options.cameras);
 
   // The codebook, from the reference panoramas as they are (the same codebook in every mode, so
   // the modes differ only in what is described).

@@ -88,4 +88,8 @@ struct RetrievalOptions {
 // without mapping images or queries, or an unknown camera.
 RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& options, Remapper* remapper);
 
+// The query sequences retrieval ranks for: those with images, query_360/ then query_<camera>/,
+// limited to `cameras` (empty: all). std::invalid_argument when there are none.
+std::vector<const Loc360Sequence*> RetrievalQuerySequences(const Loc360Scene& scene, const std::vector<std::string>& cameras);
+
 }  // namespace vircam
