@@ -16,7 +16,7 @@ std::string Npy(const std::string& dict, const std::string& data) {
   std::string header = dict;
   while ((10 + header.size() + 1) % 64) header += ' ';
   header += '\n';
-  std::string out = "\x93NUMPY\x01\x00";
+  std::string out("\x93NUMPY\x01\x00", 8);  // the literal holds a NUL
   out += char(header.size() & 0xff);
   out += char(header.size() >> 8);
   return out + header + data;
