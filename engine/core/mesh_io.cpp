@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 
@@ -304,12 +305,50 @@ void AddAssimpNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& 
   for (unsigned c = 0; c < node->mNumChildren; ++c) AddAssimpNode(scene, node->mChildren[c], world_from_node, out, path);
 }
 
+// Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line (found by
+// tests/fuzz/mesh_fuzz.cpp), so the header is checked first. Real headers are a few hundred bytes.
+void CheckPlyHeader(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(64 << 10, '\0');
+  in.read(head.data(), std::streamsize(head.size()));
+  head.resize(size_t(in.gcount()));
+  const size_t end = head.find("end_header");
+  if (head.rfind("ply", 0) != 0 || end == std::string::npos || end == 0 || (head[end - 1] != '\n' && head[end - 1] != '\r'))
+    Fail(path, "cannot read mesh: not a PLY header (\"ply\" ... an \"end_header\" line in the first 64 KiB)");
+}
+
+void CheckAssimpFaces(const std::filesystem::path& path, const aiScene* scene) {
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* am = scene->mMeshes[m];
+    bool polygons = false;
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices == 0) Fail(path, "cannot read mesh: face " + std::to_string(f) + " has no vertices");
+      polygons |= face.mNumIndices > 3;
+      for (unsigned j = 0; j < face.mNumIndices; ++j)
+        if (face.mIndices[j] >= am->mNumVertices)
+          Fail(path, "cannot read mesh: face " + std::to_string(f) + " uses vertex " + std::to_string(face.mIndices[j]) +
+                         ", but there are " + std::to_string(am->mNumVertices) + " vertices");
+    }
+    if ((am->mPrimitiveTypes & aiPrimitiveType_POLYGON) && !polygons)
+      Fail(path, "cannot read mesh: its faces do not match the primitive types assimp read for them");
+  }
+}
+
 Mesh ReadAssimp(const std::filesystem::path& path) {
+  if (Lower(path.extension().string()) == ".ply") CheckPlyHeader(path);
   Assimp::Importer importer;
   // Only triangulation: ValidateMesh gives vircam's own errors, and aiProcess_JoinIdenticalVertices
   // silently drops NaN vertices (remapping the faces that used them). PLY keeps its indexed
   // vertices; OBJ faces get their own vertices (equal positions, so still watertight).
-  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
+  // Read, check the faces, then triangulate (as ReadFile(path, aiProcess_Triangulate) would): assimp's
+  // triangulation reads past the vertices for an index out of range, and aborts (an ai_assert) for
+  // a mesh whose primitive types claim polygons it does not have (PLYs found by tests/fuzz/mesh_fuzz.cpp).
+  const aiScene* scene = importer.ReadFile(path.string(), 0);
+  if (scene == nullptr || scene->mRootNode == nullptr)
+    Fail(path, std::string("cannot read mesh: ") + importer.GetErrorString());
+  CheckAssimpFaces(path, scene);
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
   if (scene == nullptr || scene->mRootNode == nullptr)
     Fail(path, std::string("cannot read mesh: ") + importer.GetErrorString());
   Mesh out;

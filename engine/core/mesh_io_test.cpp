@@ -189,6 +189,24 @@ TEST(MeshIo, BadFilesAreClearErrors) {
   }
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp: assimp loops for ever on a PLY header without end_header, and
+// its triangulation reads past the vertices for a polygon with an index out of range.
+TEST(MeshIo, PlyAssimpWouldHangOrOverreadOnAreErrors) {
+  TempDir dir;
+  WriteTextFile(dir / "cut.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n");
+  WriteTextFile(dir / "quad.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2 900000\n");
+  for (const char* name : {"cut.ply", "quad.ply"}) {
+    try {
+      ReadMesh(dir / name);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(name) + ": cannot read mesh: "), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
   Mesh m = Tetra();
   m.triangles.push_back({0, 0, 1});  // repeated index

@@ -52,6 +52,8 @@ RetrievalPairs PairsFromText(std::string_view text, std::string_view origin) {
     const std::string where = std::string(origin) + ":" + std::to_string(line_no) + ": ";
     if (f.size() != 2)
       throw std::runtime_error(where + "expected 2 fields (query reference), got " + std::to_string(f.size()));
+    // A carriage return inside a line (old Mac line ends, a broken file) would end up in a name.
+    if (line.find('\r') != std::string_view::npos) throw std::runtime_error(where + "a carriage return inside the line");
     std::string q(f[0]), r(f[1]);
     if (!seen.emplace(q, r).second) throw std::runtime_error(where + "duplicate pair " + q + " " + r);
     auto [it, inserted] = pairs.references.try_emplace(q);
@@ -72,14 +74,15 @@ RetrievalPairs ReadPairs(const std::filesystem::path& path) {
 
 std::string PairsToText(const RetrievalPairs& pairs) {
   std::string out;
-  auto check = [](const std::string& n) {
-    if (n.empty() || n.find_first_of(" \t\r\n") != std::string::npos || n.front() == '#')
-      throw std::invalid_argument("pairs: name \"" + n + "\" is empty, has whitespace or starts with '#'");
+  // What PairsFromText reads back: a '#' only starts a comment as a line's first field.
+  auto check = [](const std::string& n, bool query) {
+    if (n.empty() || n.find_first_of(" \t\r\n") != std::string::npos || (query && n.front() == '#'))
+      throw std::invalid_argument("pairs: name \"" + n + "\" is empty, has whitespace or is a query starting with '#'");
   };
   for (const std::string& q : pairs.queries) {
-    check(q);
+    check(q, true);
     for (const std::string& r : pairs.references.at(q)) {
-      check(r);
+      check(r, false);
       out += q + " " + r + "\n";
     }
   }

@@ -3,7 +3,8 @@
 // each query's references ranked best first, in file order. Names are the images' paths relative
 // to the scene root as hloc spells them, e.g.
 //   query_pinhole/daytime_pinhole_1/image/00012.jpg mapping/daytime_360_0/image/00340.jpg
-// Blank lines and lines starting with '#' are skipped; fields are separated by spaces or tabs.
+// Blank lines and lines starting with '#' are skipped; fields are separated by spaces or tabs; a
+// carriage return is taken only as a line's last character (CRLF).
 // Errors (std::runtime_error "pairs.txt:7: expected 2 fields (query reference), got 3") name the
 // file and line; a pair listed twice is an error (it would count twice in Precision@k).
 #include <filesystem>

@@ -40,6 +40,9 @@ TEST(Pairs, ErrorsNameTheFileAndLine) {
     EXPECT_STREQ(e.what(), "p.txt:3: duplicate pair a b");
   }
   EXPECT_THROW(ReadPairs("/nonexistent/pairs.txt"), std::runtime_error);
+  // A CR inside a line (found by tests/fuzz/pairs_fuzz.cpp) would become part of a name; CRLF is fine.
+  EXPECT_THROW(PairsFromText("a\rb c\n", "p.txt"), std::runtime_error);
+  EXPECT_EQ(PairsFromText("a b\r\n", "p.txt").references.at("a"), std::vector<std::string>{"b"});
 }
 
 TEST(Pairs, FileRoundTripKeepsOrderAndWritesNothingElse) {
@@ -60,6 +63,18 @@ TEST(Pairs, FileRoundTripKeepsOrderAndWritesNothingElse) {
   bad.references["a b"] = {"c"};
   EXPECT_THROW(WritePairs(dir / "bad.txt", bad), std::invalid_argument);
   EXPECT_EQ(ListFiles(dir.path()), std::vector<std::filesystem::path>{"pairs.txt"});
+}
+
+// Found by tests/fuzz/pairs_fuzz.cpp: a reference starting with '#' reads (only a line's first field
+// starts a comment), so it must also write and read back; a query starting with '#' cannot.
+TEST(Pairs, WritesWhatItReads) {
+  const RetrievalPairs p = PairsFromText("q #r\n", "p.txt");
+  EXPECT_EQ(p.references.at("q"), std::vector<std::string>{"#r"});
+  EXPECT_EQ(PairsFromText(PairsToText(p), "back.txt").references, p.references);
+  RetrievalPairs bad;
+  bad.queries = {"#q"};
+  bad.references["#q"] = {"r"};
+  EXPECT_THROW(PairsToText(bad), std::invalid_argument);
 }
 
 TEST(Pairs, AppendKeepsTheFirstFilesRankingFirst) {

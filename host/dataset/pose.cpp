@@ -199,7 +199,10 @@ PoseList PosesFromJson(std::string_view text, std::string_view origin) {
 
   PoseList poses;
   poses.reserve(root.size());
-  for (const auto& [name, value] : root.items()) {
+  for (const auto& item : root.items()) {
+    // Not a structured binding: clang 14 (the fuzz build, tools/fuzz.sh) cannot capture one in a lambda.
+    const std::string& name = item.key();
+    const Json& value = item.value();
     auto fail = [&](const std::string& reason) -> void {
       throw std::runtime_error(where + ": entry " + Quoted(name) + ": " + reason);
     };

@@ -5,14 +5,17 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <type_traits>
 #include <vector>
@@ -87,6 +90,45 @@ bool JpegReachesEnd(std::span<const uint8_t> b) {
   }
 }
 
+// OpenEXR allocates each header attribute at the size the file gives it (up to 2 GB for a few
+// bytes of file; found by tests/fuzz/image_fuzz.cpp), so the headers are walked first and an
+// attribute that claims more bytes than the file has left is refused. Layout: magic 76 2F 31 01,
+// version and flags (bit 12: multi-part), then headers of name\0 type\0 int32 size, value, each
+// header ended by an empty name (a multi-part file: the headers ended by an empty header).
+void CheckExrHeaders(const std::filesystem::path& path, uint64_t file_size) {
+  std::ifstream f(path, std::ios::binary);
+  uint8_t start[8] = {};
+  if (!f.read(reinterpret_cast<char*>(start), 8) || start[0] != 0x76 || start[1] != 0x2F || start[2] != 0x31 || start[3] != 0x01)
+    return;  // not EXR: left to OIIO
+  const bool multipart = start[5] & 0x10;
+  auto read_name = [&](std::string& out) {
+    out.clear();
+    for (char c; f.get(c) && c != '\0';)
+      if (out.size() < 256) out += c;
+      else ReadFail(path, "EXR header: a name longer than 255 characters");
+    if (!f) ReadFail(path, "EXR header: cut short");
+  };
+  std::string name, type;
+  for (int header = 0;; ++header) {
+    read_name(name);
+    if (name.empty()) {
+      if (header == 0 || !multipart) ReadFail(path, "EXR header: no attributes");
+      return;  // the empty header that ends a multi-part file's headers
+    }
+    for (; !name.empty(); read_name(name)) {
+      read_name(type);
+      uint8_t b[4] = {};
+      if (!f.read(reinterpret_cast<char*>(b), 4)) ReadFail(path, "EXR header: cut short");
+      const int32_t size = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24);
+      const uint64_t at = uint64_t(f.tellg());
+      if (size < 0 || uint64_t(size) > file_size - at)
+        ReadFail(path, "EXR header: attribute " + name + " claims " + std::to_string(size) + " bytes, more than the file has");
+      f.seekg(std::streamoff(size), std::ios::cur);
+    }
+    if (!multipart) return;
+  }
+}
+
 std::vector<uint8_t> ReadBytes(const std::filesystem::path& path) {
   std::ifstream f(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -140,7 +182,9 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) ReadFail(path, "no such file");
   if (!std::filesystem::is_regular_file(status)) ReadFail(path, "not a regular file");
-  if (std::filesystem::file_size(path, ec) == 0) ReadFail(path, "file is empty");
+  const uint64_t file_size = std::filesystem::file_size(path, ec);
+  if (file_size == 0) ReadFail(path, "file is empty");
+  CheckExrHeaders(path, file_size);
 
   // Keep alpha as stored: by default OIIO premultiplies PNG/TIFF colour by alpha on read.
   OIIO::ImageSpec config;
@@ -183,10 +227,26 @@ bool HasImageExtension(const std::filesystem::path& path) {
   return false;
 }
 
+size_t MaxImagePixels() {
+  const char* env = std::getenv("VIRCAM_MAX_IMAGE_PIXELS");
+  if (env == nullptr || *env == '\0') return size_t(1) << 28;
+  size_t v = 0;
+  const std::string_view text(env);
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v == 0)
+    throw std::invalid_argument("VIRCAM_MAX_IMAGE_PIXELS '" + std::string(text) + "' is not a positive integer");
+  return v;
+}
+
 Image ReadImage(const std::filesystem::path& path) {
   OpenedImage opened = OpenImage(path);
   OIIO::ImageInput* in = opened.in.get();
   const ImageInfo& info = opened.info;
+  // Checked before the pixels are allocated: the header's size is whatever the file claims.
+  const size_t pixels = size_t(info.width) * size_t(info.height);
+  if (pixels > MaxImagePixels())
+    ReadFail(path, std::to_string(info.width) + " x " + std::to_string(info.height) + " is more than " +
+                       std::to_string(MaxImagePixels()) + " pixels (raise the limit with VIRCAM_MAX_IMAGE_PIXELS)");
   Image image(info.width, info.height, info.channels, info.type);
   const bool ok = in->read_image(0, 0, 0, info.channels, TypeDescOf(info.type), image.data.data());
   // A decoder warning (libjpeg's "premature end of data", "corrupt data") is also an error here:

@@ -15,6 +15,8 @@
 // Reading fails (std::runtime_error, message "<path>: cannot read image: <reason>") for a missing,
 // empty, non-image or corrupt file, including a truncated JPEG (which libjpeg decodes with only a
 // warning, filling the rest grey).
+// It also fails, before any pixel memory is allocated, for an image whose header claims more than
+// MaxImagePixels() pixels (a PNG header can claim 100000 x 100000 in a few bytes).
 //
 // Writing picks the format from the extension (case-insensitive) and stores exactly the pixel type
 // given; nothing is converted silently (use ConvertPixelType / ConvertChannels first):
@@ -39,6 +41,11 @@ struct WriteOptions {
 };
 
 Image ReadImage(const std::filesystem::path& path);
+
+// The most pixels ReadImage decodes: 2^28 (16384 x 16384), or the environment variable
+// VIRCAM_MAX_IMAGE_PIXELS where it is set (a positive integer; anything else throws
+// std::invalid_argument naming it).
+size_t MaxImagePixels();
 
 // What ReadImage would return, from the file's header alone (no pixels are decoded): to check an
 // image against a device's limits before spending the time and memory to read it. Throws as

@@ -446,5 +446,50 @@ TEST(ConvertChannels, FollowsTheMeaningOfTheChannelCount) {
   EXPECT_THROW(ConvertChannels(same, 5), std::invalid_argument);
 }
 
+// A PNG header claiming 100000 x 100000 (found by tests/fuzz/image_fuzz.cpp: OIIO would allocate
+// 30 GB for it) is refused from the header; VIRCAM_MAX_IMAGE_PIXELS moves the limit.
+TEST(ImageIo, HugeHeaderIsRefusedBeforeItsPixelsAreAllocated) {
+  TempDir dir;
+  std::ifstream in(std::string(VIRCAM_SOURCE_DIR) + "/tests/fuzz/regressions/image/png_header_100000x100000", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 33u);
+  std::ofstream(dir / "huge.png", std::ios::binary) << bytes.substr(1);  // byte 0 is the harness's format choice
+  EXPECT_EQ(ProbeImage(dir / "huge.png").width, 100000);
+  try {
+    ReadImage(dir / "huge.png");
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("huge.png: cannot read image: 100000 x 100000 is more than 268435456 pixels"),
+              std::string::npos) << e.what();
+  }
+  Image small(4, 4, 3, PixelType::U8);
+  WriteImage(dir / "small.png", small);
+  ASSERT_EQ(::setenv("VIRCAM_MAX_IMAGE_PIXELS", "15", 1), 0);
+  EXPECT_THROW(ReadImage(dir / "small.png"), std::runtime_error);
+  ASSERT_EQ(::setenv("VIRCAM_MAX_IMAGE_PIXELS", "16", 1), 0);
+  EXPECT_EQ(ReadImage(dir / "small.png").width, 4);
+  ASSERT_EQ(::setenv("VIRCAM_MAX_IMAGE_PIXELS", "lots", 1), 0);
+  EXPECT_THROW(ReadImage(dir / "small.png"), std::invalid_argument);
+  ::unsetenv("VIRCAM_MAX_IMAGE_PIXELS");
+  EXPECT_EQ(MaxImagePixels(), size_t(1) << 28);
+}
+
+// Found by tests/fuzz/image_fuzz.cpp: an EXR attribute whose size field claims 1.6 GB in a 536-byte
+// file (OpenEXR allocated it) is refused from the header walk.
+TEST(ImageIo, ExrAttributeLargerThanTheFileIsRefused) {
+  TempDir dir;
+  std::ifstream in(std::string(VIRCAM_SOURCE_DIR) + "/tests/fuzz/regressions/image/exr_attribute_claims_1.6GB", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 100u);
+  std::ofstream(dir / "bad.exr", std::ios::binary) << bytes.substr(1);
+  try {
+    ProbeImage(dir / "bad.exr");
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.exr: cannot read image: EXR header: attribute Exif:ImageHistory claims 1677721641 bytes"),
+              std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace vircam

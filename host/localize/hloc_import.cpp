@@ -47,16 +47,24 @@ bool PathExists(hid_t file, const std::string& path) {
   return true;
 }
 
+// hloc's largest datasets are descriptors, D x N floats: 256 x 20000 (20 MB) at hloc's most
+// keypoints. Ten times that is still a real file; more is a file that claims a shape it does not hold.
+constexpr size_t kMaxDatasetBytes = size_t(256) << 20;
+
 struct Array {
   std::vector<hsize_t> dims;
-  size_t count() const {
-    size_t n = 1;
-    for (hsize_t d : dims) n *= size_t(d);
-    return n;
-  }
 };
 
 enum class Kind { Float, Integer };
+
+std::string Shape(const Array& a) {
+  std::string s;
+  for (hsize_t d : a.dims) {
+    if (!s.empty()) s += 'x';
+    s += std::to_string(d);
+  }
+  return s.empty() ? "scalar" : s;
+}
 
 // The whole dataset `path` converted to `mem_type` (HDF5 converts float16, doubles, int16, ...).
 // `kind` is what hloc stores there: a dataset of the other class (descriptors of int type, float
@@ -88,7 +96,18 @@ std::vector<T> ReadDataset(hid_t file, const fs::path& file_path, const std::str
   if (rank < 0 || rank > 4) throw std::runtime_error(where + ": unreadable shape, expected " + expected);
   shape.dims.assign(size_t(rank), 0);
   H5Sget_simple_extent_dims(space.get(), shape.dims.data(), nullptr);
-  std::vector<T> out(shape.count());
+  // The shape is whatever the file declares (a chunked dataset that was never written costs a few
+  // bytes for any shape), so it is checked before the memory is allocated; the product without
+  // overflow.
+  const bool empty = std::find(shape.dims.begin(), shape.dims.end(), hsize_t(0)) != shape.dims.end();
+  size_t count = empty ? 0 : 1;
+  for (hsize_t n : shape.dims) {
+    if (!empty && count > kMaxDatasetBytes / sizeof(T) / n)
+      throw std::runtime_error(where + ": shape " + Shape(shape) + " is more than vircam reads from one dataset (" +
+                               std::to_string(kMaxDatasetBytes >> 20) + " MiB)");
+    count *= size_t(n);
+  }
+  std::vector<T> out(count);
   if (!out.empty() && H5Dread(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     throw std::runtime_error(where + ": cannot be read as " + (kind == Kind::Float ? "float" : "integers"));
   return out;
@@ -102,14 +121,6 @@ hid_t OpenFile(const fs::path& path) {
   return f;
 }
 
-std::string Shape(const Array& a) {
-  std::string s;
-  for (hsize_t d : a.dims) {
-    if (!s.empty()) s += 'x';
-    s += std::to_string(d);
-  }
-  return s.empty() ? "scalar" : s;
-}
 
 // image_size (width, height), as extract_features stores the original size; nullopt when absent.
 std::optional<std::array<int, 2>> ReadHlocImageSize(hid_t f, const fs::path& file, const std::string& name) {
@@ -173,6 +184,8 @@ std::optional<Features> HlocFeatureFile::Read(const std::string& name) const {
       throw std::runtime_error(file + ": " + desc_path + ": shape " + Shape(ds) + ", expected D x " + std::to_string(n) +
                                (transposed ? " (hloc stores descriptors transposed, one column per keypoint)" : ""));
     }
+    if (ds.dims[0] > 1u << 20)  // with N = 0 the data is empty whatever D says
+      throw std::runtime_error(file + ": " + desc_path + ": shape " + Shape(ds) + ": descriptors of more than 2^20 dimensions");
     out.dim = int(ds.dims[0]);
     out.descriptors.resize(d.size());
     for (size_t i = 0; i < n; ++i)  // D x N -> N rows of D

@@ -179,6 +179,35 @@ TEST(HlocImport, BadFilesAreErrorsNamingThem) {
   }
 }
 
+// Found by tests/fuzz/hloc_h5_fuzz.cpp: a chunked dataset never written costs a few bytes for any
+// shape; the shape is refused before it is allocated.
+TEST(HlocImport, HugeDeclaredShapeIsRefused) {
+  testing::TempDir dir;
+  {
+    const hid_t file = H5Fcreate((dir / "huge.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hsize_t dims[2] = {100000000, 2}, chunk[2] = {16, 2};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    H5Pset_chunk(dcpl, 2, chunk);
+    const hid_t d = H5Dcreate2(file, "q.jpg/keypoints", H5T_IEEE_F32LE, space, lcpl, dcpl, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Pclose(lcpl);
+    H5Sclose(space);
+    H5Fclose(file);
+  }
+  EXPECT_LT(std::filesystem::file_size(dir / "huge.h5"), 100000u);
+  try {
+    HlocFeatureFile(dir / "huge.h5").Read("q.jpg");
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("huge.h5: q.jpg/keypoints: shape 100000000x2 is more than vircam reads from one dataset (256 MiB)"),
+              std::string::npos) << e.what();
+  }
+}
+
 // The same keypoints and matches through hloc's files give the built-in path's correspondences.
 TEST(HlocImport, CorrespondencesEqualTheBuiltInPath) {
   const testing::TexturedCorridor corridor;

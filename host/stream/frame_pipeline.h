@@ -35,6 +35,7 @@
 #include "engine/core/camera.h"
 #include "engine/ops/remap.h"
 #include "host/io/image_io.h"
+#include "host/stream/byte_size.h"
 
 namespace vircam {
 
@@ -93,9 +94,6 @@ struct StreamOptions {
 // A quarter of the physical memory, at most 8 GiB and at least 256 MiB.
 size_t DefaultMemoryBudget();
 
-// "512M", "2G", "1.5G", "64k", "1000000" (bytes; K/M/G/T are powers of 1024, case-insensitive, an
-// optional trailing B or iB). Throws std::invalid_argument saying what is wrong.
-size_t ParseByteSize(std::string_view text);
 
 // Runs every task; returns when all are done. Throws only for bad options (std::invalid_argument);
 // everything that goes wrong with a frame or a view is a StreamFailure.

@@ -7,24 +7,10 @@
 #include "host/metrics/metrics.h"
 #include "host/metrics/report.h"
 #include "tools/vircam/commands.h"
+#include "host/metrics/eval_args.h"
 #include "tools/vircam/options.h"
 
 namespace vircam::cli {
-namespace {
-
-double ParseNumber(const std::string& s, const std::string& option) {
-  size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != s.size() || s.empty()) throw std::invalid_argument(option + ": \"" + s + "\" is not a number");
-  return v;
-}
-
-}  // namespace
 
 Runner AddEvalCommand(CLI::App& app) {
   struct Options {
@@ -57,20 +43,8 @@ Runner AddEvalCommand(CLI::App& app) {
     EvalOptions opt;
     const JobOptions jo = o->job.Make();
     AsUsage([&] {
-      if (!NonEmpty(o->thresholds).empty()) {
-        opt.thresholds.clear();
-        for (const std::string& t : NonEmpty(o->thresholds)) {
-          const size_t colon = t.find(':');
-          if (colon == std::string::npos) throw std::invalid_argument("--thresholds: \"" + t + "\" is not metres:degrees");
-          opt.thresholds.push_back({ParseNumber(t.substr(0, colon), "--thresholds"), ParseNumber(t.substr(colon + 1), "--thresholds")});
-        }
-      }
-      opt.ks.clear();
-      for (const std::string& k : NonEmpty(o->ks)) {
-        const double v = ParseNumber(k, "--k");
-        if (v != double(int(v))) throw std::invalid_argument("--k: \"" + k + "\" is not an integer");
-        opt.ks.push_back(int(v));
-      }
+      if (!NonEmpty(o->thresholds).empty()) opt.thresholds = ParseThresholds(NonEmpty(o->thresholds));
+      opt.ks = ParseKs(NonEmpty(o->ks));
       if (o->distance > 0) opt.retrieval_distance_m = o->distance;
       for (const auto& p : o->pairs) opt.pairs.emplace_back(p);
       opt.results_format = PoseFormatFromName(o->format);
