@@ -1,0 +1,3 @@
+model: cube
+imgw: 600
+imgh: 100

@@ -1,0 +1,10 @@
+model: double_sphere
+imgw: 640
+imgh: 480
+fx: 300.5
+fy: 301
+cx: 320
+cy: 240
+xi: -0.18
+alpha: 0.59
+fov: 195

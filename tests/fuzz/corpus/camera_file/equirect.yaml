@@ -1,0 +1,3 @@
+model: equirect
+imgw: 4096
+imgh: 2048

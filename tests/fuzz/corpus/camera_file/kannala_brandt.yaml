@@ -1,0 +1,11 @@
+model: kannala_brandt
+imgw: 640
+imgh: 480
+fx: 300.5
+fy: 301
+cx: 320
+cy: 240
+k1: 0.01
+k2: -0.002
+k3: 0.0003
+k4: -1e-05

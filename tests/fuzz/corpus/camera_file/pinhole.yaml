@@ -1,0 +1,7 @@
+model: pinhole
+imgw: 640
+imgh: 480
+fx: 300.5
+fy: 301
+cx: 320
+cy: 240

@@ -1,0 +1,12 @@
+model: pinhole_radtan
+imgw: 640
+imgh: 480
+fx: 300.5
+fy: 301
+cx: 320
+cy: 240
+k1: -0.1
+k2: 0.01
+p1: 0.001
+p2: -0.001
+k3: 0.0

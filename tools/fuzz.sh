@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Builds the parsers' libFuzzer harnesses in build-fuzz (clang-14, cmake/VircamFuzz.cmake) and runs
+# each for SECONDS (default 60) on a copy of its seed corpus, after replaying its crash regressions
+# (docs/reliability.md, Fuzzing). Prints per harness: executions, coverage (cov: ft:) and crashes;
+# exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
+# input is kept in build-fuzz/fuzz/<harness>/). Usage:
+#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]]
+#     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
+#              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
+#     --only   run only these harnesses (camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
+# Environment: VIRCAM_FUZZ_BUILD_DIR (default build-fuzz), VIRCAM_FUZZ_JOBS (build jobs, default nproc).
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${VIRCAM_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
+SECONDS_EACH=60
+MERGE=0
+ONLY=""
+while (($#)); do
+  case "$1" in
+    --merge) MERGE=1 ;;
+    --only) ONLY=${2//,/ }; shift ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    *) SECONDS_EACH=$1 ;;
+  esac
+  shift
+done
+HARNESSES=(camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
+[ -n "$ONLY" ] && read -r -a HARNESSES <<<"$ONLY"
+
+cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
+  -DVIRCAM_FUZZ=ON -DVIRCAM_BUILD_TESTS=OFF -DVIRCAM_BUILD_TOOLS=OFF -DVIRCAM_BUILD_BENCHMARKS=OFF \
+  -DVIRCAM_INSTALL=OFF -DVIRCAM_WITH_PYTHON=OFF >/dev/null
+cmake --build "$BUILD" -j "${VIRCAM_FUZZ_JOBS:-$(nproc)}" --target vircam_fuzzers
+
+# The issue counts an allocation over 2 GB as a bug; a run stops at the first crash.
+LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=25)
+# Leaks inside libraries that are not vircam's, each with its reason.
+export LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+failed=0
+printf '%-12s %10s %8s %8s %8s %s\n' harness execs cov ft crashes note
+for h in "${HARNESSES[@]}"; do
+  bin=$BUILD/vircam_fuzz_$h
+  work=$BUILD/fuzz/$h
+  rm -rf "$work" && mkdir -p "$work/corpus" "$work/artifacts"
+  cp -r "$ROOT/tests/fuzz/corpus/$h/." "$work/corpus/" 2>/dev/null || true
+  dict=()
+  [ -f "$ROOT/tests/fuzz/dict/$h.dict" ] && dict=(-dict="$ROOT/tests/fuzz/dict/$h.dict")
+  note=""
+  crashes=0
+  # The regressions: every input that once crashed must now go through.
+  if [ -d "$ROOT/tests/fuzz/regressions/$h" ] && [ -n "$(ls -A "$ROOT/tests/fuzz/regressions/$h")" ]; then
+    if ! "$bin" "${LIMITS[@]}" "$ROOT/tests/fuzz/regressions/$h"/* >"$work/regressions.log" 2>&1; then
+      note="regression crashed (see $work/regressions.log)"
+      crashes=1
+    fi
+  fi
+  "$bin" "${LIMITS[@]}" "${dict[@]}" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
+    -artifact_prefix="$work/artifacts/" "$work/corpus" >"$work/fuzz.log" 2>&1 || true
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/fuzz.log" | tail -1)
+  last=$(grep -E '^#[0-9]+' "$work/fuzz.log" | grep -E 'cov: ' | tail -1 || true)
+  cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
+  ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
+  # crash-, leak-, timeout-, oom-: bugs; slow-unit- (an input over 10 s): noted, not a failure.
+  found=$(find "$work/artifacts" -type f ! -name 'slow-unit-*' | wc -l)
+  slow=$(find "$work/artifacts" -type f -name 'slow-unit-*' | wc -l)
+  ((slow)) && note="$note $slow slow input(s) kept in $work/artifacts"
+  if ((found)); then
+    crashes=$((crashes + found))
+    note="$note $(ls "$work/artifacts" | grep -v '^slow-unit-' | tr '\n' ' ')(log: $work/fuzz.log)"
+  elif [ -z "$execs" ]; then
+    crashes=$((crashes + 1))
+    note="$note did not run (log: $work/fuzz.log)"
+  fi
+  ((crashes)) && failed=1
+  printf '%-12s %10s %8s %8s %8s %s\n' "$h" "${execs:-0}" "${cov:-?}" "${ft:-?}" "$crashes" "$note"
+  if ((MERGE)); then
+    "$bin" -merge=1 "${LIMITS[@]}" "$ROOT/tests/fuzz/corpus/$h" "$work/corpus" >"$work/merge.log" 2>&1 ||
+      { echo "$h: merge failed (see $work/merge.log)"; failed=1; }
+  fi
+done
+exit "$failed"
