@@ -4,10 +4,12 @@
 # (docs/reliability.md, Fuzzing). Prints per harness: executions, coverage (cov: ft:) and crashes;
 # exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
 # input is kept in build-fuzz/fuzz/<harness>/). Usage:
-#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]]
+#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N]
 #     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
 #              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
 #     --only   run only these harnesses (camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
+#     --seed   libFuzzer's -seed (default 0: a new one each run); CI fixes it so that its short
+#              smoke run tries the same inputs each time
 # Environment: VIRCAM_FUZZ_BUILD_DIR (default build-fuzz), VIRCAM_FUZZ_JOBS (build jobs, default nproc).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -15,11 +17,13 @@ BUILD=${VIRCAM_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
 SECONDS_EACH=60
 MERGE=0
 ONLY=""
+SEED=0
 while (($#)); do
   case "$1" in
     --merge) MERGE=1 ;;
     --only) ONLY=${2//,/ }; shift ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --seed) SEED=$2; shift ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) SECONDS_EACH=$1 ;;
   esac
   shift
@@ -54,7 +58,7 @@ for h in "${HARNESSES[@]}"; do
       crashes=1
     fi
   fi
-  "$bin" "${LIMITS[@]}" "${dict[@]}" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
+  "$bin" "${LIMITS[@]}" "${dict[@]}" -seed="$SEED" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
     -artifact_prefix="$work/artifacts/" "$work/corpus" >"$work/fuzz.log" 2>&1 || true
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/fuzz.log" | tail -1)
   last=$(grep -E '^#[0-9]+' "$work/fuzz.log" | grep -E 'cov: ' | tail -1 || true)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -446,14 +447,20 @@ TEST(ConvertChannels, FollowsTheMeaningOfTheChannelCount) {
   EXPECT_THROW(ConvertChannels(same, 5), std::invalid_argument);
 }
 
+// An input of tests/fuzz/regressions/image/ as the file it stands for (its byte 0 is the harness's
+// choice of extension).
+bool CopyRegression(const std::string& name, const std::filesystem::path& to) {
+  std::ifstream in(std::string(VIRCAM_SOURCE_DIR) + "/tests/fuzz/regressions/image/" + name, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ofstream(to, std::ios::binary) << bytes.substr(std::min<size_t>(1, bytes.size()));
+  return bytes.size() > 33;
+}
+
 // A PNG header claiming 100000 x 100000 (found by tests/fuzz/image_fuzz.cpp: OIIO would allocate
 // 30 GB for it) is refused from the header; VIRCAM_MAX_IMAGE_PIXELS moves the limit.
 TEST(ImageIo, HugeHeaderIsRefusedBeforeItsPixelsAreAllocated) {
   TempDir dir;
-  std::ifstream in(std::string(VIRCAM_SOURCE_DIR) + "/tests/fuzz/regressions/image/png_header_100000x100000", std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ASSERT_GT(bytes.size(), 33u);
-  std::ofstream(dir / "huge.png", std::ios::binary) << bytes.substr(1);  // byte 0 is the harness's format choice
+  ASSERT_TRUE(CopyRegression("png_header_100000x100000", dir / "huge.png"));
   EXPECT_EQ(ProbeImage(dir / "huge.png").width, 100000);
   try {
     ReadImage(dir / "huge.png");
@@ -478,10 +485,7 @@ TEST(ImageIo, HugeHeaderIsRefusedBeforeItsPixelsAreAllocated) {
 // file (OpenEXR allocated it) is refused from the header walk.
 TEST(ImageIo, ExrAttributeLargerThanTheFileIsRefused) {
   TempDir dir;
-  std::ifstream in(std::string(VIRCAM_SOURCE_DIR) + "/tests/fuzz/regressions/image/exr_attribute_claims_1.6GB", std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ASSERT_GT(bytes.size(), 100u);
-  std::ofstream(dir / "bad.exr", std::ios::binary) << bytes.substr(1);
+  ASSERT_TRUE(CopyRegression("exr_attribute_claims_1.6GB", dir / "bad.exr"));
   try {
     ProbeImage(dir / "bad.exr");
     ADD_FAILURE() << "no error";

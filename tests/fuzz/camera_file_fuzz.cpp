@@ -10,23 +10,13 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace vircam;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  try {
+  fuzz::Try([&] {
     const Camera c = CameraFromYaml(text, "fuzz.yaml");
-    try {
-      CameraFromYaml(CameraToYaml(c), "written.yaml");
-    } catch (const std::exception& e) {
-      fuzz::Bug("CameraToYaml wrote what CameraFromYaml rejects", e);
-    }
-  } catch (const std::exception&) {
-  }
-  try {
+    fuzz::ReadsBack("CameraToYaml wrote what CameraFromYaml rejects", [&] { CameraFromYaml(CameraToYaml(c), "written.yaml"); });
+  });
+  fuzz::Try([&] {
     const Camera c = CameraFromJson(text, "fuzz.json");
-    try {
-      CameraFromJson(CameraToJson(c), "written.json");
-    } catch (const std::exception& e) {
-      fuzz::Bug("CameraToJson wrote what CameraFromJson rejects", e);
-    }
-  } catch (const std::exception&) {
-  }
+    fuzz::ReadsBack("CameraToJson wrote what CameraFromJson rejects", [&] { CameraFromJson(CameraToJson(c), "written.json"); });
+  });
   return 0;
 }

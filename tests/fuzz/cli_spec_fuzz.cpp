@@ -15,8 +15,9 @@
 #include "engine/core/number_list.h"
 #include "engine/core/rotation.h"
 #include "host/jobs/shard.h"
-#include "host/stream/byte_size.h"
 #include "host/metrics/eval_args.h"
+#include "host/stream/byte_size.h"
+#include "tests/fuzz/fuzz_support.h"
 
 namespace {
 
@@ -34,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace vircam;
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
-  try {
+  fuzz::Try([&] {
     switch (data[0] % 10) {
       // Only the equirect / cube forms: any other spec is looked up as a file name.
       case 0: ResolveCamera("equirect:" + text); break;
@@ -48,7 +49,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 8: ParseThresholds(SplitCommas(text)); break;
       case 9: ParseKs(SplitCommas(text)); break;
     }
-  } catch (const std::exception&) {
-  }
+  });
   return 0;
 }

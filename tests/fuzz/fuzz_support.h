@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -42,11 +43,25 @@ inline std::filesystem::path WriteInput(const uint8_t* data, size_t size, std::s
   return p;
 }
 
-// A bug that is not an exception (vircam wrote something it cannot read back): crash so that
-// libFuzzer keeps the input.
-[[noreturn]] inline void Bug(const char* what, const std::exception& e) {
-  std::fprintf(stderr, "vircam fuzz: %s: %s\n", what, e.what());
-  std::abort();
+// Runs `parse`; an exception is the parser rejecting the input, which is fine.
+template <class F>
+void Try(F&& parse) {
+  try {
+    parse();
+  } catch (const std::exception&) {
+  }
+}
+
+// Runs `read_back` on what vircam wrote from an input it accepted: an exception there is a bug
+// (vircam writes something it cannot read back), so it aborts and libFuzzer keeps the input.
+template <class F>
+void ReadsBack(const char* what, F&& read_back) {
+  try {
+    read_back();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vircam fuzz: %s: %s\n", what, e.what());
+    std::abort();
+  }
 }
 
 // Reads a structure out of the input bytes, front to back, zeros once they run out (the part of

@@ -13,17 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace vircam;
   if (size == 0) return 0;
   const auto path = fuzz::WriteInput(data + 1, size - 1, data[0] % 2 ? ".glb" : ".gltf");
-  try {
-    ReadMesh(path);
-  } catch (const std::exception&) {
-  }
-  try {
-    ReadScene(path);
-  } catch (const std::exception&) {
-  }
-  try {
-    synth::ReadSceneWalk(path);
-  } catch (const std::exception&) {
-  }
+  fuzz::Try([&] { ReadMesh(path); });
+  fuzz::Try([&] { ReadScene(path); });
+  fuzz::Try([&] { synth::ReadSceneWalk(path); });
   return 0;
 }

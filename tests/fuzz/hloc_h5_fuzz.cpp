@@ -75,15 +75,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   H5Fclose(file);
 
   size_t nq = size_t(in.Integer(0, 16)), nr = size_t(in.Integer(0, 16));
-  try {
+  fuzz::Try([&] {
     const HlocFeatureFile features(path);
     if (auto q = features.Read("q.jpg")) nq = q->keypoints.size();
     if (auto r = features.Read("r.jpg")) nr = r->keypoints.size();
-  } catch (const std::exception&) {
-  }
-  try {
-    HlocMatchFile(path).Read("q.jpg", "r.jpg", nq, nr);
-  } catch (const std::exception&) {
-  }
+  });
+  fuzz::Try([&] { HlocMatchFile(path).Read("q.jpg", "r.jpg", nq, nr); });
   return 0;
 }

@@ -23,13 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   static const char* const kExt[] = {".jpg", ".png", ".exr", ".tif", ".bmp"};
   const auto path = fuzz::WriteInput(data + 1, size - 1, kExt[data[0] % 5]);
-  try {
-    ProbeImage(path);
-  } catch (const std::exception&) {
-  }
-  try {
-    ReadImage(path);
-  } catch (const std::exception&) {
-  }
+  fuzz::Try([&] { ProbeImage(path); });
+  fuzz::Try([&] { ReadImage(path); });
   return 0;
 }

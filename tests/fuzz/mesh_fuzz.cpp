@@ -12,13 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   static const char* const kExt[] = {".ply", ".obj", ".stl", ".off"};
   const auto path = fuzz::WriteInput(data + 1, size - 1, kExt[data[0] % 4]);
-  try {
-    ReadMesh(path);
-  } catch (const std::exception&) {
-  }
-  try {
-    ReadScene(path);
-  } catch (const std::exception&) {
-  }
+  fuzz::Try([&] { ReadMesh(path); });
+  fuzz::Try([&] { ReadScene(path); });
   return 0;
 }

@@ -9,14 +9,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace vircam;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  try {
+  fuzz::Try([&] {
     const RetrievalPairs pairs = PairsFromText(text, "fuzz");
-    try {
-      PairsFromText(PairsToText(pairs), "written");
-    } catch (const std::exception& e) {
-      fuzz::Bug("PairsToText wrote what PairsFromText rejects", e);
-    }
-  } catch (const std::exception&) {
-  }
+    fuzz::ReadsBack("PairsToText wrote what PairsFromText rejects", [&] { PairsFromText(PairsToText(pairs), "written"); });
+  });
   return 0;
 }

@@ -13,15 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const PoseFormat format = PoseFormat(data[0] % 3);
   const std::string_view text(reinterpret_cast<const char*>(data + 1), size - 1);
-  try {
+  fuzz::Try([&] {
     const PoseList poses = PosesFromText(text, format, "fuzz");
-    try {
-      PosesFromText(PosesToText(poses, format), format, "written");
-    } catch (const std::exception& e) {
-      fuzz::Bug("PosesToText wrote what PosesFromText rejects", e);
-    }
-  } catch (const std::exception&) {
-  }
+    fuzz::ReadsBack("PosesToText wrote what PosesFromText rejects", [&] { PosesFromText(PosesToText(poses, format), format, "written"); });
+  });
   // The sequence folder names of a 360Loc scene (query_360/, query_pinhole/, ...).
   ParseLoc360SequenceName(text.substr(0, text.find('\n')));
   return 0;
