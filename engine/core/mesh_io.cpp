@@ -3,10 +3,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <assimp/Importer.hpp>
@@ -317,6 +322,47 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     Fail(path, "cannot read mesh: not a PLY header (\"ply\" ... an \"end_header\" line in the first 64 KiB)");
 }
 
+// Debian 12's assimp (5.2) allocates the vertex and face counts an OFF header claims before it
+// reads them (45 GB for a 41-byte file found by tests/fuzz/mesh_fuzz.cpp), so the counts are checked
+// first against what the file can hold: every vertex needs 3 numbers and every face at least its
+// vertex count, each a whitespace-separated token. Header: [ST][C][N][4][n]OFF, then (with n) the
+// dimension, then vertices faces edges; '#' starts a comment.
+void CheckOffHeader(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> head;  // the first tokens (enough for the header)
+  uint64_t tokens = 0;
+  std::string line, token;
+  while (std::getline(in, line)) {
+    if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    while (words >> token) {
+      if (head.size() < 8) head.push_back(token);
+      ++tokens;
+    }
+  }
+  size_t at = 0;
+  bool dimension = false;
+  if (!head.empty() && head[0].size() >= 3 && head[0].compare(head[0].size() - 3, 3, "OFF") == 0) {
+    dimension = head[0].find('n') != std::string::npos;
+    ++at;
+  }
+  if (dimension) ++at;
+  auto count = [&](const char* what) {
+    uint64_t v = 0;
+    const std::string& t = at < head.size() ? head[at] : std::string();
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (t.empty() || ec != std::errc() || end != t.data() + t.size())
+      Fail(path, std::string("cannot read mesh: the OFF header has no ") + what + " count");
+    ++at;
+    return v;
+  };
+  const uint64_t vertices = count("vertex"), faces = count("face");
+  const uint64_t have = tokens > at ? tokens - at : 0;
+  if (vertices > have || faces > have || 3 * vertices + faces > have)
+    Fail(path, "cannot read mesh: the OFF header claims " + std::to_string(vertices) + " vertices and " +
+                   std::to_string(faces) + " faces, more than the file's " + std::to_string(have) + " numbers can hold");
+}
+
 void CheckAssimpFaces(const std::filesystem::path& path, const aiScene* scene) {
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* am = scene->mMeshes[m];
@@ -337,6 +383,7 @@ void CheckAssimpFaces(const std::filesystem::path& path, const aiScene* scene) {
 
 Mesh ReadAssimp(const std::filesystem::path& path) {
   if (Lower(path.extension().string()) == ".ply") CheckPlyHeader(path);
+  if (Lower(path.extension().string()) == ".off") CheckOffHeader(path);
   Assimp::Importer importer;
   // Only triangulation: ValidateMesh gives vircam's own errors, and aiProcess_JoinIdenticalVertices
   // silently drops NaN vertices (remapping the faces that used them). PLY keeps its indexed

@@ -207,6 +207,28 @@ TEST(MeshIo, PlyAssimpWouldHangOrOverreadOnAreErrors) {
   }
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp: assimp allocates the counts an OFF header claims before reading
+// them (45 GB for 41 bytes). A real OFF file reads; counts its numbers cannot hold are an error.
+TEST(MeshIo, OffCountsAreCheckedAgainstTheFile) {
+  TempDir dir;
+  const std::string body = "4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  WriteTextFile(dir / "tetra.off", "OFF\n# a comment\n" + body);
+  const Mesh m = ReadMesh(dir / "tetra.off");
+  EXPECT_EQ(m.triangle_count(), 4u);
+  EXPECT_EQ(m.vertex_count(), 4u);
+  WriteTextFile(dir / "huge.off", "OFF\n3 1999999990 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+  WriteTextFile(dir / "short.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n3 0 2 1\n");
+  WriteTextFile(dir / "empty.off", "OFF\n");
+  for (const char* name : {"huge.off", "short.off", "empty.off"}) {
+    try {
+      ReadMesh(dir / name);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(name) + ": cannot read mesh: the OFF header"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
   Mesh m = Tetra();
   m.triangles.push_back({0, 0, 1});  // repeated index
