@@ -31,6 +31,7 @@ add_library(vircam_warnings INTERFACE)
 target_compile_options(vircam_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${VIRCAM_WERROR}>:-Werror>)
 
 include(cmake/VircamShaders.cmake)
+include(cmake/VircamSanitize.cmake)  # VIRCAM_SANITIZE: sanitizers on every target (tools/sanitize.sh)
 
 if(VIRCAM_BUILD_TESTS)
   enable_testing()  # before tools/, whose benchmark registers a smoke test

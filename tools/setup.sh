@@ -30,9 +30,9 @@ vircam_install_packages() {
   fi
 }
 
-# vircam_build [targets...]
+# vircam_build [targets...]; $VIRCAM_CMAKE_ARGS: more configure options (tools/sanitize.sh sets them)
 vircam_build() {
-  cmake -S "$VIRCAM_ROOT" -B "$VIRCAM_BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake -S "$VIRCAM_ROOT" -B "$VIRCAM_BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release ${VIRCAM_CMAKE_ARGS:-} >/dev/null
   if (($#)); then
     cmake --build "$VIRCAM_BUILD_DIR" -j "$(nproc)" --target "$@"
   else

@@ -38,5 +38,9 @@ if(VIRCAM_BUILD_TESTS)
     add_test(NAME python.${_name}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${_test})
     set_tests_properties(python.${_name} PROPERTIES LABELS python ENVIRONMENT "${_env}")
+    if(VIRCAM_SANITIZE_PYTHON_ENVIRONMENT)  # cmake/VircamSanitize.cmake: ASan's runtime preloaded
+      set_tests_properties(python.${_name} PROPERTIES
+                           ENVIRONMENT_MODIFICATION "${VIRCAM_SANITIZE_PYTHON_ENVIRONMENT}")
+    endif()
   endforeach()
 endif()
