@@ -21,6 +21,14 @@ if(VIRCAM_SANITIZE AND NOT VIRCAM_SANITIZE STREQUAL "OFF")
   # advise; the sanitized build is for finding bugs, not for speed.
   set(VIRCAM_SANITIZE_COMPILE_OPTIONS
       -O1 -fsanitize=${VIRCAM_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
+  # Eigen stops trusting malloc's 16-byte alignment when it sees __SANITIZE_ADDRESS__ and frees its
+  # heap arrays with its own aligned_free, which reads a pointer stored before the block. Debian's
+  # OpenGV, not instrumented, allocates with plain malloc the arrays vircam frees
+  # (opengv::transformations_t in host/localize/pose_solver.cpp): ASan reported a heap-buffer-
+  # overflow there. Telling Eigen malloc is aligned, as it assumes in the normal build, keeps the two
+  # sides alike; ASan's malloc gives 16-byte alignment on x86-64, all that SSE Eigen needs (AVX is
+  # kept off: host/localize/opengv_avx_guard.h).
+  set(VIRCAM_SANITIZE_DEFINITIONS EIGEN_MALLOC_ALREADY_ALIGNED=1)
   set(VIRCAM_SANITIZE_LINK_OPTIONS -fsanitize=${VIRCAM_SANITIZE} -fno-sanitize-recover=all)
   message(STATUS "vircam: sanitizers ${VIRCAM_SANITIZE} on every target")
 
@@ -30,6 +38,7 @@ if(VIRCAM_SANITIZE AND NOT VIRCAM_SANITIZE STREQUAL "OFF")
       get_target_property(_type ${_t} TYPE)
       if(_type MATCHES "^(EXECUTABLE|SHARED_LIBRARY|MODULE_LIBRARY|STATIC_LIBRARY|OBJECT_LIBRARY)$")
         target_compile_options(${_t} PRIVATE ${VIRCAM_SANITIZE_COMPILE_OPTIONS})
+        target_compile_definitions(${_t} PRIVATE ${VIRCAM_SANITIZE_DEFINITIONS})
       endif()
       if(_type MATCHES "^(EXECUTABLE|SHARED_LIBRARY|MODULE_LIBRARY)$")
         target_link_options(${_t} PRIVATE ${VIRCAM_SANITIZE_LINK_OPTIONS})
