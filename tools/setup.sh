@@ -14,6 +14,7 @@ VIRCAM_PACKAGES=(
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
   libopengv-dev libhdf5-dev python3-h5py
   libtinygltf-dev libassimp-dev libembree-dev ffmpeg
+  clang-14 libclang-rt-14-dev
 )
 
 vircam_install_packages() {
