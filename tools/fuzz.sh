@@ -4,12 +4,14 @@
 # (docs/reliability.md, Fuzzing). Prints per harness: executions, coverage (cov: ft:) and crashes;
 # exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
 # input is kept in build-fuzz/fuzz/<harness>/). Usage:
-#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N]
+#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N]
 #     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
 #              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
 #     --only   run only these harnesses (camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
 #     --seed   libFuzzer's -seed (default 0: a new one each run); CI fixes it so that its short
 #              smoke run tries the same inputs each time
+#     --runs   stop each harness after N inputs (its corpus included), SECONDS still the cap: with
+#              --seed, a run that does not depend on the machine's speed (CI's smoke)
 # Environment: VIRCAM_FUZZ_BUILD_DIR (default build-fuzz), VIRCAM_FUZZ_JOBS (build jobs, default nproc).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -18,12 +20,14 @@ SECONDS_EACH=60
 MERGE=0
 ONLY=""
 SEED=0
+RUNS=-1
 while (($#)); do
   case "$1" in
     --merge) MERGE=1 ;;
     --only) ONLY=${2//,/ }; shift ;;
     --seed) SEED=$2; shift ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    --runs) RUNS=$2; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) SECONDS_EACH=$1 ;;
   esac
   shift
@@ -58,7 +62,7 @@ for h in "${HARNESSES[@]}"; do
       crashes=1
     fi
   fi
-  "$bin" "${LIMITS[@]}" "${dict[@]}" -seed="$SEED" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
+  "$bin" "${LIMITS[@]}" "${dict[@]}" -seed="$SEED" -runs="$RUNS" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
     -artifact_prefix="$work/artifacts/" "$work/corpus" >"$work/fuzz.log" 2>&1 || true
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/fuzz.log" | tail -1)
   last=$(grep -E '^#[0-9]+' "$work/fuzz.log" | grep -E 'cov: ' | tail -1 || true)
