@@ -16,6 +16,9 @@ set_target_properties(vircam_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 find_package(TinyGLTF REQUIRED)
 find_package(assimp REQUIRED)
 target_link_libraries(vircam_core PRIVATE TinyGLTF::TinyGLTF assimp::assimp)
+# stb_image (Debian's libstb, which tinygltf decodes with): glTF textures are decoded by vircam's
+# callback, which reads the header's size first (engine/core/gltf_load.cpp).
+target_link_libraries(vircam_core PRIVATE stb)
 # The watertight ray-triangle test needs products left unfused (shaders/shared/bvh_math.h).
 set_source_files_properties(core/bvh.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 

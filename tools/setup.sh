@@ -13,7 +13,7 @@ VIRCAM_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
   libopengv-dev libhdf5-dev python3-h5py
-  libtinygltf-dev libassimp-dev libembree-dev ffmpeg
+  libtinygltf-dev libstb-dev libassimp-dev libembree-dev ffmpeg
 )
 
 vircam_install_packages() {

@@ -29,11 +29,6 @@ std::string Lower(std::string s) {
 
 // ---- glTF ------------------------------------------------------------------------------------
 
-// Geometry only: images are not decoded (rendering reads textures itself).
-bool SkipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-  return true;
-}
-
 Eigen::Matrix4d NodeMatrix(const tinygltf::Node& n) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   if (n.matrix.size() == 16) {
@@ -198,19 +193,6 @@ struct GltfReader {
 }  // namespace
 
 namespace gltf {
-
-tinygltf::Model Load(const std::filesystem::path& path, bool decode_images) {
-  const bool binary = Lower(path.extension().string()) == ".glb";
-  tinygltf::TinyGLTF loader;
-  if (!decode_images) loader.SetImageLoader(&SkipImage, nullptr);
-  loader.SetPreserveImageChannels(true);  // an RGB PNG stays RGB (tinygltf would make it RGBA)
-  tinygltf::Model model;
-  std::string err, warn;
-  const bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path.string())
-                         : loader.LoadASCIIFromFile(&model, &err, &warn, path.string());
-  if (!ok) Fail(path, "cannot read glTF: " + (err.empty() ? std::string("unknown error") : err));
-  return model;
-}
 
 Mesh PrimitiveMesh(const std::filesystem::path& path, const tinygltf::Model& model, const tinygltf::Primitive& prim,
                    const Eigen::Matrix4d& world_from_node, size_t mesh_index, size_t& skipped) {

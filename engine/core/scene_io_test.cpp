@@ -4,7 +4,9 @@
 #include "engine/core/scene_io.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
@@ -255,6 +257,164 @@ TEST(ReadScene, BadFilesGiveClearErrors) {
   j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 4;
   expect_error(j, "texture 4");
   EXPECT_THROW(ReadScene(dir / "missing.gltf"), std::runtime_error);
+}
+
+// --- Untrusted files (docs/formats.md, "Untrusted files") --------------------------------------
+
+std::string Base64(const std::string& bytes) {  // RFC 4648, with padding
+  static const char* abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t v = uint32_t(uint8_t(bytes[i])) << 16;
+    if (i + 1 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 1])) << 8;
+    if (i + 2 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 2]));
+    const size_t left = bytes.size() - i;
+    out += abc[(v >> 18) & 63];
+    out += abc[(v >> 12) & 63];
+    out += left > 1 ? abc[(v >> 6) & 63] : '=';
+    out += left > 2 ? abc[v & 63] : '=';
+  }
+  return out;
+}
+
+// ReadScene's (or ReadMesh's) error, "" if it read the file.
+std::string ReadError(const std::filesystem::path& p, bool mesh_only = false) {
+  try {
+    if (mesh_only) ReadMesh(p);
+    else ReadScene(p);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ReadScene, Base64OfTheTestMatchesTheRfc) {  // the encoder the data: URI tests rely on
+  EXPECT_EQ(Base64(""), "");
+  EXPECT_EQ(Base64("f"), "Zg==");
+  EXPECT_EQ(Base64("fo"), "Zm8=");
+  EXPECT_EQ(Base64("foo"), "Zm9v");
+  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+}
+
+TEST(ReadScene, UrisThatLeaveTheSceneFolderAreRefused) {
+  testing::TempDir dir;
+  const std::filesystem::path scene_dir = dir / "scene";
+  std::filesystem::create_directories(scene_dir / "sub");
+  const json good = WriteTestScene(scene_dir);
+  // Real files outside, so only the rule (not a missing file) can stop the reads.
+  std::filesystem::copy_file(scene_dir / "scene.bin", dir / "outside.bin");
+  std::filesystem::copy_file(scene_dir / "tex.png", dir / "outside.png");
+  std::filesystem::copy_file(scene_dir / "scene.bin", scene_dir / "sub" / "inside.bin");
+  std::filesystem::create_symlink("../outside.bin", scene_dir / "link_out.bin");
+  std::filesystem::create_symlink("scene.bin", scene_dir / "link_in.bin");
+  const auto gltf = scene_dir / "s.gltf";
+  struct Case {
+    const char* section;
+    std::string uri;      // as the JSON holds it
+    std::string reason;
+  };
+  const std::vector<Case> refused = {
+      {"buffers", "../outside.bin", "leaves the scene's folder"},
+      {"buffers", "sub/../../outside.bin", "leaves the scene's folder"},
+      {"buffers", (dir / "outside.bin").string(), "is an absolute path"},
+      {"buffers", "%2e%2e/outside.bin", "leaves the scene's folder"},  // tinygltf url-decodes
+      {"buffers", "link_out.bin", "leads through a link to " + (dir / "outside.bin").string()},
+      {"images", "../outside.png", "leaves the scene's folder"},
+      {"images", (dir / "outside.png").string(), "is an absolute path"},
+  };
+  for (const Case& c : refused) {
+    json j = good;
+    j[c.section][0]["uri"] = c.uri;
+    WriteJson(gltf, j);
+    for (bool mesh_only : {false, true}) {
+      const std::string msg = ReadError(gltf, mesh_only);
+      EXPECT_EQ(msg.rfind(gltf.string() + ": refused: ", 0), 0u) << msg;
+      EXPECT_NE(msg.find(std::string(c.section) == "buffers" ? "buffer URI '" + c.uri + "' " : "image URI '" + c.uri + "' "),
+                std::string::npos) << msg;
+      EXPECT_NE(msg.find(c.reason), std::string::npos) << msg;
+    }
+  }
+  // A JSON escape does not hide a path ("..\/" is "../").
+  json j = good;
+  j["buffers"][0]["uri"] = "ESCAPED";
+  std::string text = j.dump(1);
+  text.replace(text.find("ESCAPED"), 7, "..\\/outside.bin");
+  testing::WriteTextFile(gltf, text);
+  EXPECT_NE(ReadError(gltf).find("buffer URI '../outside.bin' leaves the scene's folder"), std::string::npos) << ReadError(gltf);
+  // A pipe inside the folder is not read (it could block forever): an error naming it.
+  ASSERT_EQ(::mkfifo((scene_dir / "pipe.bin").c_str(), 0600), 0);
+  j = good;
+  j["buffers"][0]["uri"] = "pipe.bin";
+  WriteJson(gltf, j);
+  EXPECT_NE(ReadError(gltf).find("pipe.bin"), std::string::npos) << ReadError(gltf);
+  // Inside is fine: a subfolder, a link that stays in the folder.
+  for (const char* uri : {"sub/inside.bin", "link_in.bin", "sub/../scene.bin"}) {
+    j = good;
+    j["buffers"][0]["uri"] = uri;
+    WriteJson(gltf, j);
+    EXPECT_EQ(ReadError(gltf), "") << uri;
+  }
+}
+
+TEST(ReadScene, DataUrisOverTheLimitAreRefused) {
+  testing::TempDir dir;
+  json j = WriteTestScene(dir.path());
+  const std::string uri = "data:application/octet-stream;base64," + Base64(testing::ReadTextFile(dir / "scene.bin"));
+  j["buffers"][0]["uri"] = uri;
+  WriteJson(dir / "s.gltf", j);
+  const Scene embedded = ReadScene(dir / "s.gltf");  // under the default limit: read as the file was
+  EXPECT_EQ(embedded.mesh.triangle_count(), 3u);
+  auto with_limit = [&](size_t limit) {
+    return testing::ErrorUnderMemoryLimit(size_t(1) << 30, [&] {
+      ::setenv("VIRCAM_MAX_DATA_URI_BYTES", std::to_string(limit).c_str(), 1);
+      ReadScene(dir / "s.gltf");
+    });
+  };
+  EXPECT_EQ(with_limit(uri.size()), std::nullopt);
+  const std::optional<std::string> over = with_limit(uri.size() - 1);
+  ASSERT_TRUE(over.has_value());
+  EXPECT_EQ(over->rfind((dir / "s.gltf").string() + ": refused: buffer URI 'data:application/octet-stream;base64,", 0), 0u) << *over;
+  EXPECT_NE(over->find("is " + std::to_string(uri.size()) + " bytes, over the limit of " + std::to_string(uri.size() - 1) +
+                       " (VIRCAM_MAX_DATA_URI_BYTES raises it)"),
+            std::string::npos) << *over;
+  // A huge one (16 MiB of base64) at a 1 MiB limit: refused from the text, with little memory.
+  std::string huge = "data:application/octet-stream;base64,";
+  huge.append(size_t(16) << 20, 'A');
+  j["buffers"][0]["uri"] = huge;
+  j["buffers"][0]["byteLength"] = size_t(12) << 20;
+  WriteJson(dir / "s.gltf", j);
+  huge.clear();
+  j = json();
+  const std::optional<std::string> refused = testing::ErrorUnderMemoryLimit(size_t(64) << 20, [&] {
+    ::setenv("VIRCAM_MAX_DATA_URI_BYTES", "1048576", 1);
+    ReadScene(dir / "s.gltf");
+  });
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_NE(refused->find("bytes, over the limit of 1048576"), std::string::npos) << *refused;
+}
+
+TEST(ReadScene, TextureWithAHugeHeaderIsRefusedBeforeDecoding) {
+  testing::TempDir dir;
+  json j = WriteTestScene(dir.path());
+  // 20000 x 15000 RGB would pass stb_image's own header check (at most 2^30 bytes); 100000 x 100000
+  // would not, with a vague reason. Both are refused by the pixel limit before any pixel is
+  // allocated: the child has 256 MiB to spare, the claims need 0.9 and 30 GB.
+  for (const auto& [w, h, pixels] : {std::tuple{20000u, 15000u, "300000000"}, {100000u, 100000u, "10000000000"}}) {
+    const std::string why = "'s header claims " + std::to_string(w) + " x " + std::to_string(h) + " = " + pixels +
+                            " pixels, over the limit of 268435456 (VIRCAM_MAX_IMAGE_PIXELS raises it)";
+    const std::string png = testing::PngClaimingSize(w, h);
+    testing::WriteTextFile(dir / "huge.png", png);
+    for (const std::string& uri : {std::string("huge.png"), "data:image/png;base64," + Base64(png)}) {
+      j["images"][0]["uri"] = uri;
+      WriteJson(dir / "s.gltf", j);
+      const std::optional<std::string> msg =
+          testing::ErrorUnderMemoryLimit(size_t(256) << 20, [&] { ReadScene(dir / "s.gltf"); });
+      ASSERT_TRUE(msg.has_value());
+      EXPECT_EQ(msg->rfind((dir / "s.gltf").string() + ": refused: ", 0), 0u) << *msg;
+      const std::string name = uri == "huge.png" ? "image 0 ('huge.png')" : "image 0";
+      EXPECT_NE(msg->find(name + why), std::string::npos) << *msg;
+    }
+  }
 }
 
 TEST(ReadScene, OtherFormatsGetOneDefaultMaterial) {

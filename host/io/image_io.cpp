@@ -17,6 +17,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "engine/core/input_limits.h"
 #include "host/io/atomic_file.h"
 
 namespace vircam {
@@ -154,6 +155,15 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
   if (spec.nchannels < 1 || spec.nchannels > 4)
     ReadFail(path, "has " + std::to_string(spec.nchannels) + " channels; vircam images have 1-4");
   if (spec.width <= 0 || spec.height <= 0) ReadFail(path, "has no pixels");
+  // The header's size, before anything is allocated for the pixels (engine/core/input_limits.h).
+  InputLimits limits;
+  try {
+    limits = CurrentInputLimits();
+  } catch (const std::invalid_argument& e) {
+    ReadFail(path, e.what());
+  }
+  if (const std::string why = ImageSizeRefusal(spec.width, spec.height, limits); !why.empty())
+    ReadFail(path, "the header " + why);
 
   std::optional<PixelType> type = PixelTypeOf(spec.format);
   for (int c = 0; c < int(spec.channelformats.size()) && type; ++c) {

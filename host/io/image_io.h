@@ -14,7 +14,9 @@
 //   - no colour management: values are not linearized.
 // Reading fails (std::runtime_error, message "<path>: cannot read image: <reason>") for a missing,
 // empty, non-image or corrupt file, including a truncated JPEG (which libjpeg decodes with only a
-// warning, filling the rest grey).
+// warning, filling the rest grey), and for a header claiming more pixels than VIRCAM_MAX_IMAGE_PIXELS
+// allows (engine/core/input_limits.h; default 2^28), before the pixels are allocated. With at most
+// 4 channels of at most 4 bytes, the limit also bounds the bytes (4 GiB at the default).
 //
 // Writing picks the format from the extension (case-insensitive) and stores exactly the pixel type
 // given; nothing is converted silently (use ConvertPixelType / ConvertChannels first):

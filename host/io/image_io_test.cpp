@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -276,6 +278,47 @@ TEST(ImageIo, MissingEmptyAndNonImageFilesAreClearErrors) {
     EXPECT_NE(msg.find(c.reason), std::string::npos) << msg;
     EXPECT_GT(msg.size(), c.path.string().size() + 22) << "a reason follows: " << msg;
   }
+}
+
+// --- Headers that claim more than the limit (engine/core/input_limits.h) -------------------------
+
+TEST(ImageIo, HugeHeaderIsRefusedBeforeAnyAllocation) {
+  TempDir dir;
+  const auto huge = dir / "huge.png";
+  testing::WriteTextFile(huge, testing::PngClaimingSize(100000, 100000));
+  // 256 MiB of address space to spare: the 30 GB the header claims could not be allocated, so the
+  // limit's message (not bad_alloc) shows the refusal came first.
+  for (const auto& read : {std::function<void()>([&] { ReadImage(huge); }), std::function<void()>([&] { ProbeImage(huge); })}) {
+    const std::optional<std::string> msg = testing::ErrorUnderMemoryLimit(size_t(256) << 20, read);
+    ASSERT_TRUE(msg.has_value());
+    EXPECT_TRUE(StartsWith(*msg, huge.string() + ": cannot read image: the header claims 100000 x 100000 = 10000000000 pixels, over the limit of 268435456 (VIRCAM_MAX_IMAGE_PIXELS raises it)")) << *msg;
+  }
+  // Raised past the claim, the same read gets as far as allocating, and fails there (the check
+  // above is what stopped it, not something else about the file).
+  const std::optional<std::string> raised = testing::ErrorUnderMemoryLimit(size_t(256) << 20, [&] {
+    ::setenv("VIRCAM_MAX_IMAGE_PIXELS", "10000000000", 1);
+    ReadImage(huge);
+  });
+  ASSERT_TRUE(raised.has_value());
+  EXPECT_EQ(raised->find("VIRCAM_MAX_IMAGE_PIXELS"), std::string::npos) << *raised;
+}
+
+TEST(ImageIo, PixelLimitIsInclusiveAndRaisable) {
+  TempDir dir;
+  WriteImage(dir / "8x4.png", Noise(8, 4, 3, PixelType::U8));
+  auto with_limit = [&](const char* limit) {
+    return testing::ErrorUnderMemoryLimit(size_t(1) << 30, [&] {
+      ::setenv("VIRCAM_MAX_IMAGE_PIXELS", limit, 1);
+      ReadImage(dir / "8x4.png");
+    });
+  };
+  EXPECT_EQ(with_limit("32"), std::nullopt);  // 8 x 4 = 32 pixels: at the limit is allowed
+  const std::optional<std::string> over = with_limit("31");
+  ASSERT_TRUE(over.has_value());
+  EXPECT_NE(over->find("claims 8 x 4 = 32 pixels, over the limit of 31"), std::string::npos) << *over;
+  const std::optional<std::string> bad = with_limit("lots");
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_NE(bad->find("VIRCAM_MAX_IMAGE_PIXELS='lots' is not a positive integer"), std::string::npos) << *bad;
 }
 
 // --- Write errors lose nothing ----------------------------------------------------------------

@@ -139,17 +139,20 @@ std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir) {
   return files;
 }
 
-std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::function<void()>& f) {
+namespace {
+
+// Runs f in a forked child after `limit` (which returns false if it could not set the limit): what
+// ErrorUnderFileSizeLimit and ErrorUnderMemoryLimit share.
+std::optional<std::string> ErrorInChild(const char* who, const std::function<bool()>& limit,
+                                        const std::function<void()>& f) {
   int fds[2];
-  if (::pipe(fds) != 0) throw std::runtime_error("ErrorUnderFileSizeLimit: pipe: " + std::string(std::strerror(errno)));
+  if (::pipe(fds) != 0) throw std::runtime_error(std::string(who) + ": pipe: " + std::string(std::strerror(errno)));
   const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error("ErrorUnderFileSizeLimit: fork: " + std::string(std::strerror(errno)));
+  if (pid < 0) throw std::runtime_error(std::string(who) + ": fork: " + std::string(std::strerror(errno)));
   if (pid == 0) {  // the child: report through the pipe and _exit, never return into the test runner
     ::close(fds[0]);
     ::alarm(60);
-    ::signal(SIGXFSZ, SIG_IGN);
-    const rlimit limit{rlim_t(max_bytes), rlim_t(max_bytes)};
-    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(3);
+    if (!limit()) ::_exit(3);
     std::string message;
     int code = 1;  // f returned
     try {
@@ -180,16 +183,59 @@ std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (WIFSIGNALED(status)) {
-    ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child died of signal " << WTERMSIG(status);
+    ADD_FAILURE() << who << ": the child died of signal " << WTERMSIG(status);
     return std::string{};
   }
   switch (WEXITSTATUS(status)) {
     case 0: return message;
     case 1: return std::nullopt;
-    case 2: ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child threw something that is not a std::exception"; break;
-    default: ADD_FAILURE() << "ErrorUnderFileSizeLimit: the child failed with exit status " << WEXITSTATUS(status);
+    case 2: ADD_FAILURE() << who << ": the child threw something that is not a std::exception"; break;
+    default: ADD_FAILURE() << who << ": the child failed with exit status " << WEXITSTATUS(status);
   }
   return std::string{};
+}
+
+}  // namespace
+
+std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::function<void()>& f) {
+  return ErrorInChild("ErrorUnderFileSizeLimit", [&] {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{rlim_t(max_bytes), rlim_t(max_bytes)};
+    return ::setrlimit(RLIMIT_FSIZE, &limit) == 0;
+  }, f);
+}
+
+std::optional<std::string> ErrorUnderMemoryLimit(size_t extra_bytes, const std::function<void()>& f) {
+  return ErrorInChild("ErrorUnderMemoryLimit", [&] {
+    size_t pages = 0;  // the address space the child starts with: /proc/self/statm's first field
+    std::ifstream("/proc/self/statm") >> pages;
+    if (pages == 0) return false;
+    const rlim_t max = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE)) + rlim_t(extra_bytes);
+    const rlimit limit{max, max};
+    return ::setrlimit(RLIMIT_AS, &limit) == 0;
+  }, f);
+}
+
+std::string PngClaimingSize(uint32_t width, uint32_t height, bool good_crc) {
+  auto crc32 = [](const std::string& bytes) {  // PNG's CRC (ISO 3309), bit by bit
+    uint32_t c = 0xffffffffu;
+    for (unsigned char b : bytes) {
+      c ^= b;
+      for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+  };
+  auto be32 = [](uint32_t v) {
+    return std::string{char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+  };
+  auto chunk = [&](const std::string& type, const std::string& data, bool good) {
+    const uint32_t crc = crc32(type + data) ^ (good ? 0u : 1u);
+    return be32(uint32_t(data.size())) + type + data + be32(crc);
+  };
+  const std::string ihdr = be32(width) + be32(height) + std::string{8, 2, 0, 0, 0};  // 8 bits, RGB
+  const std::string empty_zlib{0x78, 0x01, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01};
+  return std::string("\x89PNG\r\n\x1a\n", 8) + chunk("IHDR", ihdr, good_crc) + chunk("IDAT", empty_zlib, true) +
+         chunk("IEND", "", true);
 }
 
 std::string OverlongFileName(const std::filesystem::path& dir, const std::string& suffix) {

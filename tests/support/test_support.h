@@ -77,6 +77,16 @@ std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir);
 // visible to the caller afterwards. A child that dies, or runs past 60 s, is a test failure.
 std::optional<std::string> ErrorUnderFileSizeLimit(size_t max_bytes, const std::function<void()>& f);
 
+// The same with the child's address space limited (RLIMIT_AS) to what it has at the fork plus
+// `extra_bytes`: a reader that allocated what a hostile header claims would fail with bad_alloc
+// (a different message) instead of exhausting the machine.
+std::optional<std::string> ErrorUnderMemoryLimit(size_t extra_bytes, const std::function<void()>& f);
+
+// The bytes of a PNG whose IHDR claims width x height (RGB, 8 bits) with a valid CRC, followed by
+// an IDAT holding an empty zlib stream and IEND: a hostile header that a reader must refuse from
+// the header alone. `good_crc` false flips one bit of IHDR's CRC instead.
+std::string PngClaimingSize(uint32_t width, uint32_t height, bool good_crc = true);
+
 // A file name one byte longer than the file system under `dir` allows (NAME_MAX, from pathconf):
 // creating it fails with ENAMETOOLONG, for root too.
 std::string OverlongFileName(const std::filesystem::path& dir, const std::string& suffix);
