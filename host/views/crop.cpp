@@ -408,7 +408,16 @@ CropSummary RenderQueryCrops(const Loc360Scene& scene, const CropOptions& option
     for (const PlanFailure& f : fr.failures) fail(f.file, f.reason, f.seqs);
     if (fr.crops.empty()) continue;
     FrameTask task{*fr.image, std::nullopt, {}};
+    // Crops go into the scene (or --sample's --out): a symlinked folder on the way may not lead
+    // out of it (host/jobs/job.h, CheckInsideFolder), as for every job's outputs.
+    const fs::path out_root = options.sample.count > 0 ? options.sample.out : scene.root;
     for (const PlannedCrop& c : fr.crops) {
+      try {
+        CheckInsideFolder(out_root, c.out);
+      } catch (const std::exception& e) {
+        fail(c.out, e.what(), {c.seq});
+        continue;
+      }
       outputs.push_back(c.out);
       if (OutputDone(c.out, options.force)) {
         summary.sequences[c.seq].skipped++;

@@ -53,6 +53,25 @@ TEST_F(Cli, RemapWritesTheCropAndItsMask) {
   EXPECT_EQ(ListFiles(dir_ / "out"), (std::vector<std::filesystem::path>{"crop.png", "mask.png"}));
 }
 
+// Every CLI run of the e2e tests has validation on (testing::VircamCommand); that it really catches
+// a message: the layer's best-practices checks (switched on through the layer's own environment
+// setting) report on vircam's ordinary use, and the run prints them and exits 3 although the remap
+// itself worked. Without VIRCAM_VALIDATION the same run is silent and exits 0.
+TEST_F(Cli, ValidationMessagesArePrintedAndExitThree) {
+  const std::string remap = "remap " + ShellQuote(pano_) + " --to pinhole --out " + ShellQuote(dir_ / "out" / "p.png");
+  const std::string best_practices = "VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_BEST_PRACTICES_EXT ";
+  auto r = RunCommand(best_practices + Vircam(remap), /*validation_messages_expected=*/true);
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("vircam: Vulkan validation: [warning] "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("BestPractices"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("vircam remap: error: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" Vulkan validation message(s) above (VIRCAM_VALIDATION=1)"), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "out" / "p.png"));
+  r = RunCommand(best_practices + testing::ShellQuote(testing::VircamBinary().string()) + " " + remap);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("Vulkan validation"), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, InverseRemapPaintsAFisheyeBackOntoThePanorama) {
   auto fish = dir_ / "out" / "fish.png";
   ASSERT_EQ(RunCommand(Vircam("remap " + ShellQuote(pano_) + " --to fisheye3 --rotate 40,10,0 --out " + ShellQuote(fish)))

@@ -86,6 +86,55 @@ TEST_F(CropCli, TruncatedFrameIsReportedAndTheOthersFinish) {
                                             "daytime_pinhole_1/image/day_002_1.jpg"}));
 }
 
+// Crops are written into the scene: an image folder that is a symlink leading out of it is refused
+// for each crop, by name (docs/reliability.md, "Hostile inputs and faults").
+TEST_F(CropCli, ImageFolderLinkedOutOfTheSceneIsRefused) {
+  testing::TempDir elsewhere;
+  fs::create_symlink(elsewhere.path(), dir_ / "query_pinhole/daytime_pinhole_1/image");
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras pinhole"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("day_001_0.jpg\" leads out of the output folder " + dir_.path().string() + " through the symlink " +
+                       (dir_ / "query_pinhole/daytime_pinhole_1/image").string()),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("0 crops written, 0 skipped, 4 failed"), std::string::npos) << r.out;
+  EXPECT_TRUE(ListFiles(elsewhere.path()).empty());
+}
+
+// The file-size limit hit while writing (RLIMIT_FSIZE, SIGXFSZ ignored so the write fails with
+// EFBIG): each crop is named, the older complete crops are kept byte for byte, no temp is left,
+// exit 1.
+TEST_F(CropCli, FileSizeLimitMidWriteKeepsTheOldCropsAndLeavesNoTemp) {
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras pinhole"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path images = dir_ / "query_pinhole/daytime_pinhole_1/image";
+  std::map<fs::path, std::string> before;
+  for (const fs::path& p : ListFiles(images)) before[p] = testing::ReadTextFile(images / p);
+  ASSERT_EQ(before.size(), 4u);
+  for (const auto& [p, bytes] : before) ASSERT_GT(bytes.size(), 512u) << p;  // past the limit
+  r = testing::RunCommandUnderFileSizeLimit(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras pinhole --force"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  for (const auto& [p, bytes] : before) {
+    EXPECT_NE(r.err.find((images / p).string()), std::string::npos) << p << "\n" << r.err;
+    EXPECT_EQ(testing::ReadTextFile(images / p), bytes) << p;
+  }
+  std::vector<fs::path> names;
+  for (const auto& [p, bytes] : before) names.push_back(p);
+  EXPECT_EQ(ListFiles(images), names) << "no temp or partial file";
+}
+
+// A crop whose pose is not a rotation (scaled by 2) is named with the reason; the others finish.
+TEST_F(CropCli, NonOrthonormalCropPoseIsReportedAndTheOthersFinish) {
+  const fs::path poses = dir_ / "query_pinhole/daytime_pinhole_1/camera_pose.json";
+  nlohmann::json j = nlohmann::json::parse(testing::ReadTextFile(poses));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) j["day_001_1.jpg"][r][c] = 2.0 * j["day_001_1.jpg"][r][c].get<double>();
+  testing::WriteTextFile(poses, j.dump());
+  auto r = RunCommand(Vircam("crop " + ShellQuote(dir_.path()) + " --cameras pinhole"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("day_001_1"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("3 crops written, 0 skipped, 1 failed"), std::string::npos) << r.out;
+}
+
 TEST_F(CropCli, SummaryJsonCountsAndNamesEveryFailure) {
   const fs::path bad = dir_ / "query_360/daytime_360_1/image/day_002.jpg";
   fs::resize_file(bad, fs::file_size(bad) / 2);

@@ -74,8 +74,10 @@ bool IsTemp(const fs::path& p) {
   return f[0] == '.' && f.find(".tmp.") != std::string::npos;
 }
 
-// Starts `vircam crop root` with its output discarded; returns its pid.
+// Starts `vircam crop root` with its output discarded, with validation on as VircamCommand has it
+// (a message makes the run exit 3); returns its pid.
 pid_t Spawn(const fs::path& root) {
+  ::setenv("VIRCAM_VALIDATION", "1", 1);
   const std::string bin = testing::VircamBinary().string(), scene = root.string();
   const char* argv[] = {bin.c_str(), "crop", scene.c_str(), nullptr};
   posix_spawn_file_actions_t fa;

@@ -79,7 +79,7 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
 }
 
-RunResult RunCommand(const std::string& cmd) {
+RunResult RunCommand(const std::string& cmd, bool validation_messages_expected) {
   TempDir dir;
   const std::filesystem::path out = dir / "stdout", err = dir / "stderr";
   // A subshell, so redirections inside cmd and `a; b` sequences are captured whole.
@@ -90,7 +90,15 @@ RunResult RunCommand(const std::string& cmd) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
   r.out = ReadTextFile(out);
   r.err = ReadTextFile(err);
+  if (!validation_messages_expected && r.err.find("vircam: Vulkan validation: ") != std::string::npos)
+    ADD_FAILURE() << "Vulkan validation messages from: " << cmd << "\n" << r.err;
   return r;
+}
+
+RunResult RunCommandUnderFileSizeLimit(const std::string& cmd) {
+  TempDir dir;
+  const std::string rc = ShellQuote((dir / "rc").string());
+  return RunCommand("trap '' XFSZ; { ulimit -f 1 && " + cmd + " 2>&1; echo $? >" + rc + "; } | cat >&2; exit $(cat " + rc + ")");
 }
 
 namespace {
@@ -244,6 +252,9 @@ std::string OverlongFileName(const std::filesystem::path& dir, const std::string
   return std::string(n > suffix.size() ? n - suffix.size() : 0, 'n') + suffix;
 }
 
-std::string VircamCommand(const std::string& args) { return ShellQuote(VircamBinary().string()) + " " + args; }
+std::string VircamCommand(const std::string& args) {
+  // Through env, so that it composes with `exec` and other prefixes as a plain command does.
+  return "env VIRCAM_VALIDATION=1 " + ShellQuote(VircamBinary().string()) + " " + args;
+}
 
 }  // namespace vircam::testing

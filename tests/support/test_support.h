@@ -45,17 +45,26 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 // Runs `cmd` through /bin/sh (std::system) with stdout and stderr captured separately.
 // exit_code is the command's exit status, or 128 + signal if a signal ended it (as the shell says).
+// A Vulkan validation message that vircam printed (VircamCommand turns validation on) is a test
+// failure, unless the test provokes them on purpose (`validation_messages_expected`).
 struct RunResult {
   int exit_code = -1;
   std::string out;
   std::string err;
 };
-RunResult RunCommand(const std::string& cmd);
+RunResult RunCommand(const std::string& cmd, bool validation_messages_expected = false);
+
+// RunCommand of `cmd` with the file-size limit at 512 bytes (RLIMIT_FSIZE, through /bin/sh's
+// `ulimit -f 1`, in POSIX's 512-byte blocks) and SIGXFSZ ignored, so that a write past it fails with
+// EFBIG. The limit binds every write of `cmd`, to a captured stderr too, so its stdout and stderr
+// come back through a pipe, both in `err`.
+RunResult RunCommandUnderFileSizeLimit(const std::string& cmd);
 
 // Single-quotes `s` for the shell, so paths with spaces or quotes survive RunCommand.
 std::string ShellQuote(const std::string& s);
 
-// The shell command that runs the built `vircam` with `args` (already quoted as needed).
+// The shell command that runs the built `vircam` with `args` (already quoted as needed), with the
+// Khronos validation layer on (VIRCAM_VALIDATION=1, docs/cli.md): any message exits 3.
 std::string VircamCommand(const std::string& args);
 
 // Image comparisons on Image::get() values (each type's natural scale: U8 0..255, U16 0..65535,

@@ -8,10 +8,14 @@
 
 namespace vircam::cli {
 
-// Exit codes: 0 success, 1 something failed (the message says what), 2 bad command line.
+// Exit codes: 0 success, 1 something failed (the message says what), 2 bad command line,
+// 3 Vulkan validation messages (VIRCAM_VALIDATION=1).
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+// Only with VIRCAM_VALIDATION=1: the Vulkan validation layer reported something (printed above),
+// whatever the command's own result.
+constexpr int kExitValidation = 3;
 
 // A command line that is wrong in a way CLI11 cannot see (a bad --shard, options that do not go
 // together): main() prints it and exits kExitUsage. Any other exception exits kExitFailure.

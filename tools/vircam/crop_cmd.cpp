@@ -106,7 +106,7 @@ Runner AddCropCommand(CLI::App& app) {
       scene.root = o->images;
       if (opt.cameras.empty()) throw UsageError("--images needs --cameras (presets, e.g. pinhole,fisheye2)");
     }
-    gpu::Context ctx({.device = o->device});
+    gpu::Context ctx(CommandContextOptions(o->device));
     // An option that does not fit the scene (an unknown camera) is a usage error.
     const CropSummary sum = AsUsage([&] { return RenderQueryCrops(scene, opt, ctx); });
     progress.Finish();

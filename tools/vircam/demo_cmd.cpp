@@ -55,7 +55,7 @@ Runner AddDemoCommand(CLI::App& app) {
       std::fflush(stdout);
     };
     const fs::path out = o->out;
-    gpu::Context ctx({.device = o->device});
+    gpu::Context ctx(CommandContextOptions(o->device));
     say("device: " + ctx.info().name);
 
     // 1. The dataset, and its contact sheet.

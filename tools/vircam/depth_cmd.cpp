@@ -94,7 +94,7 @@ Runner AddDepthCommand(CLI::App& app) {
     const PoseJobs plan = PlanPoseJobs(job, poses, o->poses.poses, o->out,
                                        {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
                                         o->ids ? "_ids.npy" : ""});
-    gpu::Context ctx({.device = o->device});
+    gpu::Context ctx(CommandContextOptions(o->device));
     job.summary().device = ctx.info().name;
     Raycaster rc(ctx);
     const Raycaster::Scene scene = rc.Upload(bvh);

@@ -1,12 +1,14 @@
 // vircam: the command line. See docs/cli.md.
 // The one place that maps errors to exit codes: CLI11's parse errors and a command's UsageError or
 // CLI::Error are usage errors (2); any other exception is a data error (1); a command's own return
-// value (0, or 1 when an item of its job failed) otherwise.
+// value (0, or 1 when an item of its job failed) otherwise; with VIRCAM_VALIDATION=1, any Vulkan
+// validation message makes it 3.
 #include <cstdio>
 #include <exception>
 #include <map>
 
 #include "tools/vircam/commands.h"
+#include "tools/vircam/options.h"
 
 int main(int argc, char** argv) {
   using namespace vircam::cli;
@@ -41,18 +43,26 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   for (const CLI::App* sub : app.get_subcommands()) {
+    int code = kExitUsage;
     try {
-      return runners.at(sub)();
+      code = runners.at(sub)();
     } catch (const UsageError& e) {
       std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
-      return kExitUsage;
+      code = kExitUsage;
     } catch (const CLI::Error& e) {  // a value a command checks itself (CLI::ValidationError)
       std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
-      return kExitUsage;
+      code = kExitUsage;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "vircam %s: error: %s\n", sub->get_name().c_str(), e.what());
-      return kExitFailure;
+      code = kExitFailure;
     }
+    // Counted up to here: the command's Vulkan context (and its leak report) is gone by now.
+    if (const size_t n = ValidationMessageCount(); n > 0) {
+      std::fprintf(stderr, "vircam %s: error: %zu Vulkan validation message(s) above (VIRCAM_VALIDATION=1)\n",
+                   sub->get_name().c_str(), n);
+      return kExitValidation;
+    }
+    return code;
   }
   return kExitUsage;
 }

@@ -1,6 +1,9 @@
 #include "tools/vircam/options.h"
 
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
+#include <string_view>
 
 #include "engine/ops/remap.h"
 
@@ -72,6 +75,26 @@ PoseFormat PoseFormatFor(const std::string& name, const fs::path& poses) {
 void AddDeviceOption(CLI::App* cmd, std::string& device) {
   cmd->add_option("--device", device, "Vulkan device: index or name (default: env VIRCAM_DEVICE, else the first GPU)");
 }
+
+namespace {
+std::atomic<size_t> g_validation_messages{0};
+}  // namespace
+
+gpu::ContextOptions CommandContextOptions(const std::string& device) {
+  gpu::ContextOptions options{.device = device};
+  const char* env = std::getenv("VIRCAM_VALIDATION");
+  if (env != nullptr && *env != '\0' && std::string_view(env) != "0") {
+    options.validation = true;
+    // From whichever thread made the failing call; one fprintf per message keeps lines whole.
+    options.on_validation_message = [](const std::string& m) {
+      ++g_validation_messages;
+      std::fprintf(stderr, "vircam: Vulkan validation: %s\n", m.c_str());
+    };
+  }
+  return options;
+}
+
+size_t ValidationMessageCount() { return g_validation_messages.load(); }
 
 void AddImageExtOption(CLI::App* cmd, std::string& ext, const std::string& help) {
   cmd->add_option("--ext", ext, help)->check(CLI::IsMember({"jpg", "jpeg", "png", "tif", "tiff"}));

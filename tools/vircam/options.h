@@ -15,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "engine/gpu/context.h"
 #include "host/dataset/pose.h"
 #include "host/jobs/job.h"
 #include "host/stream/frame_pipeline.h"
@@ -94,6 +95,14 @@ PoseFormat PoseFormatFor(const std::string& name, const std::filesystem::path& p
 
 // --device: the Vulkan device.
 void AddDeviceOption(CLI::App* cmd, std::string& device);
+
+// What every command's Vulkan context is made with: `device` (--device; "" is VIRCAM_DEVICE, else
+// the default) and, where the environment has VIRCAM_VALIDATION=1, the Khronos validation layer,
+// each message printed to stderr ("vircam: Vulkan validation: [error] VUID-...") and counted.
+// Throws, as gpu::Context does, if validation is asked for and the layer is not installed.
+gpu::ContextOptions CommandContextOptions(const std::string& device);
+// The validation messages printed so far; main() exits kExitValidation when there are any.
+size_t ValidationMessageCount();
 
 // --ext: an output image format, by its extension (jpg, jpeg, png, tif, tiff).
 void AddImageExtOption(CLI::App* cmd, std::string& ext, const std::string& help);

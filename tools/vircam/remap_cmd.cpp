@@ -71,7 +71,7 @@ Runner AddRemapCommand(CLI::App& app) {
     for (const std::string* path : {&o->out, &o->mask})
       if (IsCubeFacePattern(*path) && !to_cube)
         throw std::runtime_error(*path + ": \"{face}\" writes a cube map's six faces, but --to is " + to.Describe());
-    gpu::Context ctx({.device = o->device});
+    gpu::Context ctx(CommandContextOptions(o->device));
     Remapper remapper(ctx);
     try {
       remapper.RequireInputFits(info.width, info.height, info.channels, info.type);

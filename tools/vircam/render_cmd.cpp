@@ -145,7 +145,7 @@ Runner AddRenderCommand(CLI::App& app) {
         job.Progress(e, plan.todo.size());
       });
     } else if (!plan.todo.empty()) {
-      gpu::Context ctx({.device = o->device});
+      gpu::Context ctx(CommandContextOptions(o->device));
       job.summary().device = ctx.info().name;
       Renderer renderer(ctx);
       const Renderer::SceneData data = renderer.Upload(scene, bvh);

@@ -60,7 +60,7 @@ struct RetrievalCli {
   // Runs on a Vulkan device only in the vc modes (plain needs none).
   RetrievalPairs Run(const Loc360Scene& scene, const RetrievalOptions& o) const {
     if (o.mode == RetrievalMode::Plain) return RetrieveScene(scene, o, nullptr);
-    gpu::Context ctx({.device = device});
+    gpu::Context ctx(CommandContextOptions(device));
     Remapper remapper(ctx);
     return RetrieveScene(scene, o, &remapper);
   }

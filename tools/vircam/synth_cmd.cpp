@@ -54,7 +54,7 @@ Runner AddSynthCommand(CLI::App& app) {
     if (jo.shard.count > 1 && !o->contact_sheet.empty())
       throw UsageError("--contact-sheet needs the whole dataset: run it without --shard");
     Job job("synth", jo, "frames");
-    gpu::Context ctx({.device = o->device});
+    gpu::Context ctx(CommandContextOptions(o->device));
     const synth::SynthSummary s =
         synth::Synthesize(o->s, ctx, [](const std::string& m) { std::fprintf(stderr, "%s\n", m.c_str()); }, &job);
     std::printf("vircam synth: %s -> %s: %zu references (with depth), %zu day + %zu night 360° queries, %zu crops in %.1f s (%s renderer)\n",

@@ -63,7 +63,7 @@ int RunJob(const char* name, const Common& c, Render&& render) {
     std::fprintf(stderr, "%s: error: %s (%zu view%s)\n", label.c_str(), f.message().c_str(), f.tags.size(), f.tags.size() == 1 ? "" : "s");
   };
   const Loc360Scene scene = OpenLoc360Scene(c.scene);
-  gpu::Context ctx({.device = c.device});
+  gpu::Context ctx(CommandContextOptions(c.device));
   // Options that do not fit the scene (an unknown camera) are usage errors.
   const ViewJobSummary sum = AsUsage([&] { return render(scene, o, ctx); });
   progress.Finish();
