@@ -5,21 +5,19 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
-#include <string_view>
 #include <system_error>
 #include <type_traits>
 #include <vector>
 
+#include "engine/core/input_limits.h"
 #include "host/io/atomic_file.h"
 
 namespace vircam {
@@ -198,6 +196,15 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
   if (spec.nchannels < 1 || spec.nchannels > 4)
     ReadFail(path, "has " + std::to_string(spec.nchannels) + " channels; vircam images have 1-4");
   if (spec.width <= 0 || spec.height <= 0) ReadFail(path, "has no pixels");
+  // The header's size, before anything is allocated for the pixels (engine/core/input_limits.h).
+  InputLimits limits;
+  try {
+    limits = CurrentInputLimits();
+  } catch (const std::invalid_argument& e) {
+    ReadFail(path, e.what());
+  }
+  if (const std::string why = ImageSizeRefusal(spec.width, spec.height, limits); !why.empty())
+    ReadFail(path, "the header " + why);
 
   std::optional<PixelType> type = PixelTypeOf(spec.format);
   for (int c = 0; c < int(spec.channelformats.size()) && type; ++c) {
@@ -227,26 +234,10 @@ bool HasImageExtension(const std::filesystem::path& path) {
   return false;
 }
 
-size_t MaxImagePixels() {
-  const char* env = std::getenv("VIRCAM_MAX_IMAGE_PIXELS");
-  if (env == nullptr || *env == '\0') return size_t(1) << 28;
-  size_t v = 0;
-  const std::string_view text(env);
-  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size() || v == 0)
-    throw std::invalid_argument("VIRCAM_MAX_IMAGE_PIXELS '" + std::string(text) + "' is not a positive integer");
-  return v;
-}
-
 Image ReadImage(const std::filesystem::path& path) {
   OpenedImage opened = OpenImage(path);
   OIIO::ImageInput* in = opened.in.get();
   const ImageInfo& info = opened.info;
-  // Checked before the pixels are allocated: the header's size is whatever the file claims.
-  const size_t pixels = size_t(info.width) * size_t(info.height);
-  if (pixels > MaxImagePixels())
-    ReadFail(path, std::to_string(info.width) + " x " + std::to_string(info.height) + " is more than " +
-                       std::to_string(MaxImagePixels()) + " pixels (raise the limit with VIRCAM_MAX_IMAGE_PIXELS)");
   Image image(info.width, info.height, info.channels, info.type);
   const bool ok = in->read_image(0, 0, 0, info.channels, TypeDescOf(info.type), image.data.data());
   // A decoder warning (libjpeg's "premature end of data", "corrupt data") is also an error here:
