@@ -356,7 +356,7 @@ TEST_F(LocalizeCli, ReferenceDepthFromPngMillimetresAndNpy) {
                                   std::to_string(range.height) + ", " + std::to_string(range.width) + ").astype(np.float64) * 1000)") +
                        " " + ShellQuote(dir_ / "range.f32") + " " + ShellQuote(dir_ / "depth_npy/r0.npy"));
   ASSERT_EQ(py.exit_code, 0) << py.err;
-  for (const std::string opts : {"--depth-dir " + ShellQuote((dir_ / "depth_png").string() + "/{seq}") + " --depth-format png",
+  for (const std::string& opts : {"--depth-dir " + ShellQuote((dir_ / "depth_png").string() + "/{seq}") + " --depth-format png",
                                  "--depth-dir " + ShellQuote(dir_ / "depth_npy") + " --depth-format npy --depth-scale 0.001"}) {
     SCOPED_TRACE(opts);
     const auto r = RunCommand(Vircam("localize " + ShellQuote(scene()) + " --out " + ShellQuote(dir_ / "res") + " --force --pairs " +
