@@ -173,20 +173,23 @@ TEST(MeshIo, NonFiniteVertexIsAnErrorNamingTheFile) {
   }
 }
 
+// ReadMesh(path) throws a runtime_error whose message holds `expected`.
+void ExpectReadError(const std::filesystem::path& path, const std::string& expected) {
+  try {
+    ReadMesh(path);
+    ADD_FAILURE() << path << ": no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+  }
+}
+
 TEST(MeshIo, BadFilesAreClearErrors) {
   TempDir dir;
   WriteTextFile(dir / "junk.ply", "this is not a ply file\n");
   WriteTextFile(dir / "empty.obj", "");
   WriteTextFile(dir / "m.xyz", "1 2 3\n");
   WriteTextFile(dir / "bad.glb", "glTF garbage");
-  for (const char* name : {"junk.ply", "empty.obj", "m.xyz", "bad.glb", "missing.gltf"}) {
-    try {
-      ReadMesh(dir / name);
-      ADD_FAILURE() << name << ": no error";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
-    }
-  }
+  for (const char* name : {"junk.ply", "empty.obj", "m.xyz", "bad.glb", "missing.gltf"}) ExpectReadError(dir / name, name);
 }
 
 // Found by tests/fuzz/mesh_fuzz.cpp: assimp loops for ever on a PLY header without end_header, and
@@ -197,14 +200,7 @@ TEST(MeshIo, PlyAssimpWouldHangOrOverreadOnAreErrors) {
   WriteTextFile(dir / "quad.ply",
                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
                 "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2 900000\n");
-  for (const char* name : {"cut.ply", "quad.ply"}) {
-    try {
-      ReadMesh(dir / name);
-      ADD_FAILURE() << name << ": no error";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string(name) + ": cannot read mesh: "), std::string::npos) << e.what();
-    }
-  }
+  for (const char* name : {"cut.ply", "quad.ply"}) ExpectReadError(dir / name, std::string(name) + ": cannot read mesh: ");
 }
 
 // Found by tests/fuzz/mesh_fuzz.cpp: assimp allocates the counts an OFF header claims before reading
@@ -219,14 +215,8 @@ TEST(MeshIo, OffCountsAreCheckedAgainstTheFile) {
   WriteTextFile(dir / "huge.off", "OFF\n3 1999999990 0\n1 0 0\n0 1 0\n3 0 1 7\n");
   WriteTextFile(dir / "short.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n3 0 2 1\n");
   WriteTextFile(dir / "empty.off", "OFF\n");
-  for (const char* name : {"huge.off", "short.off", "empty.off"}) {
-    try {
-      ReadMesh(dir / name);
-      ADD_FAILURE() << name << ": no error";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string(name) + ": cannot read mesh: the OFF header"), std::string::npos) << e.what();
-    }
-  }
+  for (const char* name : {"huge.off", "short.off", "empty.off"})
+    ExpectReadError(dir / name, std::string(name) + ": cannot read mesh: the OFF header");
 }
 
 TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
