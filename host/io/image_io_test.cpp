@@ -295,13 +295,16 @@ TEST(ImageIo, HugeHeaderIsRefusedBeforeAnyAllocation) {
     EXPECT_TRUE(StartsWith(*msg, huge.string() + ": cannot read image: the header claims 100000 x 100000 = 10000000000 pixels, over the limit of 268435456 (VIRCAM_MAX_IMAGE_PIXELS raises it)")) << *msg;
   }
   // Raised past the claim, the same read gets as far as allocating, and fails there (the check
-  // above is what stopped it, not something else about the file).
+  // above is what stopped it, not something else about the file). Not under AddressSanitizer: its
+  // operator new aborts on a request it cannot serve instead of throwing std::bad_alloc.
+#ifndef __SANITIZE_ADDRESS__
   const std::optional<std::string> raised = testing::ErrorUnderMemoryLimit(size_t(256) << 20, [&] {
     ::setenv("VIRCAM_MAX_IMAGE_PIXELS", "10000000000", 1);
     ReadImage(huge);
   });
   ASSERT_TRUE(raised.has_value());
   EXPECT_EQ(raised->find("VIRCAM_MAX_IMAGE_PIXELS"), std::string::npos) << *raised;
+#endif
 }
 
 TEST(ImageIo, PixelLimitIsInclusiveAndRaisable) {
