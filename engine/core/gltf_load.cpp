@@ -21,6 +21,7 @@
 
 #include "engine/core/gltf_walk.h"
 #include "engine/core/input_limits.h"
+#include "engine/core/names.h"
 
 namespace vircam::gltf {
 namespace {
@@ -239,11 +240,6 @@ bool DecodeImage(tinygltf::Image* image, const int index, std::string* err, std:
   image->image.assign(static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + n);
   stbi_image_free(data);
   return true;
-}
-
-std::string Lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return s;
 }
 
 }  // namespace

@@ -20,14 +20,10 @@
 #include <tiny_gltf.h>
 
 #include "engine/core/gltf_walk.h"
+#include "engine/core/names.h"
 
 namespace vircam {
 namespace {
-
-std::string Lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return s;
-}
 
 [[noreturn]] void Fail(const std::filesystem::path& path, const std::string& why) {
   throw std::runtime_error(path.string() + ": " + why);

@@ -20,11 +20,6 @@ namespace fs = std::filesystem;
 
 bool Hidden(const fs::path& p) { return p.filename().string().starts_with('.'); }
 
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 bool IsDir(const fs::path& p) {
   std::error_code ec;
   return fs::is_directory(p, ec);

@@ -19,6 +19,7 @@
 
 #include "engine/core/input_limits.h"
 #include "host/io/atomic_file.h"
+#include "engine/core/names.h"
 
 namespace vircam {
 namespace {
@@ -132,11 +133,6 @@ std::vector<uint8_t> ReadBytes(const std::filesystem::path& path) {
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   if (f.bad()) ReadFail(path, "I/O error");
   return bytes;
-}
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
 }
 
 struct FileFormat {

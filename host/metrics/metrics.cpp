@@ -1,4 +1,5 @@
 #include "host/metrics/metrics.h"
+#include "engine/core/names.h"
 
 #include <algorithm>
 #include <cctype>
@@ -12,11 +13,6 @@ namespace vircam {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 // Cameras in name order, with 360Loc's 360 first (the paper's tables start with it).
 bool CameraBefore(const std::string& a, const std::string& b) {

@@ -20,17 +20,13 @@
 #include "host/views/query_sampling.h"
 #include "host/io/atomic_file.h"
 #include "host/io/image_io.h"
+#include "engine/core/names.h"
 
 namespace vircam {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 // "a/b/frame_001_0.jpg" -> "frame_001_0"; a name without an image extension is kept whole.
 std::string StemOf(const std::string& name) {
