@@ -4,7 +4,7 @@
 # (docs/reliability.md, Fuzzing). Prints per harness: executions, coverage (cov: ft:) and crashes;
 # exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
 # input is kept in build-fuzz/fuzz/<harness>/). Usage:
-#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N]
+#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N] [--cpu SECONDS]
 #     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
 #              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
 #     --only   run only these harnesses (camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
@@ -12,6 +12,9 @@
 #              smoke run tries the same inputs each time
 #     --runs   stop each harness after N inputs (its corpus included), SECONDS still the cap: with
 #              --seed, a run that does not depend on the machine's speed (CI's smoke)
+#     --cpu    run each harness until it has used this much CPU time (user + sys), in rounds of at
+#              most SECONDS wall time on the same corpus: on a shared machine a wall-time budget
+#              says little about how much fuzzing was done
 # Environment: VIRCAM_FUZZ_BUILD_DIR (default build-fuzz), VIRCAM_FUZZ_JOBS (build jobs, default nproc).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -21,13 +24,15 @@ MERGE=0
 ONLY=""
 SEED=0
 RUNS=-1
+CPU_TARGET=0
 while (($#)); do
   case "$1" in
     --merge) MERGE=1 ;;
     --only) ONLY=${2//,/ }; shift ;;
     --seed) SEED=$2; shift ;;
     --runs) RUNS=$2; shift ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    --cpu) CPU_TARGET=$2; shift ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) SECONDS_EACH=$1 ;;
   esac
   shift
@@ -44,8 +49,14 @@ cmake --build "$BUILD" -j "${VIRCAM_FUZZ_JOBS:-$(nproc)}" --target vircam_fuzzer
 LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=25)
 # Leaks inside libraries that are not vircam's, each with its reason.
 export LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+# CPU seconds (user + sys) used so far by this shell's finished children, from bash's `times`
+# (run in this shell: a $(...) subshell would count only its own children).
+children_cpu() {
+  times >"$BUILD/fuzz/times"
+  awk 'NR == 2 { t = 0; for (i = 1; i <= 2; i++) { split($i, a, /m|s/); t += a[1] * 60 + a[2] } printf "%.1f", t }' "$BUILD/fuzz/times"
+}
 failed=0
-printf '%-12s %10s %8s %8s %8s %s\n' harness execs cov ft crashes note
+printf '%-12s %10s %8s %8s %8s %8s %s\n' harness execs cov ft cpu_s crashes note
 for h in "${HARNESSES[@]}"; do
   bin=$BUILD/vircam_fuzz_$h
   work=$BUILD/fuzz/$h
@@ -62,9 +73,27 @@ for h in "${HARNESSES[@]}"; do
       crashes=1
     fi
   fi
-  "$bin" "${LIMITS[@]}" "${dict[@]}" -seed="$SEED" -runs="$RUNS" -max_total_time="$SECONDS_EACH" -print_final_stats=1 \
-    -artifact_prefix="$work/artifacts/" "$work/corpus" >"$work/fuzz.log" 2>&1 || true
-  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/fuzz.log" | tail -1)
+  mkdir -p "$BUILD/fuzz"
+  children_cpu >"$work/cpu_start"
+  cpu_start=$(cat "$work/cpu_start")
+  execs=0
+  : >"$work/fuzz.log"
+  round=0
+  while :; do
+    "$bin" "${LIMITS[@]}" "${dict[@]}" -seed="$((SEED ? SEED + round : 0))" -runs="$RUNS" -max_total_time="$SECONDS_EACH" \
+      -print_final_stats=1 -artifact_prefix="$work/artifacts/" "$work/corpus" >"$work/round.log" 2>&1 || true
+    cat "$work/round.log" >>"$work/fuzz.log"
+    n=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/round.log" | tail -1)
+    execs=$((execs + ${n:-0}))
+    round=$((round + 1))
+    children_cpu >"$work/cpu_now"
+    cpu=$(awk -v a="$(cat "$work/cpu_now")" -v b="$cpu_start" 'BEGIN { printf "%.0f", a - b }')
+    # One round unless --cpu asks for more; stop at the first crash or a round that did not run.
+    [ -z "$n" ] && break
+    [ -n "$(find "$work/artifacts" -type f ! -name 'slow-unit-*')" ] && break
+    awk -v c="$cpu" -v t="$CPU_TARGET" 'BEGIN { exit !(c < t) }' || break
+  done
+  ((execs)) || execs=""
   last=$(grep -E '^#[0-9]+' "$work/fuzz.log" | grep -E 'cov: ' | tail -1 || true)
   cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
@@ -80,7 +109,7 @@ for h in "${HARNESSES[@]}"; do
     note="$note did not run (log: $work/fuzz.log)"
   fi
   ((crashes)) && failed=1
-  printf '%-12s %10s %8s %8s %8s %s\n' "$h" "${execs:-0}" "${cov:-?}" "${ft:-?}" "$crashes" "$note"
+  printf '%-12s %10s %8s %8s %8s %8s %s\n' "$h" "${execs:-0}" "${cov:-?}" "${ft:-?}" "$cpu" "$crashes" "$note"
   if ((MERGE)); then
     "$bin" -merge=1 "${LIMITS[@]}" "$ROOT/tests/fuzz/corpus/$h" "$work/corpus" >"$work/merge.log" 2>&1 ||
       { echo "$h: merge failed (see $work/merge.log)"; failed=1; }
