@@ -57,6 +57,28 @@ if(VIRCAM_FUZZ)
     target_link_libraries(vircam_fuzz_${_h} PRIVATE vircam_fuzz_parsers vircam_warnings)
     add_dependencies(vircam_fuzzers vircam_fuzz_${_h})
   endforeach()
+
+  # The unit tests of the same core and parser files, under the same AddressSanitizer +
+  # UndefinedBehaviorSanitizer build: they cost only their own sources here, so CI runs them
+  # (tools/fuzz.sh) where the whole sanitized suite (tools/sanitize.sh) would not fit its time.
+  find_package(GTest REQUIRED)
+  set(_vircam_sanitized_unit_tests
+    engine/core/bvh_test.cpp engine/core/camera_cube_test.cpp engine/core/camera_file_test.cpp
+    engine/core/camera_registry_test.cpp engine/core/camera_test.cpp engine/core/mesh_io_test.cpp
+    engine/core/number_list_test.cpp engine/core/rotation_test.cpp engine/core/scene_io_test.cpp
+    engine/core/scene_test.cpp
+    host/dataset/loc360_test.cpp host/dataset/pairs_test.cpp host/dataset/pose_test.cpp
+    host/io/atomic_file_test.cpp host/io/image_io_test.cpp host/jobs/shard_test.cpp
+    host/metrics/eval_args_test.cpp
+    tests/support/test_support.cpp)
+  list(TRANSFORM _vircam_sanitized_unit_tests PREPEND ${PROJECT_SOURCE_DIR}/)
+  add_executable(vircam_sanitized_unit_tests ${_vircam_sanitized_unit_tests})
+  target_compile_options(vircam_sanitized_unit_tests PRIVATE ${_vircam_fuzz_flags})
+  target_link_options(vircam_sanitized_unit_tests PRIVATE ${_vircam_fuzz_flags})
+  target_compile_definitions(vircam_sanitized_unit_tests PRIVATE
+    VIRCAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VIRCAM_BINARY="vircam-is-not-built-here")
+  target_link_libraries(vircam_sanitized_unit_tests PRIVATE vircam_fuzz_parsers GTest::gtest_main
+    nlohmann_json::nlohmann_json vircam_warnings)
 elseif(VIRCAM_BUILD_TESTS)
   foreach(_h IN LISTS VIRCAM_FUZZ_HARNESSES)
     add_executable(vircam_fuzz_${_h}_replay ${_vircam_fuzz_dir}/${_h}_fuzz.cpp ${_vircam_fuzz_dir}/replay_main.cpp)

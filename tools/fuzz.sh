@@ -3,7 +3,8 @@
 # each for SECONDS (default 60) on a copy of its seed corpus, after replaying its crash regressions
 # (docs/reliability.md, Fuzzing). Prints per harness: executions, coverage (cov: ft:) and crashes;
 # exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
-# input is kept in build-fuzz/fuzz/<harness>/). Usage:
+# input is kept in build-fuzz/fuzz/<harness>/). First it runs vircam_sanitized_unit_tests, the unit
+# tests of the same core and parser files under the same sanitizers, and exits 1 if one fails. Usage:
 #   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N] [--cpu SECONDS]
 #     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
 #              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
@@ -43,7 +44,14 @@ HARNESSES=(camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
   -DVIRCAM_FUZZ=ON -DVIRCAM_BUILD_TESTS=OFF -DVIRCAM_BUILD_TOOLS=OFF -DVIRCAM_BUILD_BENCHMARKS=OFF \
   -DVIRCAM_INSTALL=OFF -DVIRCAM_WITH_PYTHON=OFF >/dev/null
-cmake --build "$BUILD" -j "${VIRCAM_FUZZ_JOBS:-$(nproc)}" --target vircam_fuzzers
+cmake --build "$BUILD" -j "${VIRCAM_FUZZ_JOBS:-$(nproc)}" --target vircam_fuzzers vircam_sanitized_unit_tests
+
+# The unit tests of the parsers and the core, sanitized (docs/reliability.md, Sanitizers).
+(
+  source "$ROOT/tests/sanitizers/env.sh"
+  cd "$BUILD" && ./vircam_sanitized_unit_tests --gtest_brief=1 >sanitized_unit_tests.log 2>&1
+) || { tail -40 "$BUILD/sanitized_unit_tests.log"; echo "sanitized unit tests failed (log: $BUILD/sanitized_unit_tests.log)"; exit 1; }
+echo "sanitized unit tests: $(grep -E '^\[  PASSED  \]' "$BUILD/sanitized_unit_tests.log")"
 
 # The issue counts an allocation over 2 GB as a bug; a run stops at the first crash.
 LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=25)

@@ -283,6 +283,16 @@ TEST(ImageIo, MissingEmptyAndNonImageFilesAreClearErrors) {
 
 // --- Headers that claim more than the limit (engine/core/input_limits.h) -------------------------
 
+// gcc says AddressSanitizer with __SANITIZE_ADDRESS__, clang 14 only through __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VIRCAM_CLANG_ASAN 1
+#endif
+#endif
+#ifndef VIRCAM_CLANG_ASAN
+#define VIRCAM_CLANG_ASAN 0
+#endif
+
 TEST(ImageIo, HugeHeaderIsRefusedBeforeAnyAllocation) {
   TempDir dir;
   const auto huge = dir / "huge.png";
@@ -297,7 +307,7 @@ TEST(ImageIo, HugeHeaderIsRefusedBeforeAnyAllocation) {
   // Raised past the claim, the same read gets as far as allocating, and fails there (the check
   // above is what stopped it, not something else about the file). Not under AddressSanitizer: its
   // operator new aborts on a request it cannot serve instead of throwing std::bad_alloc.
-#ifndef __SANITIZE_ADDRESS__
+#if !defined(__SANITIZE_ADDRESS__) && !VIRCAM_CLANG_ASAN
   const std::optional<std::string> raised = testing::ErrorUnderMemoryLimit(size_t(256) << 20, [&] {
     ::setenv("VIRCAM_MAX_IMAGE_PIXELS", "10000000000", 1);
     ReadImage(huge);
