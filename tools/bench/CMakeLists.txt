@@ -72,3 +72,11 @@ if(VIRCAM_BUILD_TESTS)
   add_test(NAME bench_v360_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/v360_bench.sh --quick --vircam $<TARGET_FILE:vircam>)
   set_tests_properties(bench_v360_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
+
+# The GPU check (docs/performance.md, "GPU check"): every benchmark above on the chosen device, one
+# table; here in its CI-sized form (--quick), which only shows that every step runs and fills it.
+if(VIRCAM_BUILD_TESTS AND TARGET vircam_bench_depth)
+  add_test(NAME bench_gpu_check_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gpu_check.sh --quick --build ${CMAKE_BINARY_DIR})
+  set_tests_properties(bench_gpu_check_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "\\| render [0-9]+ x equirect")
+endif()
