@@ -16,14 +16,19 @@ namespace vircam {
 namespace {
 
 cv::Mat GreyU8(const Image& image) {
-  Image g = image;
-  if (g.channels == 2 || g.channels == 4) g = ConvertChannels(g, g.channels == 2 ? 1 : 3);
-  if (g.channels == 3) g = ConvertChannels(g, 1);
-  if (g.type != PixelType::U8) g = ConvertPixelType(g, PixelType::U8);
+  Image g = GreyImage(image);
   return cv::Mat(g.height, g.width, CV_8UC1, g.data.data()).clone();
 }
 
 }  // namespace
+
+Image GreyImage(const Image& image) {
+  Image g = image;
+  if (g.channels == 2 || g.channels == 4) g = ConvertChannels(g, g.channels == 2 ? 1 : 3);
+  if (g.channels == 3) g = ConvertChannels(g, 1);
+  if (g.type != PixelType::U8) g = ConvertPixelType(g, PixelType::U8);
+  return g;
+}
 
 void FeatureOptions::Check() const {
   if (max_width < 0) throw std::invalid_argument("features: max_width must be >= 0");

@@ -42,7 +42,9 @@ struct Features {
   const float* descriptor(size_t i) const { return descriptors.data() + i * size_t(dim); }
 };
 
-// Any pixel type and channel count (converted to 8-bit grey: RGB by Rec.709 luma).
+// The image as 8-bit grey, one channel (RGB by Rec.709 luma; alpha dropped): what SIFT sees.
+Image GreyImage(const Image& image);
+// Any pixel type and channel count (converted to 8-bit grey: GreyImage).
 Features ExtractFeatures(const Image& image, const FeatureOptions& options = {});
 // Only keypoints where `mask` (U8, one channel, the image's size) is nonzero: the part of a VC1
 // sphere or a virtual view that the camera sees.

@@ -34,6 +34,7 @@ struct LoadedReference {
   Pose cam_from_world;
   Features features;
   Image depth;
+  VerificationView view;  // only with pose verification
 };
 
 std::string Fixed(double v, int digits) {
@@ -83,6 +84,7 @@ void LocalizeOptions::Check() const {
   reference_features.Check();
   query_features.Check();
   depth.Check();
+  verify.Check();
 }
 
 LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir, const LocalizeOptions& options) {
@@ -200,6 +202,8 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
       for (int y = 0; y < ref->depth.height; ++y)
         for (int x = 0; x < ref->depth.width; ++x) ref->depth.at<float>(x, y, 0) = float(ref->depth.at<float>(x, y, 0) * scale);
 
+    if (options.verify.candidates > 1)
+      ref->view = MakeVerificationView(img, ref->camera, ref->cam_from_world, ref->depth, options.verify);
     return *(loaded[key] = std::move(ref));
   };
 
@@ -271,6 +275,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
           status = "no-pairs";
         } else {
           const Features f = hloc_features ? hloc_read(it->second.name, img) : ExtractFeatures(img, options.query_features);
+          std::vector<const VerificationView*> views;
           for (size_t ri = 0; ri < it->second.references->size(); ++ri) {
             if (int(used) >= options.top_k) break;
             const std::string& ref_name = (*it->second.references)[ri];
@@ -287,11 +292,12 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
             }
             matches += m.size();
             AddCorrespondences(camera, f, ref.camera, ref.cam_from_world, ref.features, ref.depth, m, corr, options.depth);
+            views.push_back(&ref.view);
             ++used;
           }
           PoseSolverOptions solver = options.solver;
           solver.threshold_deg = AngularThresholdDeg(camera, options.threshold_px);
-          const auto sol = SolveAbsolutePose(corr.bearings_in_cam, corr.points_in_world, solver);
+          const auto sol = EstimateQueryPose(corr, solver, options.verify, img, camera, views);
           if (sol) {
             inliers = sol->inliers.size();
             results.push_back({name, sol->cam_from_world});

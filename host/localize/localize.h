@@ -12,7 +12,8 @@
 // and pose (camera_pose.json); the query keypoints' bearings through the query's camera
 // (camera_config/<camera>.yaml, whose absence fails the sequence's queries with the file named; a
 // 360 query is the equirect of its image size); correspondences pooled over the top-k; the pose by
-// SolveAbsolutePose with the threshold in pixels converted to an angle for the query's camera.
+// SolveAbsolutePose with the threshold in pixels converted to an angle for the query's camera (with
+// verify.candidates > 1, EstimateQueryPose's verified candidate: pose_verification.h).
 // With `hloc_features` and `hloc_matches` (hloc_import.h), keypoints and matches come from hloc's
 // HDF5 files instead of SIFT: images looked up by the names the pairs files give them, pairs by
 // hloc's pair keys; a query or reference missing from the features file, or a pair missing from
@@ -40,6 +41,7 @@
 #include "host/jobs/job.h"
 #include "host/localize/features.h"
 #include "host/localize/pose_solver.h"
+#include "host/localize/pose_verification.h"
 
 namespace vircam {
 
@@ -52,6 +54,7 @@ struct LocalizeOptions {
   double ratio = 0.8;
   double threshold_px = 3.0;                       // converted per query camera (AngularThresholdDeg)
   PoseSolverOptions solver;                        // threshold_deg is set from threshold_px
+  PoseVerificationOptions verify;                  // candidates > 1: verified poses (pose_verification.h)
   DepthLiftOptions depth;
   // The references' depth maps: <depth_dir>/<stem>.<ext of depth_format>, `{seq}` in depth_dir
   // replaced by the mapping sequence's name (default: <scene>/mapping/<seq>/depth); exr (float,

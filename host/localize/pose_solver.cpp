@@ -302,6 +302,30 @@ std::optional<PoseSolution> SolveAbsolutePose(std::span<const Vec3> bearings_in_
   return sol;
 }
 
+std::vector<PoseSolution> SolveAbsolutePoseCandidates(std::span<const Vec3> bearings_in_cam, std::span<const Vec3> points_in_world,
+                                                      const PoseSolverOptions& options, int count) {
+  std::vector<PoseSolution> out;
+  (void)Copy(bearings_in_cam, points_in_world);  // throws for spans of different sizes
+  std::vector<bool> explained(points_in_world.size(), false);
+  for (int k = 0; k < count; ++k) {
+    std::vector<Vec3> b, p;
+    for (size_t i = 0; i < explained.size(); ++i)
+      if (!explained[i]) {
+        b.push_back(bearings_in_cam[i]);
+        p.push_back(points_in_world[i]);
+      }
+    PoseSolverOptions o = options;
+    o.seed = options.seed + uint64_t(k);
+    auto sol = SolveAbsolutePose(b, p, o);
+    if (!sol) break;
+    // Its inliers among all the correspondences (the first candidate's are those already).
+    if (k > 0) sol->inliers = AngularInliers(sol->cam_from_world, bearings_in_cam, points_in_world, options.threshold_deg);
+    for (int i : sol->inliers) explained[size_t(i)] = true;
+    out.push_back(std::move(*sol));
+  }
+  return out;
+}
+
 std::vector<int> OpenGvInliers(const Pose& cam_from_world, std::span<const Vec3> bearings_in_cam,
                                std::span<const Vec3> points_in_world, double opengv_threshold) {
   const Correspondences c = Copy(bearings_in_cam, points_in_world);

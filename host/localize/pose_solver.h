@@ -57,6 +57,16 @@ std::optional<PoseSolution> SolveAbsolutePose(std::span<const Eigen::Vector3d> b
                                               std::span<const Eigen::Vector3d> points_in_world,
                                               const PoseSolverOptions& options);
 
+// Up to `count` poses of the same correspondences, for a caller that verifies them
+// (pose_verification.h): the first is SolveAbsolutePose's (the same pose and inliers), each next
+// one SolveAbsolutePose's on the correspondences that no pose before it has as an inlier (seed
+// + its index), with its inliers among all of them (indices into the full spans). Stops early
+// when the rest have no pose. Where repeated structure makes two places explain many matches
+// each, the second place is one of these poses.
+std::vector<PoseSolution> SolveAbsolutePoseCandidates(std::span<const Eigen::Vector3d> bearings_in_cam,
+                                                      std::span<const Eigen::Vector3d> points_in_world,
+                                                      const PoseSolverOptions& options, int count);
+
 // The inliers of a pose at an angular threshold (the same test the solver uses).
 std::vector<int> AngularInliers(const Pose& cam_from_world, std::span<const Eigen::Vector3d> bearings_in_cam,
                                 std::span<const Eigen::Vector3d> points_in_world, double threshold_deg);

@@ -152,3 +152,38 @@ TEST(PoseSolver, OpenGvUnitsUseDebiansEigenAlignment) {
 
 }  // namespace
 }  // namespace vircam
+
+namespace vircam {
+namespace {
+
+// Two places that each explain a share of the correspondences (what a repetitive scene makes):
+// the first candidate is SolveAbsolutePose's own, the second the other place, found among what the
+// first leaves over.
+TEST(PoseSolverCandidates, TheSecondPlaceIsTheNextCandidate) {
+  const Camera cam = *CameraPreset("360");
+  const Pose a = TruePose();
+  const Pose b = Pose::FromWorldFromCam(Eigen::Quaterniond(a.world_from_cam().rotation()), a.center_in_world() + Vec3(5, 0, 0));
+  auto da = MakeSyntheticCorrespondences(cam, a, {.count = 150, .seed = 4});
+  const auto db = MakeSyntheticCorrespondences(cam, b, {.count = 100, .seed = 5});
+  da.bearings_in_cam.insert(da.bearings_in_cam.end(), db.bearings_in_cam.begin(), db.bearings_in_cam.end());
+  da.points_in_world.insert(da.points_in_world.end(), db.points_in_world.begin(), db.points_in_world.end());
+  PoseSolverOptions opt;
+  opt.threshold_deg = 0.05;
+  const auto single = SolveAbsolutePose(da.bearings_in_cam, da.points_in_world, opt);
+  const auto c = SolveAbsolutePoseCandidates(da.bearings_in_cam, da.points_in_world, opt, 4);
+  ASSERT_TRUE(single);
+  ASSERT_GE(c.size(), 2u);
+  EXPECT_TRUE(c[0].cam_from_world.rotation.coeffs() == single->cam_from_world.rotation.coeffs());
+  EXPECT_TRUE(c[0].cam_from_world.translation == single->cam_from_world.translation);
+  EXPECT_EQ(c[0].inliers, single->inliers);
+  EXPECT_LT((c[0].cam_from_world.center_in_world() - a.center_in_world()).norm(), 1e-6);
+  EXPECT_LT((c[1].cam_from_world.center_in_world() - b.center_in_world()).norm(), 1e-6);
+  // The second's inliers are indices into all 250: the last 100.
+  EXPECT_EQ(c[1].inliers.size(), 100u);
+  for (int i : c[1].inliers) EXPECT_GE(i, 150);
+  EXPECT_THROW(SolveAbsolutePoseCandidates(std::span(da.bearings_in_cam).first(3), da.points_in_world, opt, 2),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vircam

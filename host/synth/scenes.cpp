@@ -34,7 +34,9 @@ class Builder {
     return uint32_t(s_.materials.size() - 1);
   }
 
-  void Face(const V3& c, const V3& right, const V3& up, uint32_t mat, float tile) {
+  // exact_repeat: every cell's copy unchanged, for a scene that is translation-symmetric on purpose
+  // (MakePeriodicHall).
+  void Face(const V3& c, const V3& right, const V3& up, uint32_t mat, float tile, bool exact_repeat = false) {
     const V3 n = right.cross(up).normalized();
     const V3 tl = c - right + up;  // the face's top-left corner
     if (tile <= 0) {               // posters, signs: the texture once across the face
@@ -62,6 +64,7 @@ class Builder {
         uint64_t key = MixSeed(seed_, mat);
         for (float k : {cu, cv, std::round(plane * 100.f), std::round(n.x() * 2 + n.y() * 4 + n.z() * 8)})
           key = MixSeed(key, uint64_t(int64_t(k)));
+        if (exact_repeat) key = 0;  // no turn, no mirror, no shift
         const uint32_t turn = horizontal ? uint32_t(key & 3) : 0, mirror = uint32_t(key >> 2) & 1;
         const Eigen::Vector2f shift(float((key >> 3) & 3) / 4, float((key >> 5) & 3) / 4);
         auto uv = [&](float a, float b) {  // cell-local (0..1) -> texture coordinates
@@ -78,10 +81,11 @@ class Builder {
   }
 
   // A face with outward normal n (axis-aligned), centred at c, half sizes along its two axes.
-  void AxisFace(const V3& c, const V3& n, float half_w, float half_h, uint32_t mat, float tile) {
+  void AxisFace(const V3& c, const V3& n, float half_w, float half_h, uint32_t mat, float tile,
+                bool exact_repeat = false) {
     V3 up = std::abs(n.y()) > 0.5f ? V3(0, 0, n.y() > 0 ? -1.f : 1.f) : V3(0, 1, 0);
     const V3 right = up.cross(n).normalized();
-    Face(c, right * half_w, up * half_h, mat, tile);
+    Face(c, right * half_w, up * half_h, mat, tile, exact_repeat);
   }
 
   // The six outward faces of the box [lo, hi] (skipping the bottom if `bottom` is false).
@@ -473,13 +477,70 @@ SynthScene MakeHall(uint64_t seed) {
   return out;
 }
 
-std::vector<std::string> SynthSceneNames() { return {"atrium", "concourse", "hall"}; }
+SynthScene MakePeriodicHall(uint64_t seed) {
+  SynthScene out;
+  out.name = "hall-periodic";
+  Builder b(out.scene, seed);
+  Rng rng(MixSeed(seed, 400));
+  // kPeriod: the floor's and ceiling's texture repeat and the pillars' spacing, so that a camera
+  // moved by a whole period along x or z sees the same floor, ceiling and pillar row.
+  const float X = 25.f, Z = 9.f, H = 6.f, kPeriod = 5.f, kRow = 2.5f;
+
+  const uint32_t tiles = b.Material("floor_tiles", TileTexture(MixSeed(seed, 31), 512, 5, {0.62f, 0.5f, 0.38f},
+                                                                {0.86f, 0.84f, 0.78f}, {0.22f, 0.2f, 0.18f}));
+  const uint32_t ceiling = b.Material("ceiling", NoiseTexture(MixSeed(seed, 32), 512, {0.35f, 0.37f, 0.4f},
+                                                               {0.88f, 0.87f, 0.84f}, 6, 6));
+  const uint32_t wall = b.Material("wall_brick", BrickTexture(MixSeed(seed, 33), 512, 12, 5, {0.55f, 0.42f, 0.36f},
+                                                               {0.78f, 0.76f, 0.72f}));
+  const uint32_t upper = b.Material("upper_wall", NoiseTexture(MixSeed(seed, 34), 512, {0.42f, 0.48f, 0.52f},
+                                                                {0.86f, 0.88f, 0.9f}, 10, 6));
+  const uint32_t pillar = b.Material("pillar_marble", MarbleTexture(MixSeed(seed, 35), 512, {0.8f, 0.76f, 0.7f},
+                                                                     {0.28f, 0.22f, 0.2f}));
+  const uint32_t lamp = b.Material("lamp", Image(), {1.f, 0.95f, 0.8f}, {4.f, 3.4f, 2.5f});
+
+  b.AxisFace({0, 0, 0}, {0, 1, 0}, X, Z, tiles, kPeriod, true);
+  b.AxisFace({0, H, 0}, {0, -1, 0}, X, Z, ceiling, kPeriod, true);
+  for (int s = -1; s <= 1; s += 2) {
+    b.AxisFace({0, 1.5f, s * Z}, {0, 0, -float(s)}, X, 1.5f, wall, 3.f);
+    b.AxisFace({0, (H + 3) / 2, s * Z}, {0, 0, -float(s)}, X, (H - 3) / 2, upper, 3.f);
+    b.AxisFace({s * X, 1.5f, 0}, {-float(s), 0, 0}, Z, 1.5f, wall, 3.f);
+    b.AxisFace({s * X, (H + 3) / 2, 0}, {-float(s), 0, 0}, Z, (H - 3) / 2, upper, 3.f);
+  }
+  // Two rows of identical pillars (the same texture coordinates on each), every period along x.
+  for (int i = 0; i < int(2 * X / kPeriod); ++i)
+    for (int s = -1; s <= 1; s += 2) {
+      const float x = -X + kPeriod * (float(i) + 0.5f);
+      b.Cylinder(x, s * kRow, 0.4f, 0, H, 20, pillar, 1.5f, false);
+      out.walkable.blocked_discs.push_back({{x, s * kRow}, 0.4f});
+    }
+  // Posters and signs on the long walls, one per period; the end walls' own.
+  std::vector<float> along_x, along_z = {-4.5f, 4.5f};
+  for (int i = 0; i < int(2 * X / kPeriod); ++i) along_x.push_back(-X + kPeriod * (float(i) + 0.5f));
+  PostersAndSigns(b, rng, seed, {0, 0, -Z}, {0, 0, 1}, along_x, 'N', 1.9f, 3.6f, 5000);
+  PostersAndSigns(b, rng, seed, {0, 0, Z}, {0, 0, -1}, along_x, 'S', 1.9f, 3.6f, 5100);
+  PostersAndSigns(b, rng, seed, {X, 0, 0}, {-1, 0, 0}, along_z, 'E', 1.9f, 3.6f, 5200);
+  PostersAndSigns(b, rng, seed, {-X, 0, 0}, {1, 0, 0}, along_z, 'W', 1.9f, 3.6f, 5300);
+  // Lamps under the ceiling between the pillars and the walls, every period (periodic too).
+  for (int i = 0; i < int(2 * X / kPeriod); ++i)
+    for (int s = -1; s <= 1; s += 2) AddLamp(b, out, lamp, {-X + kPeriod * float(i), H - 0.4f, s * 6.f}, 30.f, 14.f);
+  out.walkable.regions.push_back({{-X, -Z}, {X, Z}});
+  // References on the centre line, queries a period to either side of it (across a pillar row).
+  out.route = {{-17.5f, 0}, {17.5f, 0}};
+  out.route_open = true;
+  out.query_offset = kPeriod;
+  out.scene.lights.push_back(Sun(120.f, 55.f, 2.0f));  // shut out by the ceiling: day is the ambient
+  out.day_ambient = V3(0.8f, 0.8f, 0.82f);
+  return out;
+}
+
+std::vector<std::string> SynthSceneNames() { return {"atrium", "concourse", "hall", "hall-periodic"}; }
 
 SynthScene MakeSynthScene(std::string_view name, uint64_t seed) {
   if (name == "atrium") return MakeAtrium(seed);
   if (name == "concourse") return MakeConcourse(seed);
   if (name == "hall") return MakeHall(seed);
-  throw std::invalid_argument("unknown synthetic scene '" + std::string(name) + "' (atrium, concourse, hall)");
+  if (name == "hall-periodic") return MakePeriodicHall(seed);
+  throw std::invalid_argument("unknown synthetic scene '" + std::string(name) + "' (atrium, concourse, hall, hall-periodic)");
 }
 
 }  // namespace vircam::synth

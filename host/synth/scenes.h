@@ -8,6 +8,11 @@
 //              skylight strip along the roof.
 //   hall       a 42 x 30 m room, 10 m high, with a regular 5 x 3 grid of round pillars, beams,
 //              hanging lamps, roof skylights, posters and signs along the walls.
+//   hall-periodic  a 50 x 18 m hall, 6 m high, made to break localization (issue 17): floor and
+//              ceiling textures repeated unchanged every 5 m (exactly translation-symmetric), two
+//              rows of identical pillars 5 m apart at z = +-2.5; the references walk the centre
+//              line z = 0, the queries the lines z = +5 (day) and -5 (night), across the pillars.
+//              Only the walls (posters, signs, bricks laid cell by cell) tell places apart.
 // Repetition is the point (it is what makes localization hard), but not total: every poster and
 // every sign (its text names the bay, e.g. "GATE B7") is different, so a place can be told apart.
 //
@@ -58,14 +63,17 @@ struct SynthScene {
   std::vector<Eigen::Vector3f> lamp_positions;  // the lamps' centres (one per night light)
   WalkableArea walkable;
   std::vector<Vec2f> route;          // a closed loop through the walkable area that trajectories follow
+  bool route_open = false;           // the route is a polyline walked from its first point to its last
+  float query_offset = 0.7f;         // query trajectories' distance to the side of the route (metres)
   float eye_height = 1.6f;           // metres above the floor
 };
 
 SynthScene MakeAtrium(uint64_t seed);
 SynthScene MakeConcourse(uint64_t seed);
 SynthScene MakeHall(uint64_t seed);
+SynthScene MakePeriodicHall(uint64_t seed);
 
-// "atrium", "concourse", "hall".
+// "atrium", "concourse", "hall", "hall-periodic".
 std::vector<std::string> SynthSceneNames();
 // The scene of that name; throws std::invalid_argument listing the names otherwise.
 SynthScene MakeSynthScene(std::string_view name, uint64_t seed);

@@ -4,12 +4,16 @@
 #include "host/synth/scenes.h"
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include <gtest/gtest.h>
 
 #include "engine/core/bvh.h"
+#include "engine/ops/raycast.h"
+#include "engine/ops/render.h"
 #include "host/localize/features.h"
+#include "host/synth/synth.h"
 #include "host/synth/textures.h"
 
 namespace vircam::synth {
@@ -60,14 +64,16 @@ TEST_P(SynthScenes, ConsistentAndSizedLikeThePapers) {
 TEST_P(SynthScenes, RouteIsWalkableAndClearOfGeometry) {
   const SynthScene& s = Cached(GetParam());
   const Bvh bvh = BuildBvh(s.scene.mesh);
-  ASSERT_GE(s.route.size(), 3u);
-  // Sample the closed route every 0.5 m; also 0.8 m to each side (where query trajectories go).
-  for (size_t i = 0; i < s.route.size(); ++i) {
+  ASSERT_GE(s.route.size(), s.route_open ? 2u : 3u);
+  // Sample the route (closed unless route_open) every 0.5 m; also 0.8 m to each side, and as far
+  // as the query trajectories go if that is farther.
+  const float q = std::max(0.8f, s.query_offset + 0.15f);
+  for (size_t i = 0; i + (s.route_open ? 1 : 0) < s.route.size(); ++i) {
     const Vec2f a = s.route[i], b = s.route[(i + 1) % s.route.size()];
     const Vec2f side = Vec2f(-(b - a).y(), (b - a).x()).normalized();
     const int steps = int(std::ceil((b - a).norm() / 0.5f));
     for (int k = 0; k < steps; ++k)
-      for (float off : {-0.8f, 0.f, 0.8f}) {
+      for (float off : {-q, -0.8f, 0.f, 0.8f, q}) {
         const Vec2f p = a + (b - a) * (float(k) / float(steps)) + side * off;
         ASSERT_TRUE(s.walkable.Contains(p, 0.4f)) << s.name << " at " << p.transpose();
         // Independently: horizontal rays at eye height and at knee height meet no geometry within 0.4 m.
@@ -121,7 +127,64 @@ TEST_P(SynthScenes, EveryTextureIsFeatureRich) {
       }
 }
 
-INSTANTIATE_TEST_SUITE_P(All, SynthScenes, ::testing::Values("atrium", "concourse", "hall"));
+INSTANTIATE_TEST_SUITE_P(All, SynthScenes, ::testing::Values("atrium", "concourse", "hall", "hall-periodic"));
+
+// hall-periodic is exactly periodic where it means to be: seen from two places a whole period
+// (5 m) apart, along x or across (z), every pixel that shows floor or ceiling in both views has
+// the same colour (rendered with RenderCpu; the day light is the ambient alone, the sun being shut
+// out, so a surface's colour is its texture's). The same check on the hall, whose floor is laid
+// cell by cell, finds different colours.
+double SameColourShare(const SynthScene& s, const Eigen::Vector3d& a, const Eigen::Vector3d& b, size_t* compared) {
+  const Bvh bvh = BuildBvh(s.scene.mesh);
+  const Camera cam = Camera::Equirect(160, 80);
+  RenderOptions day = DayRenderOptions(s);
+  day.want_depth = false;
+  Image rgb[2];
+  std::vector<uint32_t> tri[2];
+  int k = 0;
+  for (const Eigen::Vector3d& c : {a, b}) {
+    // Upright, looking along +x (the route's heading); image y is world -y.
+    Eigen::Matrix3d r_wc;
+    r_wc << 0, 0, 1, 0, -1, 0, 1, 0, 0;
+    const Pose p = Pose::FromWorldFromCam(Eigen::Quaterniond(r_wc), c);
+    rgb[k] = RenderCpu(s.scene, bvh, RenderJob{cam, p.cam_from_world()}, day).rgb;
+    tri[k] = RaycastCpu(bvh, RaycastJob{cam, p.cam_from_world()}).triangle;
+    ++k;
+  }
+  auto surface = [&](uint32_t t) {
+    if (t >= s.scene.triangle_material.size()) return false;
+    const std::string& n = s.scene.materials[s.scene.triangle_material[t]].name;
+    return n == "floor_tiles" || n == "ceiling";
+  };
+  size_t same = 0, n = 0;
+  for (size_t i = 0; i < tri[0].size(); ++i) {
+    if (!surface(tri[0][i]) || !surface(tri[1][i])) continue;
+    ++n;
+    int diff = 0;
+    for (int c = 0; c < 3; ++c)
+      diff = std::max(diff, std::abs(int(rgb[0].at<uint8_t>(int(i % 160), int(i / 160), c)) -
+                                     int(rgb[1].at<uint8_t>(int(i % 160), int(i / 160), c))));
+    same += diff <= 2;
+  }
+  *compared = n;
+  return n ? double(same) / double(n) : 0;
+}
+
+TEST(SynthScenes, PeriodicHallLooksTheSameAPeriodAway) {
+  const SynthScene& s = Cached("hall-periodic");
+  size_t n = 0;
+  const double along = SameColourShare(s, {-3.3, 1.6, 0}, {1.7, 1.6, 0}, &n);
+  EXPECT_GT(n, 4000u);
+  const double across = SameColourShare(s, {-3.3, 1.6, 0}, {-3.3, 1.6, 5}, &n);
+  EXPECT_GT(n, 3000u);
+  size_t n_hall = 0;
+  const double hall = SameColourShare(Cached("hall"), {-3.3, 1.6, 0}, {1.7, 1.6, 0}, &n_hall);
+  std::printf("[ synth    ] floor and ceiling pixels of the same colour 5 m apart: hall-periodic %.4f along, %.4f across; hall %.4f\n",
+              along, across, hall);
+  EXPECT_GE(along, 0.99);
+  EXPECT_GE(across, 0.99);
+  EXPECT_LT(hall, 0.5);
+}
 
 TEST(SynthScenes, UnknownNameListsTheNames) {
   try {

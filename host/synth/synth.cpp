@@ -40,21 +40,26 @@ std::string FrameName(size_t i) {
   return buf;
 }
 
-// A closed polyline, walked by arc length.
+// A closed polyline (or an open one), walked by arc length.
 struct Loop {
   std::vector<Vec2f> points;
   std::vector<double> start;  // arc length at each point
   double length = 0;
-  explicit Loop(const std::vector<Vec2f>& p) : points(p) {
-    for (size_t i = 0; i < p.size(); ++i) {
+  bool open = false;
+  explicit Loop(const std::vector<Vec2f>& p, bool open_polyline = false) : points(p), open(open_polyline) {
+    for (size_t i = 0; i + (open ? 1 : 0) < p.size(); ++i) {
       start.push_back(length);
       length += (p[(i + 1) % p.size()] - p[i]).cast<double>().norm();
     }
   }
-  // Position and unit tangent at arc length s (wrapped).
+  // Position and unit tangent at arc length s (wrapped; an open one's clamped to its ends).
   std::pair<Vec2f, Vec2f> At(double s) const {
-    s = std::fmod(s, length);
-    if (s < 0) s += length;
+    if (open) {
+      s = std::clamp(s, 0.0, length);
+    } else {
+      s = std::fmod(s, length);
+      if (s < 0) s += length;
+    }
     size_t i = size_t(std::upper_bound(start.begin(), start.end(), s) - start.begin()) - 1;
     const Vec2f a = points[i], b = points[(i + 1) % points.size()];
     const double seg = (b - a).cast<double>().norm();
@@ -66,7 +71,7 @@ struct Loop {
 // A query trajectory: `count` poses at phase `phase` (0..1 of a step), `offset` to the route's left.
 Trajectory QueryTrajectory(const SynthScene& scene, const SynthOptions& o, const std::string& sequence, int count,
                            double phase, double offset, uint64_t tag) {
-  const Loop loop(scene.route);
+  const Loop loop(scene.route, scene.route_open);
   Rng rng(MixSeed(o.seed, tag));
   Trajectory t{sequence, {}};
   for (int i = 0; i < count; ++i) {
@@ -127,15 +132,17 @@ Pose UprightPose(const Vec2f& xz, float height, double heading) {
 SynthPlan PlanTrajectories(const SynthScene& scene, const SynthOptions& o) {
   if (scene.route.size() < 2) throw std::invalid_argument("synth: scene '" + scene.name + "' has no route");
   SynthPlan plan;
-  const Loop loop(scene.route);
+  const Loop loop(scene.route, scene.route_open);
   plan.mapping.sequence = "daytime_360_0";
   for (int i = 0; i < o.frames; ++i) {
-    const auto [p, dir] = loop.At(loop.length * i / o.frames);
+    // An open route: the middles of `frames` equal steps from its start to its end.
+    const auto [p, dir] = loop.At(loop.length * (i + (scene.route_open ? 0.5 : 0.0)) / o.frames);
     plan.mapping.poses.push_back({FrameName(size_t(i)), UprightPose(p, scene.eye_height, std::atan2(dir.x(), dir.y()))});
   }
   const int q = o.queries > 0 ? o.queries : std::max(1, o.frames / 2);
-  plan.day = QueryTrajectory(scene, o, "daytime_360_1", q, 0.37, o.query_offset_m, 11);
-  plan.night = QueryTrajectory(scene, o, "nighttime_360_1", q, 0.71, -o.query_offset_m, 12);
+  const double offset = o.query_offset_m > 0 ? o.query_offset_m : scene.query_offset;
+  plan.day = QueryTrajectory(scene, o, "daytime_360_1", q, 0.37, offset, 11);
+  plan.night = QueryTrajectory(scene, o, "nighttime_360_1", q, 0.71, -offset, 12);
   return plan;
 }
 

@@ -54,7 +54,7 @@ struct SynthOptions {
   double camera_scale = 0;   // virtual cameras' size relative to the presets; 0: width / 2048
   RotationDistribution crop_rotation{RotationDistribution::Kind::YawPitchRoll, -10, 10, -5, 5};
   double query_pitch_deg = 5, query_roll_deg = 3;  // 360° queries: uniform in +-these
-  double query_offset_m = 0.7;  // query trajectories' distance to the side of the route
+  double query_offset_m = 0;    // query trajectories' distance to the side of the route; 0: the scene's (0.7 m)
   float night_noise = 0.03f;    // sensor noise standard deviation at mid grey (display units 0..1)
   int jpeg_quality = 95;
   int batch = 4;                // frames per render submission

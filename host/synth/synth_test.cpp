@@ -114,7 +114,9 @@ struct FeatureCase {
 };
 void PrintTo(const FeatureCase& c, std::ostream* os) { *os << c.scene << " " << c.width << "x" << c.width / 2; }
 std::string CaseName(const ::testing::TestParamInfo<FeatureCase>& info) {
-  return info.param.scene + "_" + std::to_string(info.param.width);
+  std::string name = info.param.scene;  // gtest names: letters, digits and '_' ("hall-periodic")
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name + "_" + std::to_string(info.param.width);
 }
 bool Requested(const char* name) {
   const char* v = std::getenv(name);
@@ -149,10 +151,11 @@ TEST_P(SynthFeatures, ReferencesAreFeatureRichAndNightStillMatchesDay) {
 
 // The other scenes at 512 x 256, measured (SIFT keypoints by day / day-night matches): concourse
 // 1210 / 189, hall 1430 / 150 (atrium 729 / 62); asserted >= 800 / 100, a third below the lower.
+// hall-periodic (dimmer by night: 20 lamps in a closed 6 m hall): 946 / 93, asserted >= 800 / 60.
 std::vector<FeatureCase> FeatureCases() {
   std::vector<FeatureCase> cases = {{"atrium", 1024, 500, 50}};
   for (const std::string& name : SynthSceneNames())
-    if (name != "atrium") cases.push_back({name, 512, 800, 100});
+    if (name != "atrium") cases.push_back({name, 512, 800, name == "hall-periodic" ? 60u : 100u});
   if (Requested("VIRCAM_SYNTH_ALL_SCENES"))
     for (const std::string& name : SynthSceneNames())
       if (name != "atrium") cases.push_back({name, 1024, 500, 50});

@@ -21,6 +21,7 @@ Runner AddLocalizeCommand(CLI::App& app) {
     int top_k = 5, reference_width = 1228, query_width = 0, max_features = 8000;
     double ratio = 0.8, threshold_px = 3.0, confidence = 0.9999;
     uint64_t seed = 0;
+    int verify_candidates = 1, verify_width = 512;
     RetrievalCli retrieval;
     JobCli job;
   };
@@ -44,6 +45,12 @@ Runner AddLocalizeCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--confidence", o->confidence, "RANSAC confidence (default 0.9999)")->check(CLI::Range(0.5, 0.999999));
   cmd->add_option("--seed", o->seed, "RANSAC seed (default 0)");
+  cmd->add_option("--verify", o->verify_candidates,
+                  "candidate poses per query, the best kept by how well the references warped to each explain the query image "
+                  "(for repetitive scenes; default 1: the RANSAC winner, no verification)")
+      ->check(CLI::Range(1, 64));
+  cmd->add_option("--verify-width", o->verify_width, "verification: references sampled at this width (default 512)")
+      ->check(CLI::Range(16, 65536));
   auto* features = cmd->add_option("--features", o->hloc_features,
                                    "hloc features file (HDF5: <image>/keypoints, ...) instead of built-in SIFT; needs --matches")
                        ->check(CLI::ExistingFile);
@@ -86,6 +93,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
     opt.threshold_px = o->threshold_px;
     opt.solver.confidence = o->confidence;
     opt.solver.seed = o->seed;
+    opt.verify.candidates = o->verify_candidates;
+    opt.verify.reference_width = o->verify_width;
     opt.on_sequence = [](const std::string& line) {
       std::printf("%s\n", line.c_str());
       std::fflush(stdout);

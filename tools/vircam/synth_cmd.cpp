@@ -19,7 +19,7 @@ Runner AddSynthCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand("synth", "render a synthetic 360Loc-layout dataset (references + depth, day/night queries, crops)");
-  cmd->add_option("--scene", o->s.scene, "atrium (default), concourse, hall, or a glTF file");
+  cmd->add_option("--scene", o->s.scene, "atrium (default), concourse, hall, hall-periodic, or a glTF file");
   cmd->add_option("--out", o->out, "the dataset folder to write")->required();
   cmd->add_option("--seed", o->s.seed, "random seed (default 0): the same seed gives the same bytes");
   cmd->add_option("--frames", o->s.frames, "reference (mapping) frames (default 8)")->check(CLI::Range(1, 100000));
