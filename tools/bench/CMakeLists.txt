@@ -80,3 +80,12 @@ if(VIRCAM_BUILD_TESTS AND TARGET vircam_bench_depth)
   set_tests_properties(bench_gpu_check_smoke PROPERTIES LABELS "gpu;bench" TIMEOUT 600
     PASS_REGULAR_EXPRESSION "\\| render [0-9]+ x equirect")
 endif()
+
+# The retrieval benchmark (docs/localization.md, "A harder retrieval benchmark") at its smallest:
+# one seed of a tiny concourse through the three modes with both descriptors, and the table.
+if(VIRCAM_BUILD_TESTS AND TARGET vircam_python)
+  add_test(NAME bench_retrieval_smoke
+           COMMAND env FRAMES=4 WIDTH=128 QUERIES=1 CROPS=1
+                   bash ${CMAKE_CURRENT_SOURCE_DIR}/retrieval_bench.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/retrieval_smoke 0)
+  set_tests_properties(bench_retrieval_smoke PROPERTIES LABELS "gpu;bench;python" TIMEOUT 300)
+endif()
