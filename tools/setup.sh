@@ -11,7 +11,7 @@ VIRCAM_PACKAGES=(
   libeigen3-dev libopenimageio-dev openimageio-tools libopenexr-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch python3-torchvision
   libopengv-dev libhdf5-dev python3-h5py
   libtinygltf-dev libstb-dev libassimp-dev libembree-dev ffmpeg
   clang-14 libclang-rt-14-dev
