@@ -84,10 +84,12 @@ class PoseNet(nn.Module):
 
 
 class LearnedWeightingLoss(nn.Module):
-    """Kendall & Cipolla (CVPR 2017): L = Lt e^-st + st + Lq e^-sq + sq, st and sq learned
-    (initial values st = 0, sq = -3 as in their paper); L1 distances, the quaternion normalised."""
+    """Kendall & Cipolla (CVPR 2017): L = Lt e^-st + st + Lq e^-sq + sq, st and sq learned; L1
+    distances, the quaternion normalised. Both start at 0, not their paper's st = 0, sq = -3: the
+    centres here are normalised by the scene's spread, so both terms start near 1 (with -3 the
+    rotation term outweighed the centre 20:1 and the centres barely moved: docs/apr.md)."""
 
-    def __init__(self, st=0.0, sq=-3.0):
+    def __init__(self, st=0.0, sq=0.0):
         super().__init__()
         self.st = nn.Parameter(torch.tensor(st))
         self.sq = nn.Parameter(torch.tensor(sq))
@@ -218,6 +220,16 @@ def write_results(model, norm, scene_root, results_dir, size):
     return written
 
 
+def reference_errors(model, norm, frames, size):
+    """Median centre (m) and rotation (deg) errors on the training references themselves: with the
+    query errors, whether a model fits its training set but does not carry over."""
+    est = predict(model, norm, list(frames.panos), size)
+    dt = [np.linalg.norm(e.center_in_world - c) for e, c in zip(est, frames.centers)]
+    dr = [np.degrees(np.arccos(np.clip((np.trace(e.rotation_matrix @ p[:3, :3].T) - 1) / 2, -1, 1)))
+          for e, p in zip(est, frames.poses)]
+    return {"median_translation_m": float(np.median(dt)), "median_rotation_deg": float(np.median(dr))}
+
+
 def evaluate(scene_root, results_dir, report_dir):
     report = vircam.evaluate_scene(str(scene_root), str(results_dir))
     report.write(str(report_dir))
@@ -282,7 +294,8 @@ def main(argv=None):
     write_results(model, norm, args.scene, out / "results", args.size)
     report = evaluate(args.scene, out / "results", out / "report")
     run = {"args": vars(args), "references": len(frames), "train_seconds": round(train_s, 1),
-           "loss_first": history[0], "loss_last": history[-1], "groups": summary(report)}
+           "loss_first": history[0], "loss_last": history[-1], "references_error": reference_errors(model, norm, frames, args.size),
+           "groups": summary(report)}
     tmp = out / f".run.json.tmp.{os.getpid()}"
     tmp.write_text(json.dumps(run, indent=1))
     os.replace(tmp, out / "run.json")

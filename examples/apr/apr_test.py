@@ -39,7 +39,7 @@ def test_a_few_training_steps_lower_the_loss(tmp_path):
     before = apr.batch_loss(apr.PoseNet("resnet18"), norm, fixed, args.seed)
     after = apr.batch_loss(model, norm, fixed, args.seed)
     print(f"fixed-batch loss before {before:.3f}, after 20 steps {after:.3f}")
-    assert after < 0.75 * before  # measured: 4.31 -> 2.73, (before, after, history)
+    assert after < 0.75 * before, (before, after, history)  # measured: 4.31 -> 2.29
 
 
 def test_results_files_are_what_vircam_eval_reads(tmp_path):

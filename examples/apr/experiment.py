@@ -6,6 +6,7 @@ apr.py, then one table per scene of the median errors per query camera, mean and
 """
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -37,6 +38,13 @@ def table(runs, scene, modes, seeds):
             cells.append(fmt([x["median_translation_m"] for x in g], 2) + " / " + fmt([x["median_rotation_deg"] for x in g], 1))
             per_seed.append(" ".join(f"{x['median_translation_m']:.2f}" for x in g))
         lines.append(f"| {cam} | " + " | ".join(cells) + " | " + " / ".join(per_seed) + " |")
+    # the training references themselves (apr.reference_errors): what the model fits
+    cells, per_seed = [], []
+    for m in modes:
+        g = [runs[(scene, m, s)]["references_error"] for s in seeds]
+        cells.append(fmt([x["median_translation_m"] for x in g], 2) + " / " + fmt([x["median_rotation_deg"] for x in g], 1))
+        per_seed.append(" ".join(f"{x['median_translation_m']:.2f}" for x in g))
+    lines.append("| references (training set) | " + " | ".join(cells) + " | " + " / ".join(per_seed) + " |")
     return "\n".join(lines)
 
 
@@ -61,7 +69,9 @@ def main(argv=None):
                 r = runs[(name, m, seed)]
                 print(f"{name} {m} seed {seed}: {r['train_seconds']} s, loss {r['loss_first']:.2f} -> {r['loss_last']:.2f}", flush=True)
     text = "\n\n".join(table(runs, Path(s).name, modes, seeds) for s in args.scenes)
-    (Path(args.out) / "table.md").write_text(text + "\n")
+    tmp = Path(args.out) / f".table.md.tmp.{os.getpid()}"
+    tmp.write_text(text + "\n")
+    os.replace(tmp, Path(args.out) / "table.md")
     print(text)
     return 0
 
