@@ -2,15 +2,9 @@
 // outputs are byte-identical to a run that was never interrupted, and at every moment each file
 // under an output name is complete (equal to the uninterrupted run's); temp files are the only
 // other files a kill leaves, and the next run removes them.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <chrono>
 #include <map>
 #include <random>
-#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -20,8 +14,6 @@
 #include "engine/ops/remap_test_util.h"
 #include "host/io/image_io.h"
 #include "tests/support/test_support.h"
-
-extern char** environ;
 
 namespace vircam {
 namespace {
@@ -74,28 +66,7 @@ bool IsTemp(const fs::path& p) {
   return f[0] == '.' && f.find(".tmp.") != std::string::npos;
 }
 
-// Starts `vircam crop root` with its output discarded, with validation on as VircamCommand has it
-// (a message makes the run exit 3); returns its pid.
-pid_t Spawn(const fs::path& root) {
-  ::setenv("VIRCAM_VALIDATION", "1", 1);
-  const std::string bin = testing::VircamBinary().string(), scene = root.string();
-  const char* argv[] = {bin.c_str(), "crop", scene.c_str(), nullptr};
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, bin.c_str(), &fa, nullptr, const_cast<char**>(argv), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  EXPECT_EQ(rc, 0);
-  return pid;
-}
-
-int Wait(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
+std::string CropCommand(const fs::path& root) { return testing::VircamCommand("crop " + testing::ShellQuote(root.string())); }
 
 TEST(CropResume, KilledAtRandomMomentsThenRerunGivesTheSameBytes) {
   testing::TempDir dir;
@@ -104,7 +75,8 @@ TEST(CropResume, KilledAtRandomMomentsThenRerunGivesTheSameBytes) {
   fs::copy(ref, run, fs::copy_options::recursive);
 
   const auto t0 = Clock::now();
-  ASSERT_EQ(Wait(Spawn(ref)), 0);
+  const auto r = testing::RunCommand(CropCommand(ref));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   const double full = std::chrono::duration<double>(Clock::now() - t0).count();
   const auto want = Outputs(ref);
   ASSERT_EQ(want.size(), 48u);
@@ -113,11 +85,7 @@ TEST(CropResume, KilledAtRandomMomentsThenRerunGivesTheSameBytes) {
   std::uniform_real_distribution<double> when(0.05, 0.95);
   int killed_mid_run = 0;
   for (int k = 0; k < 6; ++k) {
-    const pid_t pid = Spawn(run);
-    std::this_thread::sleep_for(std::chrono::duration<double>(when(rng) * full));
-    ::kill(pid, SIGKILL);
-    const int rc = Wait(pid);
-    killed_mid_run += rc == 128 + SIGKILL;
+    killed_mid_run += testing::RunAndKillAfter(CropCommand(run), when(rng) * full);
     // Whatever is under an output name is complete; the rest are temp files.
     for (const auto& [p, bytes] : Outputs(run)) {
       if (IsTemp(p)) continue;
@@ -127,7 +95,8 @@ TEST(CropResume, KilledAtRandomMomentsThenRerunGivesTheSameBytes) {
   }
   EXPECT_GE(killed_mid_run, 3) << "most kills should land while the run is going (full run " << full << " s)";
 
-  ASSERT_EQ(Wait(Spawn(run)), 0);
+  const auto rerun = testing::RunCommand(CropCommand(run));
+  ASSERT_EQ(rerun.exit_code, 0) << rerun.err;
   const auto got = Outputs(run);
   EXPECT_EQ(got.size(), want.size());
   for (const auto& [p, bytes] : got) {

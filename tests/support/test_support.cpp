@@ -1,5 +1,6 @@
 #include "tests/support/test_support.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <sys/resource.h>
@@ -7,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -18,6 +20,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <utility>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -99,6 +103,50 @@ RunResult RunCommandUnderFileSizeLimit(const std::string& cmd) {
   TempDir dir;
   const std::string rc = ShellQuote((dir / "rc").string());
   return RunCommand("trap '' XFSZ; { ulimit -f 1 && " + cmd + " 2>&1; echo $? >" + rc + "; } | cat >&2; exit $(cat " + rc + ")");
+}
+
+bool RunAndKillAfter(const std::string& cmd, double kill_after_s) {
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("RunAndKillAfter: fork: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    ::setpgid(0, 0);  // so that the kill reaches whatever the command started too
+    ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);  // also here, so that the group exists before a kill that comes very early
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kill_after_s);
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ::kill(-pid, SIGKILL);
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+}
+
+ReadOnlyFolder::ReadOnlyFolder(std::filesystem::path dir) : dir_(std::move(dir)) {
+  immutable_ = ::geteuid() == 0;
+  const std::string q = ShellQuote(dir_.string());
+  const std::string cmd = immutable_ ? "chattr -R +i " + q + " 2>&1" : "chmod -R a-w " + q + " 2>&1";
+  const RunResult r = RunCommand(cmd);
+  if (r.exit_code != 0) {
+    why_ = "`" + cmd + "` failed (" + r.out + r.err + "): no way to make a folder read-only for this user here";
+    return;
+  }
+  const std::filesystem::path probe = dir_ / ".read_only_probe";
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd >= 0) {
+    ::close(fd);
+    ::unlink(probe.c_str());
+    why_ = "a file could still be created in " + dir_.string() + " after `" + cmd + "`";
+  }
+}
+
+ReadOnlyFolder::~ReadOnlyFolder() {
+  const std::string q = ShellQuote(dir_.string());
+  RunCommand(immutable_ ? "chattr -R -i " + q + " 2>&1" : "chmod -R u+w " + q + " 2>&1");
 }
 
 namespace {

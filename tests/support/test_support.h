@@ -60,6 +60,32 @@ RunResult RunCommand(const std::string& cmd, bool validation_messages_expected =
 // come back through a pipe, both in `err`.
 RunResult RunCommandUnderFileSizeLimit(const std::string& cmd);
 
+// Runs `cmd` through /bin/sh (exec'ed in its own process group, its output discarded) and sends the
+// group SIGKILL `kill_after_s` seconds after the start, unless it ended first. Returns true when the
+// kill is what ended it (it landed mid-run), false when the command had already exited.
+bool RunAndKillAfter(const std::string& cmd, double kill_after_s);
+
+// Makes the folder `dir` and everything below it read-only for as long as it lives, in a way that
+// holds for root too (CI runs as root, which ignores permission bits): as root `chattr -R +i`
+// (immutable: no file can be created, renamed, removed or changed there), otherwise
+// `chmod -R a-w`. It then checks that a file cannot be created in `dir`; where neither works
+// (a file system without the immutable flag, no CAP_LINUX_IMMUTABLE) ok() is false and why() says
+// so, for a GTEST_SKIP. The destructor undoes it, so that TempDir can remove the folder.
+class ReadOnlyFolder {
+ public:
+  explicit ReadOnlyFolder(std::filesystem::path dir);
+  ~ReadOnlyFolder();
+  ReadOnlyFolder(const ReadOnlyFolder&) = delete;
+  ReadOnlyFolder& operator=(const ReadOnlyFolder&) = delete;
+  bool ok() const { return why_.empty(); }
+  const std::string& why() const { return why_; }
+
+ private:
+  std::filesystem::path dir_;
+  bool immutable_ = false;
+  std::string why_;
+};
+
 // Single-quotes `s` for the shell, so paths with spaces or quotes survive RunCommand.
 std::string ShellQuote(const std::string& s);
 
