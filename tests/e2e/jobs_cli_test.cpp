@@ -1,18 +1,17 @@
 // The job layer (host/jobs/job.h, docs/cli.md "Jobs") end to end, once for every subcommand that
-// writes many outputs, on tiny inputs: a run killed with SIGKILL at three moments and then resumed
-// leaves exactly the bytes of a plain run and no temp files; `--shard 0/2` and `--shard 1/2`
+// writes many outputs, on tiny inputs: a run killed with SIGKILL at ten seeded random moments, each
+// run resuming the one before, never leaves a partial file under an output name, and resumed to the
+// end leaves exactly the bytes of a plain run and no temp files; `--shard 0/2` and `--shard 1/2`
 // together write exactly a plain run's files; `--summary` follows the schema docs/cli.md writes
 // down (its "Summary" table, read here).
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
+#include <iostream>
 #include <map>
+#include <random>
 #include <regex>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -99,40 +98,6 @@ std::vector<fs::path> Temps(const fs::path& dir) {
   return t;
 }
 
-size_t FileCount(const fs::path& dir) {
-  std::error_code ec;
-  if (!fs::exists(dir, ec)) return 0;
-  size_t n = 0;
-  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
-    if (!it->is_directory(ec)) ++n;
-  return n;
-}
-
-// Runs `cmd` and sends it SIGKILL as soon as `dir` holds `files` files (temp files count: a kill
-// then may land in a write), or when it ends by itself. Returns whether the kill came first.
-bool RunAndKill(const std::string& cmd, const fs::path& dir, size_t files) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    setpgid(0, 0);
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  int status = 0;
-  bool killed = false;
-  while (true) {
-    if (waitpid(pid, &status, WNOHANG) == pid) break;
-    if (FileCount(dir) >= files || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(60)) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      killed = WIFSIGNALED(status);
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::microseconds(500));
-  }
-  return killed;
-}
-
 // docs/cli.md's "Summary" table: | `key` | type | meaning |, the keys every summary has.
 std::map<std::string, std::string> DocumentedSummaryKeys() {
   const std::string doc = testing::ReadTextFile(testing::SourceDir() / "docs/cli.md");
@@ -170,10 +135,12 @@ class JobsCli : public ::testing::TestWithParam<JobCase> {
   testing::TempDir dir_;
 };
 
-TEST_P(JobsCli, KilledThreeTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
+TEST_P(JobsCli, KilledTenTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
   // A plain run, with its summary.
   const fs::path plain = dir_ / "plain", summary = dir_ / "summary.json";
+  const auto t0 = std::chrono::steady_clock::now();
   auto r = RunCommand(Command(plain, " --summary " + ShellQuote(summary.string())));
+  const double plain_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const auto expected = Tree(plain);
   ASSERT_GE(expected.size(), 3u);
@@ -196,15 +163,34 @@ TEST_P(JobsCli, KilledThreeTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
   EXPECT_EQ(j["skipped"], 0);
   EXPECT_EQ(j["failures"].size(), 0u);
 
-  // Killed at three moments (the first file there, a third, two thirds of the files), each run
-  // resuming the one before, then run to the end.
+  // Killed with SIGKILL at 10 moments drawn from a generator seeded by the subcommand's name
+  // (uniform over the plain run's wall time), each run resuming the one before; after each kill
+  // every file under an output name is complete (the plain run's bytes) and the only others are
+  // temp files. Then run to the end: exactly the plain run's files, no temp file left.
   const fs::path resumed = dir_ / "resumed";
-  int kills = 0;
-  for (size_t files : {size_t(1), std::max<size_t>(2, expected.size() / 3), std::max<size_t>(3, 2 * expected.size() / 3)})
-    kills += RunAndKill(Command(resumed), resumed, files);
+  std::seed_seq seed(GetParam().name.begin(), GetParam().name.end());
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> when(0.02, 0.95);
+  int mid_run = 0;
+  for (int k = 0; k < 10; ++k) {
+    mid_run += testing::RunAndKillAfter(Command(resumed), when(rng) * plain_s);
+    if (!fs::exists(resumed)) continue;  // killed before it made the folder
+    for (const auto& [file, bytes] : Tree(resumed)) {
+      if (file.filename().string().find(".tmp.") != std::string::npos) continue;
+      auto it = expected.find(file);
+      if (it == expected.end()) {
+        ADD_FAILURE() << "unexpected " << file << " after kill " << k;
+        continue;
+      }
+      EXPECT_TRUE(it->second == bytes) << "partial or different " << file << " after kill " << k;
+    }
+  }
+  // A kill after the end is still a try, but a run that is never cut tests nothing.
+  std::cout << "[ kills    ] " << GetParam().name << ": 10 kills, " << mid_run << " landed mid-run (plain run " << plain_s << " s)\n";
+  RecordProperty("kills_mid_run", mid_run);
+  EXPECT_GE(mid_run, 3) << "most kills should land while the run is going";
   r = RunCommand(Command(resumed));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_GE(kills, 1) << "no run was killed before it ended";
   EXPECT_EQ(Temps(resumed), std::vector<fs::path>{});
   const auto got = Tree(resumed);
   EXPECT_EQ(got.size(), expected.size());
@@ -237,6 +223,88 @@ TEST_P(JobsCli, KilledThreeTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
   }
   EXPECT_EQ(shard_items, j["items"].get<size_t>());
   EXPECT_TRUE(Tree(sharded) == expected) << "the union of the shards differs from the plain run";
+}
+
+// What differs between two trees, for a failure message ("" if nothing).
+std::string TreeDiff(const std::map<fs::path, std::string>& want, const std::map<fs::path, std::string>& got) {
+  std::string d;
+  for (const auto& [file, bytes] : want) {
+    auto it = got.find(file);
+    if (it == got.end()) d += "  missing " + file.string() + "\n";
+    else if (it->second != bytes) d += "  differs " + file.string() + "\n";
+  }
+  for (const auto& [file, bytes] : got)
+    if (!want.count(file)) d += "  extra " + file.string() + "\n";
+  return d;
+}
+
+// The file-size limit hit mid-write (RLIMIT_FSIZE at 512 bytes, SIGXFSZ ignored) on a `--force`
+// rerun over a complete run: exit 1, files past the limit named (an item stops at its first
+// failed output, so a second one of the same item, e.g. depth's PNG beside its EXR, may go
+// unnamed), every error about a file below the output folder, every older file kept whole, no
+// temp or partial file.
+TEST_P(JobsCli, FileSizeLimitMidWriteKeepsTheOldFilesAndLeavesNoTemp) {
+  const fs::path out = dir_ / "out";
+  auto r = RunCommand(Command(out));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto before = Tree(out);
+  r = testing::RunCommandUnderFileSizeLimit(Command(out, " --force"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  size_t over = 0, named = 0;
+  for (const auto& [file, bytes] : before)
+    if (bytes.size() > 512) {
+      ++over;
+      named += r.err.find((out / file).string() + ": ") != std::string::npos;
+    }
+  EXPECT_GE(over, 1u) << "the test needs a file past the limit";
+  EXPECT_GE(named, 1u) << r.err;
+  std::stringstream lines(r.err);
+  for (std::string line; std::getline(lines, line);)
+    if (line.find(": error: ") != std::string::npos) {
+      EXPECT_NE(line.find(out.string() + "/"), std::string::npos) << "an error that names no output: " << line;
+    }
+  EXPECT_EQ(TreeDiff(before, Tree(out)), "") << "the older complete files are kept, nothing partial or temp\n" << r.err;
+  std::cout << "[ fsize    ] " << GetParam().name << ": " << over << " files past the limit, " << named << " named\n";
+}
+
+// A read-only output folder (testing::ReadOnlyFolder: immutable for root) on a `--force` rerun:
+// exit 1, the folder named, the older files kept, nothing added.
+TEST_P(JobsCli, ReadOnlyOutputFolderIsAClearErrorAndKeepsTheOldFiles) {
+  const fs::path out = dir_ / "out";
+  auto r = RunCommand(Command(out));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const auto before = Tree(out);
+  testing::ReadOnlyFolder read_only(out);
+  if (!read_only.ok()) GTEST_SKIP() << read_only.why();
+  r = RunCommand(Command(out, " --force"));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find(out.string() + "/"), std::string::npos) << r.err;
+  EXPECT_EQ(TreeDiff(before, Tree(out)), "") << r.err;
+}
+
+// The output folder removed (rm -rf) while the run writes into it, as soon as its first file is
+// there: the run ends by itself, without a crash (0, or 1 with what it could not write named), and
+// leaves no temp file; a rerun then gives exactly the plain run's files.
+TEST_P(JobsCli, OutputFolderRemovedMidRunThenRerunEqualsAPlainRun) {
+  const fs::path plain = dir_ / "plain", out = dir_ / "out";
+  auto r = RunCommand(Command(plain));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const std::string q = ShellQuote(out.string());
+  r = RunCommand(Command(out) + " & p=$!; while kill -0 $p 2>/dev/null && [ -z \"$(find " + q +
+                 " -type f 2>/dev/null | head -n 1)\" ]; do sleep 0.005; done; kill -0 $p 2>/dev/null && echo removed-mid-run; rm -rf " +
+                 q + "; wait $p");
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << "\n" << r.err;
+  std::cout << "[ vanished ] " << GetParam().name << ": " << (r.out.find("removed-mid-run") != std::string::npos ? "removed mid-run" : "removed after the end")
+            << ", exit " << r.exit_code << "\n";
+  if (r.exit_code == 1) {
+    EXPECT_NE(r.err.find(out.string() + "/"), std::string::npos) << r.err;
+  }
+  if (fs::exists(out)) {
+    EXPECT_EQ(Temps(out), std::vector<fs::path>{});
+  }
+  r = RunCommand(Command(out));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_EQ(TreeDiff(Tree(plain), Tree(out)), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(
