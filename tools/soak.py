@@ -1,9 +1,12 @@
 #!/usr/bin/python3
 """Soak runs of the CLI (docs/reliability.md, "Soak"): a long `vircam crop` or `vircam depth` run on
 small inputs, with the process's resident memory (VmRSS) and open file descriptors sampled every
-second from /proc. After the warm-up (the first --warmup seconds) both must stay flat: RSS
-max - min under 5 % of the RSS max, and the fd count constant. Writes a CSV of the samples and, if
-matplotlib is installed (Debian: python3-matplotlib), a PNG plot; exits 1 if a series is not flat.
+second from /proc. After the warm-up (by default the first half of the run: planning, the
+pipeline filling, the allocator reaching its working set; --warmup S sets it in seconds) both
+must stay flat: RSS max - min under 5 % of the RSS max, and the fd count no higher in the second
+half of that part than in its first (a pipeline holds a varying few files open, so not constant).
+Writes a CSV of the samples and, if matplotlib is installed (Debian: python3-matplotlib), a PNG
+plot; exits 1 if a series is not flat.
 
     tools/soak.py crop  --count 10000 --out docs/soak_crop.png
     tools/soak.py depth --count 1000  --out docs/soak_depth.png
@@ -11,7 +14,7 @@ matplotlib is installed (Debian: python3-matplotlib), a PNG plot; exits 1 if a s
 The inputs are made here with the built vircam (--vircam, default build/tools/vircam): one tiny
 `vircam synth` dataset (hall, 64 px wide); for crop, its first 360 frame hard-linked --count times
 into one query sequence with one pinhole crop each; for depth, its mapping poses repeated into a
-pose file of --count entries, rendered at equirect:64x32.
+pose file of --count entries, rendered at --camera (default equirect:512x256).
 """
 import argparse
 import csv
@@ -56,13 +59,13 @@ def crop_command(vircam, ds, work, count):
     return [vircam, "crop", scene, "--cameras", "pinhole"]
 
 
-def depth_command(vircam, ds, work, count):
+def depth_command(vircam, ds, work, count, camera):
     with open(os.path.join(ds, "mapping", "daytime_360_0", "camera_pose.json")) as f:
         poses = list(json.load(f).values())
     path = os.path.join(work, "poses.json")
     with open(path, "w") as f:
         json.dump({"%05d.jpg" % i: poses[i % len(poses)] for i in range(count)}, f)
-    return [vircam, "depth", "--scene", os.path.join(ds, "scene", "hall.gltf"), "--camera", "equirect:64x32",
+    return [vircam, "depth", "--scene", os.path.join(ds, "scene", "hall.gltf"), "--camera", camera,
             "--poses", path, "--format", "360loc-json", "--out", os.path.join(work, "depth_out")]
 
 
@@ -82,7 +85,8 @@ def main():
     ap.add_argument("--count", type=int, default=None, help="frames (crop, default 10000) or poses (depth, default 1000)")
     ap.add_argument("--out", required=True, help="the plot (PNG); the samples go beside it as .csv")
     ap.add_argument("--vircam", default="build/tools/vircam")
-    ap.add_argument("--warmup", type=float, default=10.0, help="seconds left out of the flatness check")
+    ap.add_argument("--warmup", type=float, default=None, help="seconds left out of the flatness check (default: half the run)")
+    ap.add_argument("--camera", default="equirect:512x256", help="depth's camera")
     ap.add_argument("--timeout", type=float, default=3600.0)
     a = ap.parse_args()
     count = a.count or (10000 if a.command == "crop" else 1000)
@@ -90,7 +94,7 @@ def main():
     work = tempfile.mkdtemp(prefix="vircam_soak_")
     try:
         ds = make_dataset(vircam, work)
-        cmd = (crop_command if a.command == "crop" else depth_command)(vircam, ds, work, count)
+        cmd = crop_command(vircam, ds, work, count) if a.command == "crop" else depth_command(vircam, ds, work, count, a.camera)
         print("soak:", " ".join(cmd), flush=True)
         log = open(os.path.join(work, "log.txt"), "w")
         t0 = time.monotonic()
@@ -116,9 +120,10 @@ def main():
         w = csv.writer(f)
         w.writerow(["seconds", "rss_kib", "fds"])
         w.writerows((round(t, 2), r, n) for t, r, n in samples)
-    steady = [s for s in samples if s[0] >= a.warmup]
+    warmup = a.warmup if a.warmup is not None else wall / 2
+    steady = [s for s in samples if s[0] >= warmup]
     print("soak: %s of %d, exit %d, %.1f s wall, %d samples (%d after the %.0f s warm-up)" %
-          (a.command, count, rc, wall, len(samples), len(steady), a.warmup))
+          (a.command, count, rc, wall, len(samples), len(steady), warmup))
     if rc != 0:
         print("soak: the run failed:\n" + tail)
         return 1
@@ -128,9 +133,12 @@ def main():
     rss = [s[1] for s in steady]
     fds = [s[2] for s in steady]
     drift = (max(rss) - min(rss)) / max(rss)
-    print("soak: RSS after warm-up %d..%d KiB, drift (max - min) / max = %.2f %%; fds %d..%d" %
-          (min(rss), max(rss), 100 * drift, min(fds), max(fds)))
-    flat = drift < 0.05 and max(fds) == min(fds)
+    half = max(1, len(fds) // 2)
+    print("soak: whole run RSS %d..%d KiB, fds %d..%d" %
+          (min(s[1] for s in samples), max(s[1] for s in samples), min(s[2] for s in samples), max(s[2] for s in samples)))
+    print("soak: RSS after warm-up %d..%d KiB, drift (max - min) / max = %.2f %%; fds %d..%d (first half of that %d max, last half %d max)" %
+          (min(rss), max(rss), 100 * drift, min(fds), max(fds), max(fds[:half]), max(fds[half:] or fds[-1:])))
+    flat = drift < 0.05 and max(fds[half:] or fds[-1:]) <= max(fds[:half])
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -141,13 +149,13 @@ def main():
         ax.set_xlabel("seconds")
         ax.set_ylabel("RSS (MiB)", color="tab:blue")
         ax.set_ylim(bottom=0)
-        ax.axvline(a.warmup, color="gray", linestyle=":", linewidth=1)
+        ax.axvline(warmup, color="gray", linestyle=":", linewidth=1)
         ax2 = ax.twinx()
         ax2.plot(t, [s[2] for s in samples], color="tab:orange")
         ax2.set_ylabel("open fds", color="tab:orange")
         ax2.set_ylim(bottom=0)
         ax.set_title("vircam %s, %d %s: RSS drift %.2f %% after %.0f s" %
-                     (a.command, count, "frames" if a.command == "crop" else "poses", 100 * drift, a.warmup), fontsize=10)
+                     (a.command, count, "frames" if a.command == "crop" else "poses", 100 * drift, warmup), fontsize=10)
         fig.tight_layout()
         fig.savefig(a.out)
         print("soak: plot", a.out)

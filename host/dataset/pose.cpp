@@ -86,11 +86,15 @@ TextLayout LayoutOf(PoseFormat f) {
   return {"name qw qx qy qz tx ty tz", "360loc-txt"};
 }
 
-PoseList PosesFromTextLines(std::string_view text, PoseFormat format, std::string_view origin) {
+// `bad` (ReadPosesKeepingBad): an entry whose numbers cannot be a pose is kept with an identity pose
+// and its reason in bad->back(); without it, such an entry throws like any other error.
+PoseList PosesFromTextLines(std::string_view text, PoseFormat format, std::string_view origin,
+                            std::vector<std::string>* bad = nullptr) {
   const TextLayout layout = LayoutOf(format);
   PoseList poses;
   std::unordered_map<std::string, size_t> line_of_name;
-  size_t line_no = 0;
+  size_t line_no = 0, good = 0;
+  std::string first_norm_error;
   while (!text.empty()) {
     ++line_no;
     const size_t nl = text.find('\n');
@@ -112,29 +116,45 @@ PoseList PosesFromTextLines(std::string_view text, PoseFormat format, std::strin
     if (fields.size() != 8)
       fail("expected 8 fields (" + std::string(layout.fields) + "), got " + std::to_string(fields.size()));
 
+    std::string name(fields[0]);
+    std::string wrong;  // why this entry's numbers cannot be a pose
+    auto reject = [&](const std::string& reason) {
+      if (!bad) fail(reason);
+      if (wrong.empty()) wrong = "line " + std::to_string(line_no) + " (" + Quoted(name) + "): " + reason;
+    };
     std::array<double, 7> v{};
     for (size_t k = 0; k < 7; ++k) {
       const NumberError e = ParseDouble(fields[k + 1], v[k]);
       if (e == NumberError::NotANumber)
         fail("field " + std::to_string(k + 2) + " is not a number: " + Quoted(fields[k + 1]));
       if (e == NumberError::NotFinite)
-        fail("field " + std::to_string(k + 2) + " is not a finite number: " + Quoted(fields[k + 1]));
+        reject("field " + std::to_string(k + 2) + " is not a finite number: " + Quoted(fields[k + 1]));
     }
     const bool loc360 = format == PoseFormat::Loc360Txt;
     const Quat q = loc360 ? Quat(v[3], v[4], v[5], v[6]) : Quat(v[0], v[1], v[2], v[3]);
     const double norm = q.norm();
-    if (norm == 0) fail("zero quaternion");
-    if (std::abs(norm - 1) > kQuatNormTolerance)
-      fail("quaternion (qw qx qy qz) has norm " + FormatDouble(norm) + ", not 1: is this a " +
-           layout.other + " file? (fields: " + layout.fields + ")");
+    if (!wrong.empty()) {
+    } else if (norm == 0) {
+      reject("zero quaternion");
+    } else if (std::abs(norm - 1) > kQuatNormTolerance) {
+      const std::string reason = "quaternion (qw qx qy qz) has norm " + FormatDouble(norm) + ", not 1: is this a " +
+                                 layout.other + " file? (fields: " + layout.fields + ")";
+      if (first_norm_error.empty()) first_norm_error = std::string(origin) + ":" + std::to_string(line_no) + ": " + reason;
+      reject(reason);
+    }
 
-    std::string name(fields[0]);
     if (auto [it, fresh] = line_of_name.emplace(name, line_no); !fresh)
       fail("duplicate name " + Quoted(name) + " (first on line " + std::to_string(it->second) + ")");
-    const Pose pose = loc360 ? Pose::FromWorldFromCam(Normalized(q), Vec3(v[0], v[1], v[2]))
-                             : Pose{Normalized(q), Vec3(v[4], v[5], v[6])};
+    const Pose pose = !wrong.empty() ? Pose{}
+                      : loc360       ? Pose::FromWorldFromCam(Normalized(q), Vec3(v[0], v[1], v[2]))
+                                     : Pose{Normalized(q), Vec3(v[4], v[5], v[6])};
+    good += wrong.empty();
     poses.push_back({std::move(name), pose});
+    if (bad) bad->push_back(std::move(wrong));
   }
+  // No entry good and a quaternion off norm: the other text format named by mistake, an error of
+  // the file, not of its entries.
+  if (good == 0 && !first_norm_error.empty()) throw std::runtime_error(first_norm_error);
   return poses;
 }
 
@@ -170,7 +190,7 @@ size_t LineOfByte(std::string_view text, size_t byte) {
   return line;
 }
 
-PoseList PosesFromJson(std::string_view text, std::string_view origin) {
+PoseList PosesFromJson(std::string_view text, std::string_view origin, std::vector<std::string>* bad = nullptr) {
   using Json = nlohmann::ordered_json;  // keeps the file's order
   // nlohmann keeps the last of duplicate keys silently; the callback sees every top-level key.
   std::unordered_set<std::string> seen;
@@ -218,17 +238,24 @@ PoseList PosesFromJson(std::string_view text, std::string_view origin) {
       }
     }
     if (!shape_ok) fail("expected a 4x4 matrix (4 rows of 4 numbers), got " + value.dump());
-    if (!m.allFinite()) fail("matrix has a non-finite number");
+    // The checks of the numbers: the first that fails is the entry's reason.
+    std::string wrong;
     const Eigen::RowVector4d last = m.row(3);
-    if ((last - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kLastRowTolerance)
-      fail("last row must be 0 0 0 1, got " + FormatDouble(last[0]) + " " + FormatDouble(last[1]) + " " +
-           FormatDouble(last[2]) + " " + FormatDouble(last[3]));
     const Mat3 r = m.topLeftCorner<3, 3>();
     const double off = (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff();
-    if (off > kOrthonormalTolerance)
-      fail("rotation is not orthonormal (max |R^T R - I| = " + FormatDouble(off) + ")");
-    if (r.determinant() <= 0) fail("rotation has determinant " + FormatDouble(r.determinant()) + " (a reflection)");
-    poses.push_back({name, Pose::FromWorldFromCam(QuaternionFromMatrix(r), m.topRightCorner<3, 1>())});
+    if (!m.allFinite()) {
+      wrong = "matrix has a non-finite number";
+    } else if ((last - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kLastRowTolerance) {
+      wrong = "last row must be 0 0 0 1, got " + FormatDouble(last[0]) + " " + FormatDouble(last[1]) + " " +
+              FormatDouble(last[2]) + " " + FormatDouble(last[3]);
+    } else if (off > kOrthonormalTolerance) {
+      wrong = "rotation is not orthonormal (max |R^T R - I| = " + FormatDouble(off) + ")";
+    } else if (r.determinant() <= 0) {
+      wrong = "rotation has determinant " + FormatDouble(r.determinant()) + " (a reflection)";
+    }
+    if (!wrong.empty() && !bad) fail(wrong);
+    poses.push_back({name, wrong.empty() ? Pose::FromWorldFromCam(QuaternionFromMatrix(r), m.topRightCorner<3, 1>()) : Pose{}});
+    if (bad) bad->push_back(wrong.empty() ? wrong : "entry " + Quoted(name) + ": " + wrong);
   }
   return poses;
 }
@@ -331,6 +358,13 @@ std::string PosesToText(const PoseList& poses, PoseFormat format) {
 
 PoseList ReadPoses(const std::filesystem::path& path, PoseFormat format) {
   return PosesFromText(ReadWholeFile(path), format, path.string());
+}
+
+PoseList ReadPosesKeepingBad(const std::filesystem::path& path, PoseFormat format, std::vector<std::string>& bad) {
+  bad.clear();
+  const std::string text = ReadWholeFile(path);
+  return format == PoseFormat::Loc360Json ? PosesFromJson(text, path.string(), &bad)
+                                          : PosesFromTextLines(text, format, path.string(), &bad);
 }
 
 void WritePoses(const std::filesystem::path& path, const PoseList& poses, PoseFormat format) {

@@ -69,6 +69,15 @@ PoseFormat PoseFormatFromName(std::string_view name);
 std::string_view PoseFormatName(PoseFormat format);
 
 PoseList ReadPoses(const std::filesystem::path& path, PoseFormat format);
+// As ReadPoses, but an entry whose numbers cannot be a pose (a non-finite number, a quaternion
+// whose norm is not 1, a 4x4 that is not a rotation) does not fail the file: it keeps its place
+// with an identity pose and bad[i] says why ("line 7 (\"a.jpg\"): field 2 is not a finite
+// number: \"nan\"", "entry \"a.jpg\": rotation is not orthonormal (...)"; "" for a good entry).
+// What makes the file itself unreadable (not JSON, a wrong field count, a field that is no
+// number, a duplicate name; in the text formats, no good entry and a quaternion off norm: the
+// other format named) still throws. For the jobs of one item per pose (depth, render): that
+// pose fails by name, the others go on.
+PoseList ReadPosesKeepingBad(const std::filesystem::path& path, PoseFormat format, std::vector<std::string>& bad);
 // Names must be unique; in the text formats they must also be non-empty and free of whitespace,
 // and must not start with '#', so the file reads back (std::invalid_argument otherwise, before
 // anything is written).

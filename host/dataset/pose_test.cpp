@@ -227,6 +227,45 @@ TEST(Pose, ReadErrorsNameTheFile) {
               "expected 8 fields");
 }
 
+// ReadPosesKeepingBad: the entries whose numbers are wrong keep their place, with the reason
+// ReadPoses gives; good entries read as ReadPoses reads them; file-level errors still throw.
+TEST(Pose, KeepingBadMarksWrongNumbersAndStillThrowsForTheFile) {
+  TempDir dir;
+  testing::WriteTextFile(dir / "p.txt", "a 1 0 0 0 1 2 3\nb 1 0 0 0 nan 2 3\nc 0.9 0.9 0.9 0.9 1 2 3\nd 0 0 0 1 4 5 6\n");
+  std::vector<std::string> bad;
+  const PoseList p = ReadPosesKeepingBad(dir / "p.txt", PoseFormat::Hloc, bad);
+  ASSERT_EQ(p.size(), 4u);
+  ASSERT_EQ(bad.size(), 4u);
+  EXPECT_EQ(bad[0], "");
+  EXPECT_EQ(bad[1], "line 2 (\"b\"): field 6 is not a finite number: \"nan\"");
+  EXPECT_NE(bad[2].find("line 3 (\"c\"): quaternion (qw qx qy qz) has norm 1.8, not 1"), std::string::npos) << bad[2];
+  EXPECT_EQ(bad[3], "");
+  const PoseList strict = PosesFromText("a 1 0 0 0 1 2 3\nd 0 0 0 1 4 5 6\n", PoseFormat::Hloc, "x");
+  EXPECT_EQ(p[0].name, "a");
+  EXPECT_EQ(p[3].name, "d");
+  EXPECT_TRUE(p[0].pose.rotation.coeffs() == strict[0].pose.rotation.coeffs() && p[0].pose.translation == strict[0].pose.translation);
+  EXPECT_TRUE(p[3].pose.rotation.coeffs() == strict[1].pose.rotation.coeffs() && p[3].pose.translation == strict[1].pose.translation);
+  EXPECT_TRUE(p[1].pose.translation.allFinite()) << "a bad entry holds no NaN";
+
+  testing::WriteTextFile(dir / "p.json", R"({"a": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "b": [[2,0,0,0],[0,2,0,0],[0,0,2,0],[0,0,0,1]],
+                                             "c": [[-1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})");
+  ReadPosesKeepingBad(dir / "p.json", PoseFormat::Loc360Json, bad);
+  ASSERT_EQ(bad.size(), 3u);
+  EXPECT_EQ(bad[0], "");
+  EXPECT_EQ(bad[1], "entry \"b\": rotation is not orthonormal (max |R^T R - I| = 3)");
+  EXPECT_NE(bad[2].find("entry \"c\": rotation has determinant -1 (a reflection)"), std::string::npos) << bad[2];
+
+  testing::WriteTextFile(dir / "bad.txt", "a 1 0 0 0 1 2 3\nb 1 2\n");
+  ExpectError([&] { ReadPosesKeepingBad(dir / "bad.txt", PoseFormat::Hloc, bad); }, (dir / "bad.txt").string() + ":2: ",
+              "expected 8 fields");
+  testing::WriteTextFile(dir / "other.txt", "a 1 2 3 1 0 0 0\nb 1 2 3 0 0 0 1\n");  // 360loc-txt, read as hloc
+  ExpectError([&] { ReadPosesKeepingBad(dir / "other.txt", PoseFormat::Hloc, bad); }, (dir / "other.txt").string() + ":1: ",
+              "is this a 360loc-txt file?");
+  testing::WriteTextFile(dir / "dup.txt", "a 1 0 0 0 nan 2 3\na 1 0 0 0 1 2 3\n");
+  ExpectError([&] { ReadPosesKeepingBad(dir / "dup.txt", PoseFormat::Hloc, bad); }, (dir / "dup.txt").string() + ":2: ",
+              "duplicate name");
+}
+
 TEST(Pose, UnwritableNamesAreRejectedBeforeAnythingIsWritten) {
   TempDir dir;
   const Pose p;

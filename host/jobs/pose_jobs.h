@@ -21,8 +21,9 @@ struct PoseJobs {
 };
 
 // Plans `job` over `poses` (sets its summary's input to `poses_file` and output to `dir`); a pose
-// whose name gives no output path is a failure of the job (its shard's), the rest go on.
+// whose name gives no output path, or that `bad_poses` (ReadPosesKeepingBad's) gives a reason for,
+// is a failure of the job (its shard's), the rest go on.
 PoseJobs PlanPoseJobs(Job& job, const PoseList& poses, const std::string& poses_file, const std::filesystem::path& dir,
-                      const std::vector<std::string>& suffixes);
+                      const std::vector<std::string>& suffixes, const std::vector<std::string>& bad_poses = {});
 
 }  // namespace vircam

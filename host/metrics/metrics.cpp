@@ -165,7 +165,14 @@ EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& 
           by_suffix[PairsImageKey(k)].emplace_back(seq, g.name);
     }
     report.results_files.push_back(results_dir.filename().string());
-    for (const NamedPose& p : ReadPoses(results_dir, options.results_format)) {
+    std::vector<std::string> bad;
+    const PoseList results = ReadPosesKeepingBad(results_dir, options.results_format, bad);
+    for (size_t i = 0; i < results.size(); ++i) {
+      const NamedPose& p = results[i];
+      if (!bad[i].empty()) {
+        report.bad_results.emplace_back(results_dir.string(), bad[i]);
+        continue;
+      }
       auto it = by_suffix.find(PairsImageKey(p.name));
       if (it == by_suffix.end()) {
         ++report.unknown_results;
@@ -191,7 +198,15 @@ EvalReport EvaluateScene(const Loc360Scene& scene, const std::filesystem::path& 
       estimates = std::move(single[seq]);
     } else if (std::filesystem::is_regular_file(results_dir / rel)) {
       report.results_files.push_back(rel.generic_string());
-      for (const NamedPose& p : ReadPoses(results_dir / rel, options.results_format)) estimates.emplace(p.name, p.pose);
+      std::vector<std::string> bad;
+      const PoseList results = ReadPosesKeepingBad(results_dir / rel, options.results_format, bad);
+      for (size_t i = 0; i < results.size(); ++i) {
+        if (bad[i].empty()) {
+          estimates.emplace(results[i].name, results[i].pose);
+        } else {
+          report.bad_results.emplace_back((results_dir / rel).string(), bad[i]);
+        }
+      }
     } else {
       report.missing_results_files.push_back(rel.generic_string());
     }

@@ -108,6 +108,10 @@ struct EvalReport {
   std::vector<std::string> results_files;  // the results files read, relative to the results folder
   std::vector<std::string> missing_results_files;  // query sequences with no results file
   size_t unknown_results = 0;     // result lines naming no ground-truth query of their sequence
+  // Result entries whose numbers cannot be a pose (a NaN, a quaternion or matrix that is no
+  // rotation; ReadPosesKeepingBad): (results file, "line 3 (\"a.jpg\"): why"). Their queries count
+  // as not localized; the rest is evaluated.
+  std::vector<std::pair<std::string, std::string>> bad_results;
   size_t unknown_references = 0;  // pair references naming no mapping image with a pose
 };
 

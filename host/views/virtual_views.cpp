@@ -16,6 +16,7 @@
 #include "engine/core/rotation.h"
 #include "host/io/atomic_file.h"
 #include "host/io/image_io.h"
+#include "host/jobs/job.h"
 
 namespace vircam {
 namespace {
@@ -59,6 +60,14 @@ ViewJobSummary Stream(std::vector<FrameTask> all, std::vector<StreamFailure> uno
     if (!o.shard.Contains(i)) continue;
     FrameTask t{all[i].input, all[i].input_camera, {}};
     for (ViewTask& v : all[i].views) {
+      // A symlinked folder on the way may not lead out of --out (host/jobs/job.h, CheckInsideFolder).
+      try {
+        CheckInsideFolder(o.out, v.image);
+        if (v.mask) CheckInsideFolder(o.out, *v.mask);
+      } catch (const std::exception& e) {
+        fail({v.image, e.what(), {v.tag}});
+        continue;
+      }
       outputs.push_back(v.image);
       if (v.mask) outputs.push_back(*v.mask);
       if (OutputDone(v.image, o.force)) {
@@ -147,6 +156,7 @@ ViewJobSummary RenderVc1(const Loc360Scene& scene, const Vc1Options& vc1, const 
     if (s->camera_pose_json) {
       shared.push_back(dir);
       try {
+        CheckInsideFolder(o.out, dir / "camera_pose.json");
         std::ifstream in(*s->camera_pose_json, std::ios::binary);
         std::stringstream text;
         text << in.rdbuf();
@@ -214,6 +224,7 @@ ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const 
     WriteText(o.out / "vc2_index.json", doc.dump(1) + "\n");
     for (const auto& [name, cam] : cameras) {
       fs::create_directories(o.out / "camera_config");
+      CheckInsideFolder(o.out, o.out / "camera_config" / (name + ".yaml"));
       WriteCameraFile(o.out / "camera_config" / (name + ".yaml"), cam);
     }
   } catch (const std::exception& e) {

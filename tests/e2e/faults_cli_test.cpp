@@ -3,9 +3,11 @@
 // leave the output folder (`../`, absolute, through a symlink) are refused by name while the other
 // poses are written; an output folder that cannot exist is a clear error; the file-size limit hit
 // mid-write (RLIMIT_FSIZE, SIGXFSZ ignored) names the file, keeps the older complete file and
-// leaves nothing partial; a glTF scene whose buffer lies outside its folder is refused.
+// leaves nothing partial; a glTF scene whose buffer lies outside its folder is refused; a pose
+// whose numbers are wrong (NaN, a quaternion that is no rotation) fails alone, by name.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 
 #include "engine/core/mesh.h"
@@ -103,6 +105,23 @@ TEST_P(FaultsCli, FileSizeLimitMidWriteKeepsTheOldFilesAndLeavesNoTemp) {
   std::vector<fs::path> names;
   for (const auto& [p, bytes] : before) names.push_back(p);
   EXPECT_EQ(ListFiles(out), names) << "no temp or partial file";
+}
+
+// A pose with a NaN and one whose quaternion is not a rotation (norm 1.8) between good ones: each
+// bad pose is named with its line and reason, the good ones are written, exit 1.
+TEST_P(FaultsCli, PosesWithWrongNumbersAreNamedAndTheOthersWritten) {
+  testing::WriteTextFile(dir_ / "poses.txt", "a.jpg 1 0 0 0 0.1 0.1 -0.2\nb.jpg 1 0 0 0 nan 0 0\n"
+                                             "c.jpg 0.9 0.9 0.9 0.9 0 0 0\nd.jpg 1 0 0 0 0.3 0.1 -0.2\n");
+  const auto r = RunCommand(testing::VircamCommand(Args(dir_ / "out")));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const std::string poses = (dir_ / "poses.txt").string();
+  EXPECT_NE(r.err.find(poses + ": line 2 (\"b.jpg\"): field 6 is not a finite number: \"nan\""), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(poses + ": line 3 (\"c.jpg\"): quaternion (qw qx qy qz) has norm 1.8, not 1"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("4 poses: 2 written, 0 skipped, 2 failed"), std::string::npos) << r.out;
+  std::vector<fs::path> stems;
+  for (const fs::path& p : ListFiles(dir_ / "out")) stems.push_back(p.stem());
+  stems.erase(std::unique(stems.begin(), stems.end()), stems.end());
+  EXPECT_EQ(stems, (std::vector<fs::path>{"a", "d"}));
 }
 
 TEST_P(FaultsCli, GltfSceneWithABufferOutsideItsFolderIsRefused) {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <random>
@@ -306,6 +307,109 @@ TEST_P(JobsCli, OutputFolderRemovedMidRunThenRerunEqualsAPlainRun) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_EQ(TreeDiff(Tree(plain), Tree(out)), "");
 }
+
+// vc1 and vc2 with a folder inside --out that is a symlink leading out of it: each view below it
+// is refused by name, nothing is written through the link, the others are written, exit 1.
+TEST(ViewsCli, FolderLinkedOutOfTheOutputIsRefused) {
+  ASSERT_TRUE(JobInputs::Get().ok) << JobInputs::Get().error;
+  const std::string ds = ShellQuote(JobInputs::Get().ds().string());
+  const std::pair<std::string, std::string> cases[] = {{"vc1 " + ds + " --to equirect:32x16", "query_pinhole/nighttime_pinhole_1"},
+                                                       {"vc2 " + ds + " --face-size 16 --faces 5", "mapping"}};
+  for (const auto& [args, linked] : cases) {
+    testing::TempDir dir;
+    const fs::path out = dir / "out", elsewhere = dir / "elsewhere";
+    fs::create_directories(elsewhere);
+    fs::create_directories((out / linked).parent_path());
+    fs::create_directory_symlink(elsewhere, out / linked);
+    const auto r = RunCommand(testing::VircamCommand(args + " --out " + ShellQuote(out.string())));
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find("leads out of the output folder " + out.string() + " through the symlink " + (out / linked).string()),
+              std::string::npos) << args << "\n" << r.err;
+    EXPECT_EQ(testing::ListFiles(elsewhere), std::vector<fs::path>{}) << args;
+    size_t written = 0;
+    for (const fs::path& f : testing::ListFiles(out)) written += f.extension() == ".jpg";
+    if (linked != "mapping") {  // vc2 writes only below mapping/
+      EXPECT_GT(written, 0u) << args << ": the views outside the link are written";
+    }
+  }
+}
+
+// Bad data in one item of a dataset (docs/reliability.md, "Hostile inputs and faults"): the run
+// names the file with the reason, writes the others, exits 1. Each case corrupts a copy of the
+// shared inputs: {DS} the dataset, {LOC} localize's results of it.
+struct BadDataCase {
+  std::string name;
+  std::string args;  // {DS}, {LOC}, {OUT} replaced
+  std::function<void(const fs::path& ds, const fs::path& loc)> corrupt;
+  std::vector<std::string> errors;  // each must be in stderr ({DS}, {LOC} replaced)
+  std::string written;              // an output (below {OUT}) that the others still give; "" if none can
+};
+std::ostream& operator<<(std::ostream& os, const BadDataCase& c) { return os << c.name; }
+
+void Truncate(const fs::path& f) {
+  const std::string bytes = testing::ReadTextFile(f);
+  ASSERT_GT(bytes.size(), 100u) << f;
+  testing::WriteTextFile(f, bytes.substr(0, bytes.size() / 2));
+}
+
+class BadDataCli : public ::testing::TestWithParam<BadDataCase> {};
+
+TEST_P(BadDataCli, TheBadItemIsNamedTheOthersFinishExitOne) {
+  ASSERT_TRUE(JobInputs::Get().ok) << JobInputs::Get().error;
+  testing::TempDir dir;
+  const fs::path ds = dir / "ds", loc = dir / "loc", out = dir / "out";
+  fs::copy(JobInputs::Get().ds(), ds, fs::copy_options::recursive);
+  fs::copy(JobInputs::Get().root() / "loc", loc, fs::copy_options::recursive);
+  GetParam().corrupt(ds, loc);
+  auto fill = [&](std::string s) { return Replace(Replace(Replace(s, "{DS}", ds.string()), "{LOC}", loc.string()), "{OUT}", out.string()); };
+  const std::string args = Replace(Replace(Replace(GetParam().args, "{DS}", ShellQuote(ds.string())), "{LOC}", ShellQuote(loc.string())),
+                                   "{OUT}", ShellQuote(out.string()));
+  const auto r = RunCommand(testing::VircamCommand(args));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  std::string said = r.err;  // localize says why in its .log files
+  if (fs::exists(out))
+    for (const fs::path& f : testing::ListFiles(out))
+      if (f.extension() == ".log") said += testing::ReadTextFile(out / f);
+  for (const std::string& e : GetParam().errors) EXPECT_NE(said.find(fill(e)), std::string::npos) << fill(e) << "\n" << said;
+  if (!GetParam().written.empty()) {
+    EXPECT_TRUE(fs::exists(out / GetParam().written)) << GetParam().written << " not written\n" << r.err;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OneBadItem, BadDataCli,
+    ::testing::Values(
+        BadDataCase{"vc1_truncated_jpeg", "vc1 {DS} --to equirect:32x16 --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) { Truncate(ds / "query_pinhole/daytime_pinhole_1/image/00000_0.jpg"); },
+                    {"{DS}/query_pinhole/daytime_pinhole_1/image/00000_0.jpg: cannot read image: JPEG error: Premature end of JPEG file"},
+                    "query_pinhole/daytime_pinhole_1/image/00001_0.jpg"},
+        BadDataCase{"vc2_png_with_a_bad_crc", "vc2 {DS} --face-size 16 --faces 5 --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) {
+                      testing::WriteTextFile(ds / "mapping/daytime_360_0/image/00001.jpg", testing::PngClaimingSize(64, 32, false));
+                    },
+                    {"{DS}/mapping/daytime_360_0/image/00001.jpg: cannot read image: ", "CRC error"},
+                    "mapping/daytime_360_0/00002/cube_front.jpg"},
+        BadDataCase{"crop_impossible_camera", "crop {DS} --sample 2 --cameras pinhole --ext png --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) {
+                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
+                      const size_t at = yaml.find("fx: ");
+                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
+                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
+                    },
+                    {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
+                    ""},  // the dataset's only crop camera
+        BadDataCase{"localize_truncated_reference_depth", "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) { Truncate(ds / "mapping/daytime_360_0/depth/00001.exr"); },
+                    {"of its queries could not be processed (the log says why)",
+                     "error: {DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: "},
+                    "query_360/daytime_360_1.txt"},
+        BadDataCase{"eval_nan_result", "eval {DS} --results {LOC} --out {OUT}",
+                    [](const fs::path&, const fs::path& loc) {
+                      testing::WriteTextFile(loc / "query_360/daytime_360_1.txt", "00000.jpg 1 0 0 0 nan 0 0\n00001.jpg 1 0 0 0 0 0 0\n");
+                    },
+                    {"{LOC}/query_360/daytime_360_1.txt: line 1 (\"00000.jpg\"): field 6 is not a finite number: \"nan\""},
+                    "metrics.json"}),
+    [](const ::testing::TestParamInfo<BadDataCase>& info) { return info.param.name; });
 
 INSTANTIATE_TEST_SUITE_P(
     EveryWriter, JobsCli,

@@ -78,7 +78,8 @@ Runner AddDepthCommand(CLI::App& app) {
   return [o]() -> int {
     Job job("depth", o->job.Make(), "poses");
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses.poses, o->poses.Format());
+    std::vector<std::string> bad_poses;  // a pose whose numbers are wrong fails alone
+    const PoseList poses = ReadPosesKeepingBad(o->poses.poses, o->poses.Format(), bad_poses);
     MeshFileStats ms;
     const Mesh mesh = ReadMesh(o->mesh, &ms);
     std::printf("%s: %zu vertices, %zu triangles", o->mesh.c_str(), ms.vertices, ms.triangles);
@@ -93,7 +94,7 @@ Runner AddDepthCommand(CLI::App& app) {
 
     const PoseJobs plan = PlanPoseJobs(job, poses, o->poses.poses, o->out,
                                        {".exr", o->png_mm ? ".png" : "", o->normals ? "_normal.exr" : "",
-                                        o->ids ? "_ids.npy" : ""});
+                                        o->ids ? "_ids.npy" : ""}, bad_poses);
     gpu::Context ctx(CommandContextOptions(o->device));
     job.summary().device = ctx.info().name;
     Raycaster rc(ctx);

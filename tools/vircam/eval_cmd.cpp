@@ -78,6 +78,9 @@ Runner AddEvalCommand(CLI::App& app) {
         job.Fail({items[i].outputs[0], e.what()});
       }
     }
+    // A result whose pose is no pose fails the run (exit 1) by name; the report, with that query
+    // not localized, is still written. No output failed, so it counts no item.
+    for (const auto& [file, reason] : report.bad_results) job.Fail({file, reason + " (the query counts as not localized)", 0});
     std::fputs(MetricsTableMarkdown(report).c_str(), stdout);
     std::printf("\nreport written to %s\n", o->out.c_str());
     return job.Finish();

@@ -114,7 +114,8 @@ Runner AddRenderCommand(CLI::App& app) {
     // Malformed lighting options are usage errors (exit 2): main() maps CLI11's errors.
     const RenderOptions opt = parse_options(*o);
     const Camera camera = ResolveCamera(o->camera, std::make_pair(2048, 1024));
-    const PoseList poses = ReadPoses(o->poses.poses, o->poses.Format());
+    std::vector<std::string> bad_poses;  // a pose whose numbers are wrong fails alone
+    const PoseList poses = ReadPosesKeepingBad(o->poses.poses, o->poses.Format(), bad_poses);
     SceneFileStats ss;
     const Scene scene = ReadScene(o->scene, &ss);
     std::printf("%s: %zu vertices, %zu triangles, %zu materials, %zu textures, %zu lights", o->scene.c_str(), ss.vertices,
@@ -126,7 +127,7 @@ Runner AddRenderCommand(CLI::App& app) {
     std::printf("bvh: %zu nodes, depth %d, built in %.2f s\n", bvh.nodes.size(), bvh.depth, bvh.build_seconds);
 
     const PoseJobs plan =
-        PlanPoseJobs(job, poses, o->poses.poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""});
+        PlanPoseJobs(job, poses, o->poses.poses, o->out, {"." + o->ext, o->depth ? ".exr" : "", o->mask ? "_mask.png" : ""}, bad_poses);
     auto write = [&](const PoseJob& p, const RenderResult& r) {
       const std::vector<fs::path>& f = p.outputs;  // image, depth, mask
       try {
