@@ -88,8 +88,14 @@ def main():
     ap.add_argument("--warmup", type=float, default=None, help="seconds left out of the flatness check (default: half the run)")
     ap.add_argument("--camera", default="equirect:512x256", help="depth's camera")
     ap.add_argument("--timeout", type=float, default=3600.0)
+    ap.add_argument("--from-csv", action="store_true", help="no run: judge and plot the samples of an earlier one (OUT's .csv)")
     a = ap.parse_args()
     count = a.count or (10000 if a.command == "crop" else 1000)
+    base = os.path.splitext(a.out)[0]
+    if a.from_csv:
+        with open(base + ".csv") as f:
+            samples = [(float(r["seconds"]), int(r["rss_kib"]), int(r["fds"])) for r in csv.DictReader(f)]
+        return judge(a, count, samples, 0, samples[-1][0] if samples else 0, "")
     vircam = os.path.abspath(a.vircam)
     work = tempfile.mkdtemp(prefix="vircam_soak_")
     try:
@@ -115,11 +121,16 @@ def main():
             tail = f.read()[-400:]
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    base = os.path.splitext(a.out)[0]
     with open(base + ".csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["seconds", "rss_kib", "fds"])
         w.writerows((round(t, 2), r, n) for t, r, n in samples)
+    return judge(a, count, samples, rc, wall, tail)
+
+
+def judge(a, count, samples, rc, wall, tail):
+    """Prints the figures, writes the plot; 0 if flat."""
+    base = os.path.splitext(a.out)[0]
     warmup = a.warmup if a.warmup is not None else wall / 2
     steady = [s for s in samples if s[0] >= warmup]
     print("soak: %s of %d, exit %d, %.1f s wall, %d samples (%d after the %.0f s warm-up)" %
