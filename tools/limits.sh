@@ -70,14 +70,14 @@ for what in "${WHAT[@]}"; do
       # The reference from the 4k resize: resizing the 16k itself takes oiiotool many minutes.
       nice -n 10 oiiotool "$WORK/pano4k.jpg" --resize 1024x512 -o "$WORK/ref_1024.png"
       timed remap16k "$VIRCAM" remap "$WORK/pano16k.jpg" --to equirect:1024x512 --out "$WORK/remap16k_1024.png"
-      echo "  remap 16k -> 1024x512 vs oiiotool's resize: $(oiiotool "$WORK/remap16k_1024.png" "$WORK/ref_1024.png" --diff 2>&1 | grep -E 'PSNR' | tr -s ' ')"
+      echo "  remap 16k -> 1024x512 vs oiiotool's resize: $(oiiotool "$WORK/remap16k_1024.png" "$WORK/ref_1024.png" --diff 2>&1 | grep -E 'Peak SNR|Max error' | tr -s ' ')"
       crop_scene "$WORK/crop16k" "$WORK/pano16k.jpg"
       crop_scene "$WORK/crop4k" "$WORK/pano4k.jpg"
       timed crop16k "$VIRCAM" crop "$WORK/crop16k" --cameras pinhole --ext png
       timed crop4k "$VIRCAM" crop "$WORK/crop4k" --cameras pinhole --ext png
       for i in 0 1 2 3; do
         echo "  crop $i, 16k vs 4k frame: $(oiiotool "$WORK/crop16k/query_pinhole/daytime_pinhole_1/image/00000_$i.png" \
-          "$WORK/crop4k/query_pinhole/daytime_pinhole_1/image/00000_$i.png" --diff 2>&1 | grep -E 'PSNR' | tr -s ' ')"
+          "$WORK/crop4k/query_pinhole/daytime_pinhole_1/image/00000_$i.png" --diff 2>&1 | grep -E 'Peak SNR|Max error' | tr -s ' ')"
       done
       ;;
     mesh)
