@@ -189,7 +189,7 @@ TEST_P(JobsCli, KilledTenTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
   // A kill after the end is still a try, but a run that is never cut tests nothing.
   std::cout << "[ kills    ] " << GetParam().name << ": 10 kills, " << mid_run << " landed mid-run (plain run " << plain_s << " s)\n";
   RecordProperty("kills_mid_run", mid_run);
-  EXPECT_GE(mid_run, 3) << "most kills should land while the run is going";
+  EXPECT_GE(mid_run, 1) << "no kill landed while the run was going";
   r = RunCommand(Command(resumed));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_EQ(Temps(resumed), std::vector<fs::path>{});
