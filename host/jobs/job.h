@@ -68,7 +68,7 @@ struct JobFailure {
 };
 
 // The one summary of every writing subcommand (docs/cli.md, "Summary"). Counts are of the
-// subcommand's unit (`unit`: "poses", "crops", "views", "frames", "sequences", "files").
+// subcommand's unit (`unit`: "poses", "crops", "views", "frames", "queries", "files").
 struct JobSummary {
   std::string command;        // "depth"
   std::string input;          // the scene, pose file ... the run read

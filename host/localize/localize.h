@@ -27,19 +27,28 @@
 //                           qy qz, camera centre and camera-to-world rotation); `vircam eval
 //                           --results out/360loc --format 360loc-txt` reads it
 //   out/<group>/<seq>.log   one line per query: name, references used, matches,
-//                           correspondences, inliers, milliseconds, and `ok` or why it failed
+//                           correspondences, inliers, milliseconds (the query's, then its
+//                           features', references' loading, matching's and pose's), and `ok` or
+//                           why it failed
+//   out/<group>/<seq>.shard-<I>-of-<N>.journal  while a sequence is not complete: a line per
+//                           query done by shard I/N (its pose in hexadecimal floats, its log
+//                           line), appended as each ends, so that a killed run resumes and the
+//                           shards' queries add up; the run that completes a sequence writes its
+//                           three files from the records, in image order, and removes its journals
 //   hloc_results (if set)   all of the above .txt in one file, names with their folders
 // A query whose image cannot be read or whose references cannot be (a missing depth map, pose,
 // ...) is logged with the reason and counted failed; the others still run.
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "host/dataset/loc360.h"
 #include "host/jobs/job.h"
 #include "host/localize/features.h"
+#include "host/localize/reference_cache.h"
 #include "host/localize/pose_solver.h"
 #include "host/localize/pose_verification.h"
 
@@ -68,21 +77,46 @@ struct LocalizeOptions {
   // `<group>/<seq>/image/<file>`: every chosen sequence's results, this run's and earlier ones'.
   std::filesystem::path hloc_results;
   std::function<void(const std::string&)> on_sequence;  // called with "<group>/<seq>: ..." lines
-  // The job (host/jobs/job.h) whose items are the query sequences chosen, in the order above, with
-  // their three outputs: its shard, resume (a sequence whose outputs exist is skipped unless
-  // force) and counts (a sequence is written, or failed when a query of it could not be
-  // processed; its files are written either way). nullptr: every sequence, rewritten.
+  // The job (host/jobs/job.h) whose items are the queries of the sequences chosen, in the order
+  // above (images in order): its shard (query index modulo N), resume (a query in a journal, or
+  // of a sequence whose outputs exist, is skipped unless force) and counts (a query is written,
+  // or failed when it could not be processed; it is in its sequence's files either way).
+  // nullptr: every query, rewritten.
   Job* job = nullptr;
+  // At scale (docs/localization.md): queries localized on this many threads (0: one per hardware
+  // thread; the outputs are the same bytes for any count); the references' features and depth
+  // kept in an LRU cache of at most this many bytes (0: DefaultMemoryBudget, host/stream); with
+  // merge_only no query is localized: the sequences whose queries are all in the shards' journals
+  // are written, each one that is not is a failure of the job naming how many queries it lacks.
+  int threads = 0;
+  size_t reference_cache_bytes = 0;
+  bool merge_only = false;
   void Check() const;                              // throws std::invalid_argument
 };
 
+// Per query camera, over the queries of the run's shard whose log lines are known (localized by
+// this run, by an earlier one or by another shard): the outcomes, and the milliseconds of each
+// step summed (ms = the whole query: image reading, features, references, matching, pose).
+struct CameraSummary {
+  size_t queries = 0, localized = 0, no_pose = 0, no_pairs = 0, failed = 0;
+  size_t timed = 0;  // queries with the five times below (logs of older versions have only ms)
+  double ms = 0, features_ms = 0, references_ms = 0, matching_ms = 0, pose_ms = 0;
+  void Add(const std::string& name, const std::string& log_line);  // a line of a sequence's .log
+};
+
 struct LocalizeSummary {
-  size_t sequences = 0;
-  size_t queries = 0;
+  size_t sequences = 0;  // with queries localized by this run
+  size_t queries = 0;    // localized (or tried) by this run
   size_t localized = 0;
   size_t failed = 0;  // could not be processed (unreadable input); not counted in localized
-  size_t skipped = 0;  // sequences skipped by the job (outputs there, or another shard's)
+  size_t skipped = 0;  // sequences whose outputs were there at the start
+  size_t threads = 1;
+  CacheStats cache;    // the reference cache
+  size_t cache_budget = 0;
+  std::map<std::string, CameraSummary> cameras;
   bool ok() const { return failed == 0; }
+  // The `details` of `vircam localize --summary` (docs/cli.md).
+  std::string DetailsJson() const;
 };
 
 LocalizeSummary LocalizeScene(const Loc360Scene& scene, const std::filesystem::path& out_dir,

@@ -69,28 +69,7 @@ std::string Replace(std::string s, const std::string& from, const std::string& t
   return s;
 }
 
-// Every file below `dir` with its bytes; in localize's .log files the milliseconds column (the
-// sixth) is masked, as it is a measured time, not an output of the inputs.
-std::map<fs::path, std::string> Tree(const fs::path& dir) {
-  std::map<fs::path, std::string> files;
-  for (const fs::path& f : testing::ListFiles(dir)) {
-    std::string bytes = testing::ReadTextFile(dir / f);
-    if (f.extension() == ".log") {
-      std::stringstream in(bytes), out;
-      for (std::string line; std::getline(in, line);) {
-        std::stringstream words(line);
-        std::vector<std::string> w;
-        for (std::string x; words >> x;) w.push_back(x);
-        if (!line.empty() && line[0] != '#' && w.size() >= 7) w[5] = "<ms>";
-        for (size_t i = 0; i < w.size(); ++i) out << (i ? " " : "") << w[i];
-        out << "\n";
-      }
-      bytes = out.str();
-    }
-    files[f] = bytes;
-  }
-  return files;
-}
+std::map<fs::path, std::string> Tree(const fs::path& dir) { return testing::FilesWithoutTimes(dir); }
 
 std::vector<fs::path> Temps(const fs::path& dir) {
   std::vector<fs::path> t;

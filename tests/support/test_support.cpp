@@ -195,6 +195,28 @@ std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir) {
   return files;
 }
 
+std::map<std::filesystem::path, std::string> FilesWithoutTimes(const std::filesystem::path& dir) {
+  std::map<std::filesystem::path, std::string> files;
+  for (const std::filesystem::path& f : ListFiles(dir)) {
+    std::string bytes = ReadTextFile(dir / f);
+    if (f.extension() == ".log") {
+      std::stringstream in(bytes), out;
+      for (std::string line; std::getline(in, line);) {
+        std::stringstream words(line);
+        std::vector<std::string> w;
+        for (std::string x; words >> x;) w.push_back(x);
+        if (!line.empty() && line[0] != '#' && w.size() >= 11)
+          for (size_t k = 5; k < 10; ++k) w[k] = "<ms>";
+        for (size_t i = 0; i < w.size(); ++i) out << (i ? " " : "") << w[i];
+        out << "\n";
+      }
+      bytes = out.str();
+    }
+    files[f] = bytes;
+  }
+  return files;
+}
+
 namespace {
 
 // Runs f in a forked child after `limit` (which returns false if it could not set the limit): what

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -104,6 +105,11 @@ double MaxAbsDiff(const Image& a, const Image& b);
 // `dir`, sorted: for checking that an operation left exactly the files it should and no temp or
 // partial ones, e.g. EXPECT_EQ(ListFiles(d), std::vector<std::filesystem::path>{"a.png"}).
 std::vector<std::filesystem::path> ListFiles(const std::filesystem::path& dir);
+
+// Every file below `dir` (ListFiles) with its bytes, for comparing the outputs of two runs; in
+// `vircam localize`'s .log files the five milliseconds columns (the sixth to the tenth) are
+// masked, as they are measured times, not outputs of the inputs.
+std::map<std::filesystem::path, std::string> FilesWithoutTimes(const std::filesystem::path& dir);
 
 // A write failure that root cannot bypass (permissions can: CI runs as root). Runs `f` in a forked
 // child whose files may not grow past `max_bytes` (RLIMIT_FSIZE; SIGXFSZ ignored, so a write past

@@ -6,6 +6,7 @@
 #include "host/dataset/loc360.h"
 #include "host/localize/localize.h"
 #include "host/dataset/pairs.h"
+#include "host/stream/byte_size.h"
 #include "tools/vircam/commands.h"
 #include "tools/vircam/options.h"
 #include "tools/vircam/retrieval_cli.h"
@@ -14,7 +15,9 @@ namespace vircam::cli {
 
 Runner AddLocalizeCommand(CLI::App& app) {
   struct Options {
-    std::string scene, out, hloc_features, hloc_matches, hloc_results, depth_dir, depth_format = "exr";
+    std::string scene, out, hloc_features, hloc_matches, hloc_results, depth_dir, depth_format = "exr", memory;
+    int threads = 0;
+    bool merge = false;
     double depth_scale = 0;
     std::vector<std::string> cameras;
     std::vector<std::string> pairs;
@@ -69,10 +72,18 @@ Runner AddLocalizeCommand(CLI::App& app) {
   features->needs(matches);
   matches->needs(features);
   o->retrieval.Add(cmd, "retrieval-");
-  o->job.Add(cmd, "query sequences");
+  cmd->add_option("--threads", o->threads, "queries localized at once (default: one per hardware thread; the outputs do not depend on it)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--memory", o->memory,
+                  "memory for the references' features and depth kept between queries, least recently used dropped first, "
+                  "e.g. 2G or 512M (default: a quarter of RAM, at most 8G)");
+  cmd->add_flag("--merge", o->merge,
+                "localize nothing: write the sequences whose queries the shards' journals hold (after every --shard I/N has run); "
+                "exit 1 naming each sequence that still lacks queries");
+  o->job.Add(cmd, "queries");
   return [o]() -> int {
     LocalizeOptions opt;
-    Job job("localize", o->job.Make(), "sequences");
+    Job job("localize", o->job.Make(), "queries");
     job.summary().input = o->scene;
     job.summary().output = o->out;
     opt.job = &job;
@@ -90,6 +101,9 @@ Runner AddLocalizeCommand(CLI::App& app) {
     opt.query_features.max_width = o->query_width;
     opt.query_features.max_features = o->max_features;
     opt.ratio = o->ratio;
+    opt.threads = o->threads;
+    opt.merge_only = o->merge;
+    if (!o->memory.empty()) opt.reference_cache_bytes = AsUsage([&] { return ParseByteSize(o->memory); });
     opt.threshold_px = o->threshold_px;
     opt.solver.confidence = o->confidence;
     opt.solver.seed = o->seed;
@@ -102,6 +116,8 @@ Runner AddLocalizeCommand(CLI::App& app) {
     const Loc360Scene scene = OpenLoc360Scene(o->scene);
     // Options that do not fit the scene (an unknown camera) are usage errors.
     const LocalizeSummary sum = AsUsage([&] {
+      const std::filesystem::path made = std::filesystem::path(o->out) / ("pairs-retrieval-" + o->retrieval.mode + ".txt");
+      if (opt.pairs.empty() && o->merge && std::filesystem::exists(made)) opt.pairs.push_back(made);  // the shards' own
       if (opt.pairs.empty()) {
         const RetrievalPairs pairs = o->retrieval.Run(scene, o->retrieval.Make(opt.cameras, opt.top_k));
         const std::filesystem::path file = std::filesystem::path(o->out) / ("pairs-retrieval-" + o->retrieval.mode + ".txt");
@@ -116,8 +132,16 @@ Runner AddLocalizeCommand(CLI::App& app) {
     });
     std::printf("%s: %zu sequences, %zu queries, %zu localized, %zu failed (see the .log files in %s); %zu sequences skipped\n",
                 o->scene.c_str(), sum.sequences, sum.queries, sum.localized, sum.failed, o->out.c_str(), sum.skipped);
-    job.summary().details = "{\"queries\": " + std::to_string(sum.queries) + ", \"localized\": " + std::to_string(sum.localized) +
-                            ", \"queries_failed\": " + std::to_string(sum.failed) + "}";
+    for (const auto& [camera, c] : sum.cameras)
+      if (c.queries)
+        std::printf("%s: %zu queries, %zu localized (%.1f %%); ms per query %.1f: features %.1f, references %.1f, matching %.1f, pose %.1f\n",
+                    camera.c_str(), c.queries, c.localized, 100.0 * double(c.localized) / double(c.queries), c.ms / double(c.queries),
+                    c.timed ? c.features_ms / double(c.timed) : 0.0, c.timed ? c.references_ms / double(c.timed) : 0.0,
+                    c.timed ? c.matching_ms / double(c.timed) : 0.0, c.timed ? c.pose_ms / double(c.timed) : 0.0);
+    std::printf("reference cache: %zu loads, %zu hits, %zu evicted, peak %.1f MiB of %.1f MiB; %zu threads\n", sum.cache.misses,
+                sum.cache.hits, sum.cache.evictions, double(sum.cache.peak_bytes) / (1 << 20), double(sum.cache_budget) / (1 << 20),
+                sum.threads);
+    job.summary().details = sum.DetailsJson();
     return job.Finish();
   };
 }
