@@ -77,3 +77,8 @@ else()
   set_tests_properties(layers_catch_an_upward_include PROPERTIES
     PASS_REGULAR_EXPRESSION "engine/core/rotation.h:[0-9]+: #include \"engine/ops/remap.h\" reaches layer 'ops' .*but layer 'core' may include only its own files and shared math")
 endif()
+
+# tools/slurm/vircam_array.sh on a single-node Slurm the test starts (root, slurm-wlm + munge);
+# skipped (exit 77, the reason printed) where Slurm cannot run.
+add_test(NAME slurm.vircam_array COMMAND bash ${PROJECT_SOURCE_DIR}/tools/slurm/vircam_array_test.sh $<TARGET_FILE:vircam>)
+set_tests_properties(slurm.vircam_array PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 300)

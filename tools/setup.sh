@@ -15,6 +15,7 @@ VIRCAM_PACKAGES=(
   libopengv-dev libhdf5-dev python3-h5py
   libtinygltf-dev libstb-dev libassimp-dev libembree-dev ffmpeg
   clang-14 libclang-rt-14-dev
+  slurm-wlm munge
 )
 
 vircam_install_packages() {
