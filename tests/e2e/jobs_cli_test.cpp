@@ -379,7 +379,7 @@ INSTANTIATE_TEST_SUITE_P(
                     ""},  // the dataset's only crop camera
         BadDataCase{"localize_truncated_reference_depth", "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
                     [](const fs::path& ds, const fs::path&) { Truncate(ds / "mapping/daytime_360_0/depth/00001.exr"); },
-                    {"of its queries could not be processed (the log says why)",
+                    {"vircam localize: error: {DS}/query_360/daytime_360_1/image/00000.jpg: {DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: ",
                      "error: {DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: "},
                     "query_360/daytime_360_1.txt"},
         BadDataCase{"eval_nan_result", "eval {DS} --results {LOC} --out {OUT}",
