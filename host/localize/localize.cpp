@@ -82,6 +82,29 @@ class NameResolver {
 
 double DefaultDepthScale(const std::string& format) { return format == "png" ? 0.001 : 1.0; }
 
+// A reference depth map holds metres >= 0, 0 where nothing was hit (docs/depth.md); +inf is taken
+// as a miss too, as some tools write it. NaN or a negative value means the map is not what it
+// claims (another convention, a broken writer), so the reference is refused rather than half used.
+void CheckDepthValues(const Image& depth, const fs::path& path) {
+  size_t nan = 0, negative = 0;
+  std::optional<std::pair<int, int>> first;
+  for (int y = 0; y < depth.height; ++y)
+    for (int x = 0; x < depth.width; ++x) {
+      const float d = depth.at<float>(x, y, 0);
+      const bool is_nan = std::isnan(d), is_negative = d < 0;
+      nan += is_nan;
+      negative += is_negative;
+      if ((is_nan || is_negative) && !first) first = {{x, y}};
+    }
+  if (!first) return;
+  std::string what;
+  if (nan) what = std::to_string(nan) + " NaN";
+  if (negative) what += (what.empty() ? "" : " and ") + std::to_string(negative) + " negative";
+  throw std::runtime_error(path.string() + ": depth map has " + what + " values of " + std::to_string(size_t(depth.width) * depth.height) +
+                           " (the first at pixel " + std::to_string(first->first) + ", " + std::to_string(first->second) +
+                           "); depth is metres >= 0, 0 where nothing was hit");
+}
+
 // What one query gives: its pose if it got one, and its log line (without the newline).
 struct QueryRecord {
   std::optional<Pose> cam_from_world;
@@ -367,6 +390,7 @@ std::string LocalizeSummary::DetailsJson() const {
   j["queries"] = queries;
   j["localized"] = localized;
   j["queries_failed"] = failed;
+  j["references_failed"] = bad_references.size();
   j["threads"] = threads;
   auto mean = [](double sum, size_t n) { return n ? sum / double(n) : 0.0; };
   nlohmann::ordered_json cams = nlohmann::ordered_json::object();
@@ -529,6 +553,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     if (scale != 1.0)
       for (int y = 0; y < ref->depth.height; ++y)
         for (int x = 0; x < ref->depth.width; ++x) ref->depth.at<float>(x, y, 0) = float(ref->depth.at<float>(x, y, 0) * scale);
+    CheckDepthValues(ref->depth, depth_path);
 
     if (options.verify.candidates > 1)
       ref->view = MakeVerificationView(img, ref->camera, ref->cam_from_world, ref->depth, options.verify);
@@ -537,6 +562,34 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
   auto load = [&](const Reference& r, const std::string& pairs_name) {
     return cache.Get(r.sequence->group + "/" + r.sequence->name + "/" + r.image, [&] { return load_reference(r, pairs_name); },
                      [](const LoadedReference& ref) { return ref.bytes(); });
+  };
+  // A reference that cannot be loaded is bad data of the map, not of the query: it is noted once
+  // (and never read again), and every query that retrieved it goes on with its other references.
+  // Whether a reference loads depends only on its files, so the outputs stay independent of the
+  // thread count and of what ran before.
+  std::mutex bad_mutex;
+  std::map<fs::path, LocalizeSummary::BadReference> bad_references;
+  auto load_or_note = [&](const Reference& r, const std::string& pairs_name,
+                          std::string& first_bad) -> std::shared_ptr<const LoadedReference> {
+    const fs::path image = r.sequence->image_dir / r.image;
+    {
+      std::lock_guard lock(bad_mutex);
+      if (auto bad = bad_references.find(image); bad != bad_references.end()) {
+        ++bad->second.queries;
+        if (first_bad.empty()) first_bad = bad->second.reason;
+        return nullptr;
+      }
+    }
+    try {
+      return load(r, pairs_name);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(bad_mutex);
+      auto& bad = bad_references[image];
+      bad.reason = e.what();
+      ++bad.queries;
+      if (first_bad.empty()) first_bad = bad.reason;
+      return nullptr;
+    }
   };
 
   // One query: its pose, or why there is none, and its log line. Depends only on the query, the
@@ -571,15 +624,18 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
         features_ms = since(t);
         std::vector<std::shared_ptr<const LoadedReference>> held;  // the cache may drop them meanwhile
         std::vector<const VerificationView*> views;
+        std::string first_bad;  // why the first retrieved reference that could not be loaded failed
         for (size_t ri = 0; ri < it->second.references->size(); ++ri) {
           if (int(used) >= options.top_k) break;
           const std::string& ref_name = (*it->second.references)[ri];
           auto r = references.find(it->second.reference_keys[ri]);
           if (r == references.end()) throw std::runtime_error("pairs: reference " + ref_name + " is not a mapping image");
           t = std::chrono::steady_clock::now();
-          held.push_back(load(r->second, ref_name));
-          const LoadedReference& ref = *held.back();
+          std::shared_ptr<const LoadedReference> loaded = load_or_note(r->second, ref_name, first_bad);
           references_ms += since(t);
+          if (!loaded) continue;  // a bad reference: the next one takes its place
+          held.push_back(std::move(loaded));
+          const LoadedReference& ref = *held.back();
           t = std::chrono::steady_clock::now();
           std::vector<Match> m;
           if (hloc_matches) {
@@ -599,6 +655,8 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
           views.push_back(&ref.view);
           ++used;
         }
+        if (used == 0 && !first_bad.empty())
+          throw std::runtime_error("none of its " + std::to_string(it->second.references->size()) + " retrieved references could be loaded; the first: " + first_bad);
         t = std::chrono::steady_clock::now();
         PoseSolverOptions solver = options.solver;
         solver.threshold_deg = AngularThresholdDeg(camera, options.threshold_px);
@@ -728,6 +786,11 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
                                 "or localize without --merge to run them here)", ds.missing()});
     }
   }
+  summary.bad_references = bad_references;
+  if (job)
+    for (const auto& [image, bad] : bad_references)
+      job->Fail({image, "left out of the " + std::to_string(bad.queries) + " " + (bad.queries == 1 ? "query" : "queries") +
+                            " that retrieved it: " + bad.reason + " (fix it, then rerun with --force)", 0});
   summary.skipped = 0;
   for (size_t s = 0; s < driver.size(); ++s) summary.skipped += driver.sequence(s).was_done;
   summary.threads = std::max<size_t>(threads, 1);

@@ -114,7 +114,15 @@ struct LocalizeSummary {
   CacheStats cache;    // the reference cache
   size_t cache_budget = 0;
   std::map<std::string, CameraSummary> cameras;
-  bool ok() const { return failed == 0; }
+  // References that could not be loaded (an unreadable image or depth map, depth with NaN or
+  // negative values, no pose ...), keyed by their image's path: the reason, and how many of this
+  // run's queries retrieved them. The queries go on with their other references; the run is not ok.
+  struct BadReference {
+    std::string reason;
+    size_t queries = 0;
+  };
+  std::map<std::filesystem::path, BadReference> bad_references;
+  bool ok() const { return failed == 0 && bad_references.empty(); }
   // The `details` of `vircam localize --summary` (docs/cli.md).
   std::string DetailsJson() const;
 };

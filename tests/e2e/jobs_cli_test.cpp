@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -16,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "host/io/image_io.h"
 #include "tests/support/test_support.h"
 
 namespace vircam {
@@ -322,6 +324,7 @@ struct BadDataCase {
   std::function<void(const fs::path& ds, const fs::path& loc)> corrupt;
   std::vector<std::string> errors;  // each must be in stderr ({DS}, {LOC} replaced)
   std::string written;              // an output (below {OUT}) that the others still give; "" if none can
+  std::vector<std::string> absent = {};  // none of these may be said ({DS}, {LOC} replaced)
 };
 std::ostream& operator<<(std::ostream& os, const BadDataCase& c) { return os << c.name; }
 
@@ -350,6 +353,7 @@ TEST_P(BadDataCli, TheBadItemIsNamedTheOthersFinishExitOne) {
     for (const fs::path& f : testing::ListFiles(out))
       if (f.extension() == ".log") said += testing::ReadTextFile(out / f);
   for (const std::string& e : GetParam().errors) EXPECT_NE(said.find(fill(e)), std::string::npos) << fill(e) << "\n" << said;
+  for (const std::string& e : GetParam().absent) EXPECT_EQ(said.find(fill(e)), std::string::npos) << fill(e) << "\n" << said;
   if (!GetParam().written.empty()) {
     EXPECT_TRUE(fs::exists(out / GetParam().written)) << GetParam().written << " not written\n" << r.err;
   }
@@ -377,11 +381,28 @@ INSTANTIATE_TEST_SUITE_P(
                     },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     ""},  // the dataset's only crop camera
+        // A bad reference is named once and left out; every query goes on with the other references.
         BadDataCase{"localize_truncated_reference_depth", "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
                     [](const fs::path& ds, const fs::path&) { Truncate(ds / "mapping/daytime_360_0/depth/00001.exr"); },
-                    {"vircam localize: error: {DS}/query_360/daytime_360_1/image/00000.jpg: {DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: ",
-                     "error: {DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: "},
-                    "query_360/daytime_360_1.txt"},
+                    {"vircam localize: error: {DS}/mapping/daytime_360_0/image/00001.jpg: left out of the 8 queries that retrieved it: "
+                     "{DS}/mapping/daytime_360_0/depth/00001.exr: cannot read image: "},
+                    "query_360/daytime_360_1.txt",
+                    {"error: {DS}/query_"}},
+        BadDataCase{"localize_reference_depth_with_nan_and_negative_values",
+                    "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) {
+                      const fs::path f = ds / "mapping/daytime_360_0/depth/00002.exr";
+                      Image depth = ReadImage(f);
+                      depth.at<float>(3, 1, 0) = std::nanf("");
+                      depth.at<float>(5, 2, 0) = -1.f;
+                      depth.at<float>(6, 2, 0) = -INFINITY;
+                      WriteImage(f, depth);
+                    },
+                    {"vircam localize: error: {DS}/mapping/daytime_360_0/image/00002.jpg: left out of the 8 queries that retrieved it: "
+                     "{DS}/mapping/daytime_360_0/depth/00002.exr: depth map has 1 NaN and 2 negative values of ",
+                     " values of 2048 (the first at pixel 3, 1); depth is metres >= 0"},
+                    "query_360/daytime_360_1.txt",
+                    {"error: {DS}/query_"}},
         BadDataCase{"eval_nan_result", "eval {DS} --results {LOC} --out {OUT}",
                     [](const fs::path&, const fs::path& loc) {
                       testing::WriteTextFile(loc / "query_360/daytime_360_1.txt", "00000.jpg 1 0 0 0 nan 0 0\n00001.jpg 1 0 0 0 0 0 0\n");
