@@ -698,6 +698,23 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     size_t global = 0;  // the query's index in the run: the shard's unit
     std::vector<fs::path> outputs;
     for (const Loc360Sequence* seq : chosen) {
+      // A symlinked folder inside --out may not lead out of it (host/jobs/job.h, CheckInsideFolder):
+      // the sequence is refused by name, the others go on.
+      const fs::path base = out_dir / seq->group / seq->name;
+      try {
+        for (const fs::path& f : {fs::path(base.string() + ".txt"), out_dir / "360loc" / seq->group / (seq->name + ".txt")})
+          CheckInsideFolder(out_dir, f);
+      } catch (const std::exception& e) {
+        size_t n = 0;
+        for (size_t i = 0; i < seq->images.size(); ++i) n += shard.Contains(global + i);
+        if (job) {
+          job->summary().items += n;
+          job->Fail({base.string() + ".txt", e.what(), n});
+        }
+        summary.failed += n;
+        global += seq->images.size();
+        continue;
+      }
       const size_t s = driver.Add(*seq, global);
       for (const fs::path& f : driver.sequence(s).outputs) outputs.push_back(f);
       for (size_t i = 0; i < seq->images.size(); ++i, ++global) {

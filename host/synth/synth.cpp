@@ -341,6 +341,18 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
   add(plan.day, o.out / "query_360" / plan.day.sequence, false, false);
   add(plan.night, o.out / "query_360" / plan.night.sequence, true, false);
   add(plan.mapping, o.out / "mapping" / plan.mapping.sequence, false, true);
+  // Every name synth writes is its own; only a symlinked folder already inside --out could lead out
+  // of it (host/jobs/job.h, CheckInsideFolder): then the run is refused before anything is written.
+  {
+    std::vector<fs::path> paths;
+    for (const JobItem& item : items) paths.insert(paths.end(), item.outputs.begin(), item.outputs.end());
+    for (const Trajectory* t : {&plan.mapping, &plan.day, &plan.night})
+      paths.push_back(o.out / (t == &plan.mapping ? "mapping" : "query_360") / t->sequence / "camera_pose.json");
+    for (const char* dir : {"pose", "camera_config", "scene"}) paths.push_back(o.out / dir / "-");
+    for (const std::string& cam : o.cameras)
+      for (const char* time : {"daytime_", "nighttime_"}) paths.push_back(o.out / ("query_" + cam) / (time + cam + "_1") / "image" / "-");
+    for (const fs::path& p : paths) CheckInsideFolder(o.out, p);
+  }
   job.summary().input = o.scene;
   job.summary().output = o.out.string();
   job.summary().device = summary.renderer == "gpu" ? context.info().name : "the CPU reference";

@@ -315,6 +315,36 @@ TEST(ViewsCli, FolderLinkedOutOfTheOutputIsRefused) {
   }
 }
 
+// synth and localize with a folder inside --out that is a symlink leading out of it: synth (whose
+// names are all its own) refuses the run before writing anything; localize refuses the sequences
+// below the link by name and writes the others. Nothing is written through the link; exit 1.
+TEST(WritersCli, SynthAndLocalizeRefuseAFolderLinkedOutOfTheOutput) {
+  ASSERT_TRUE(JobInputs::Get().ok) << JobInputs::Get().error;
+  const std::string ds = ShellQuote(JobInputs::Get().ds().string());
+  struct Case {
+    std::string args, linked, written;  // written: an output the run still gives ("" if none)
+  };
+  const Case cases[] = {{"synth --scene hall --frames 2 --width 32 --cameras pinhole", "mapping", ""},
+                        {"localize " + ds + " --reference-width 64 --retrieval-clusters 4", "query_360", "query_pinhole/daytime_pinhole_1.txt"}};
+  for (const Case& c : cases) {
+    testing::TempDir dir;
+    const fs::path out = dir / "out", elsewhere = dir / "elsewhere";
+    fs::create_directories(elsewhere);
+    fs::create_directories(out);
+    fs::create_directory_symlink(elsewhere, out / c.linked);
+    const auto r = RunCommand(testing::VircamCommand(c.args + " --out " + ShellQuote(out.string())));
+    EXPECT_EQ(r.exit_code, 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find("leads out of the output folder " + out.string() + " through the symlink " + (out / c.linked).string()),
+              std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(testing::ListFiles(elsewhere), std::vector<fs::path>{}) << c.args;
+    if (c.written.empty()) {
+      for (const fs::path& f : testing::ListFiles(out)) ADD_FAILURE() << c.args << ": wrote " << f;
+    } else {
+      EXPECT_TRUE(fs::exists(out / c.written)) << c.args << "\n" << r.err;
+    }
+  }
+}
+
 // Bad data in one item of a dataset (docs/reliability.md, "Hostile inputs and faults"): the run
 // names the file with the reason, writes the others, exits 1. Each case corrupts a copy of the
 // shared inputs: {DS} the dataset, {LOC} localize's results of it.
