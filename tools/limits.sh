@@ -10,7 +10,8 @@
 #          `vircam remap --to equirect:1024x512` and `vircam crop` (four pinhole crops, one toward
 #          each edge); the same from oiiotool's 4096 x 2048 resize of it; oiiotool --diff compares
 #          (the remap with oiiotool's 1024 x 512 resize of that 4k)
-#   mesh   a 20 M-triangle heightfield (binary PLY, numpy) through `vircam depth` (one pose)
+#   mesh   a 20 M-triangle heightfield (binary PLY, numpy) through `vircam depth` (one pose); its
+#          ranges at 4000 pixels against the analytic surface
 #   poses  a 100 000-entry pose file through `vircam depth --shard 0/100000` (all read and
 #          planned, one rendered)
 #
@@ -105,6 +106,41 @@ EOF
       timed depth20m "$VIRCAM" depth --scene "$WORK/mesh20m.ply" --camera equirect:1024x512 --poses "$WORK/one_pose.txt" \
         --format hloc --out "$WORK/depth20m" --force
       grep -E 'triangles|bvh:' "$WORK/depth20m.log" | sed 's/^/    /'
+      # The ranges against the analytic surface the mesh samples (3.2 cm apart): 4000 seeded pixels,
+      # each ray's first crossing found on a 1 mm grid and refined by bisection.
+      oiiotool "$WORK/depth20m/a.exr" -d float -o "$WORK/depth20m.fits"
+      nice -n 10 /usr/bin/python3 - "$WORK/depth20m.fits" 1024 512 <<'EOF'
+import sys
+import numpy as np
+W, H = int(sys.argv[2]), int(sys.argv[3])
+b = open(sys.argv[1], "rb").read()  # oiiotool's FITS: big-endian float32, bottom row first, at the end
+d = np.frombuffer(b[len(b) - W * H * 4:], ">f4").reshape(H, W)[::-1]
+rng = np.random.default_rng(0)
+v, u = rng.integers(0, H, 4000), rng.integers(0, W, 4000)
+lon = (u + 0.5 - W / 2) * 2 * np.pi / W
+lat = (H / 2 - (v + 0.5)) * np.pi / H
+ray = np.stack([np.cos(lat) * np.sin(lon), -np.sin(lat), np.cos(lat) * np.cos(lon)], 1)  # docs/conventions.md
+surface = lambda x, z: -1.6 + 0.3 * np.sin(x * 0.7) * np.cos(z * 0.5)
+t = np.linspace(1e-3, 200, 200001)
+exact = np.zeros(len(u))
+for k in range(len(u)):
+    x, y, z = ray[k, 0] * t, ray[k, 1] * t, ray[k, 2] * t
+    g = y - surface(x, z)
+    s = np.nonzero((g[:-1] > 0) & (g[1:] <= 0) & (np.abs(x[1:]) <= 50) & (np.abs(z[1:]) <= 50))[0]
+    if len(s) == 0:
+        continue
+    a, c = t[s[0]], t[s[0] + 1]
+    for _ in range(40):
+        m = 0.5 * (a + c)
+        a, c = (m, c) if ray[k, 1] * m - surface(ray[k, 0] * m, ray[k, 2] * m) > 0 else (a, m)
+    exact[k] = 0.5 * (a + c)
+got = d[v, u]
+both = (exact > 0) & (got > 0)
+err = np.abs(got[both] - exact[both])
+print("    vs the analytic surface, %d pixels: %d hit in both, %d only exact, %d only vircam; |range error| median %.1e m, "
+      "p99 %.1e m, max %.1e m" % (len(u), both.sum(), ((exact > 0) & ~(got > 0)).sum(), (~(exact > 0) & (got > 0)).sum(),
+                                  np.median(err), np.percentile(err, 99), err.max()))
+EOF
       ;;
     poses)
       /usr/bin/python3 -c "

@@ -137,7 +137,10 @@ uint64_t BvhScene::device_bytes() const { return state_ ? state_->bytes : 0; }
 
 BvhScene::BvhScene(gpu::Context& ctx, const Bvh& bvh, const RaycastSceneOptions& options) {
   if (bvh.nodes.empty() || bvh.triangles.empty()) throw std::invalid_argument("raycast: empty BVH");
-  uint64_t limit = std::min<uint64_t>(ctx.info().max_storage_buffer_range, ctx.info().max_texel_buffer_elements * 16);
+  // The arrays are uniform texel buffers: a view may span maxTexelBufferElements texels (not the
+  // smaller maxStorageBufferRange), and each chunk is one allocation.
+  uint64_t limit = ctx.info().max_texel_buffer_elements * 16;
+  if (ctx.info().max_memory_allocation_size > 0) limit = std::min(limit, ctx.info().max_memory_allocation_size);
   if (options.max_binding_bytes > 0) limit = std::min(limit, options.max_binding_bytes);
   CheckKernelNodeCount(bvh.nodes.size());
   auto state = std::make_unique<State>();

@@ -74,7 +74,8 @@ RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOpt
 
 struct RaycastSceneOptions {
   // The most bytes one binding of the node or triangle array may hold; 0: the device's
-  // maxStorageBufferRange (128 MiB on lavapipe), or its texel-buffer limit if smaller. Larger
+  // texel-buffer limit (maxTexelBufferElements 16-byte texels, 2 GiB on lavapipe), or its
+  // maxMemoryAllocationSize if smaller. Larger
   // arrays are split across up to BVH_MAX_CHUNKS buffers. Tests set it small.
   uint64_t max_binding_bytes = 0;
 };
