@@ -11,6 +11,7 @@ set(_shaders
   "mip_f32          mip.comp            PIXEL_F32"
   "camera_eval      camera_eval.comp    -"
   "raycast          raycast.comp        -"
+  "raycast_rays     raycast_rays.comp   -"
   "render           render.comp         -"
   "test_fill        test_fill.comp      -"
   "bvh_query_test   bvh_query_test.comp -"

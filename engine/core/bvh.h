@@ -28,12 +28,27 @@ namespace vircam {
 
 namespace shared {
 #include "shaders/shared/bvh_layout.h"
+#include "shaders/shared/ray_list_layout.h"
 }  // namespace shared
 static_assert(sizeof(shared::BvhNode) == 16 * BVH_NODE_TEXELS);
 static_assert(offsetof(shared::BvhNode, child) == 16 && offsetof(shared::BvhNode, qlo_x) == 32 &&
               offsetof(shared::BvhNode, kinds) == 56);
 static_assert(sizeof(shared::BvhTriangle) == 16 * BVH_TRIANGLE_TEXELS);
 static_assert(offsetof(shared::BvhTriangle, v1) == 16 && offsetof(shared::BvhTriangle, v2) == 32);
+
+// A ray of a list cast whole (engine/ops/raycast.h CastRays, a lidar's firings): origin, unit
+// direction and range limits, in the GPU's layout.
+using CastRay = shared::CastRay;
+static_assert(sizeof(CastRay) == 16 * RAY_LIST_RAY_TEXELS);
+
+// A hit mesh triangle's index, or kNoHit.
+constexpr uint32_t kNoHit = 0xffffffffu;
+// One ray of a list: its range (metres along its unit direction; 0 on a miss) and the mesh
+// triangle hit (kNoHit on a miss).
+struct RayListHit {
+  float range = 0;
+  uint32_t triangle = kNoHit;
+};
 
 struct BvhBuildOptions {
   int max_leaf_size = 4;  // 1..64

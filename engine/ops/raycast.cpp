@@ -4,6 +4,7 @@
 #include "engine/ops/raycast.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <stdexcept>
@@ -73,7 +74,30 @@ GpuRaycastParams MakeParams(const RaycastJob& job, const RaycastOptions& o) {
   return p;
 }
 
+void CheckRays(std::span<const CastRay> rays) {
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const CastRay& r = rays[i];
+    const bool finite = std::isfinite(r.org[0]) && std::isfinite(r.org[1]) && std::isfinite(r.org[2]) &&
+                        std::isfinite(r.dir[0]) && std::isfinite(r.dir[1]) && std::isfinite(r.dir[2]) &&
+                        std::isfinite(r.t_min) && !std::isnan(r.t_max);
+    if (!finite) throw std::invalid_argument("raycast: ray " + std::to_string(i) + " has a number that is not finite");
+    if (!(r.t_min >= 0.f && r.t_max > r.t_min))
+      throw std::invalid_argument("raycast: ray " + std::to_string(i) + ": needs 0 <= t_min < t_max");
+  }
+}
+
 }  // namespace
+
+std::vector<RayListHit> CastRaysCpu(const Bvh& bvh, std::span<const CastRay> rays) {
+  CheckRays(rays);
+  std::vector<RayListHit> out(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) {
+    const CastRay& r = rays[i];
+    const std::optional<RayHit> h = Intersect(bvh, Eigen::Vector3f(r.org), Eigen::Vector3f(r.dir), r.t_min, r.t_max);
+    if (h) out[i] = {h->t, h->triangle};
+  }
+  return out;
+}
 
 RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOptions& o) {
   o.Check();
@@ -218,9 +242,25 @@ struct Raycaster::Impl {
     desc.specialization.insert(desc.specialization.end(), key.bvh.begin(), key.bvh.end());
     return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
   }
+
+  // shaders/raycast_rays.comp, one pipeline per BVH specialization.
+  std::map<std::vector<std::pair<uint32_t, uint32_t>>, gpu::ComputePipeline> ray_list_pipelines;
+  const gpu::ComputePipeline& RayListPipeline(const std::vector<std::pair<uint32_t, uint32_t>>& bvh_spec) {
+    auto it = ray_list_pipelines.find(bvh_spec);
+    if (it != ray_list_pipelines.end()) return it->second;
+    gpu::ComputePipelineDesc desc{
+        .spirv = gpu::FindShader("raycast_rays"),
+        .texel_buffers = BVH_BINDING_COUNT + 1,  // 0..15: the BVH, 16: the rays
+        .storage_texel_buffers = 1,              // 17: the hits
+        .push_constant_bytes = sizeof(shared::RayListPush),
+        .specialization = bvh_spec,
+        .name = "raycast_rays",
+    };
+    return ray_list_pipelines.emplace(bvh_spec, gpu::ComputePipeline(ctx, desc)).first->second;
+  }
 };
 
-Raycaster::Raycaster(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Raycaster::Raycaster(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}, {}})) {}
 Raycaster::~Raycaster() = default;
 Raycaster::Raycaster(Raycaster&&) noexcept = default;
 Raycaster& Raycaster::operator=(Raycaster&&) noexcept = default;
@@ -320,6 +360,42 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     results.push_back(std::move(r));
   }
   return results;
+}
+
+std::vector<RayListHit> Raycaster::CastRays(const Scene& scene, std::span<const CastRay> rays) {
+  if (scene.empty()) throw std::invalid_argument("raycast: the scene was not uploaded");
+  CheckRays(rays);
+  if (rays.empty()) return {};
+  gpu::Context& ctx = impl_->ctx;
+  gpu::RequireTexelBufferElements(ctx, uint64_t(rays.size()) * RAY_LIST_RAY_TEXELS, std::to_string(rays.size()) + " rays");
+  const gpu::ComputePipeline& pipe = impl_->RayListPipeline(scene.specialization());
+  gpu::Buffer in(ctx, {.size = rays.size_bytes(), .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                       .memory = gpu::MemoryUsage::DeviceLocal, .name = "ray list"});
+  gpu::UploadToBuffer(ctx, in, std::as_bytes(rays));
+  gpu::BufferView in_view(ctx, in, VK_FORMAT_R32G32B32A32_UINT, 16);
+  const gpu::OutputTexels out = gpu::MakeOutputTexels(ctx, uint64_t(rays.size()) * RAY_LIST_RESULT_WORDS, "ray list hits");
+  gpu::DescriptorArena arena(ctx, 1);
+  gpu::DescriptorSet set = arena.Allocate(pipe);
+  scene.Bind(set, 0);
+  set.Bind(BVH_BINDING_COUNT, in_view);
+  set.Bind(BVH_BINDING_COUNT + 1, out.view);
+  // Rows of workgroups where one row (maxComputeWorkGroupCount[0], 65535 at least) cannot hold them.
+  const uint64_t groups = (uint64_t(rays.size()) + RAY_LIST_GROUP - 1) / RAY_LIST_GROUP;
+  const uint32_t gx = uint32_t(std::min<uint64_t>(groups, ctx.info().max_compute_workgroup_count[0]));
+  const uint32_t gy = uint32_t((groups + gx - 1) / gx);
+  const shared::RayListPush push{uint32_t(rays.size()), gx};
+  ctx.Submit([&](VkCommandBuffer cmd) {
+    gpu::Dispatch(cmd, pipe, set, push, gx, gy, 1);
+    gpu::ComputeToDownloadBarrier(cmd);
+  });
+  std::vector<uint32_t> words(rays.size() * RAY_LIST_RESULT_WORDS);
+  gpu::DownloadFromBuffer(ctx, out.buffer, std::as_writable_bytes(std::span(words)));
+  std::vector<RayListHit> hits(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) {
+    std::memcpy(&hits[i].range, &words[2 * i], 4);
+    hits[i].triangle = words[2 * i + 1];
+  }
+  return hits;
 }
 
 }  // namespace vircam

@@ -12,6 +12,12 @@
 //
 // RaycastCpu is the reference (one pixel at a time, float, the very tests the kernel runs);
 // Raycaster runs the kernel (shaders/raycast.comp) on batches of poses, one submission each.
+//
+// Ray lists (a spinning lidar's firings, each from its own pose): CastRays takes rays that each
+// carry their own origin, unit direction and (t_min, t_max), and gives each one's range (0 on a
+// miss) and mesh triangle (kNoHit on a miss); shaders/raycast_rays.comp on the GPU, CastRaysCpu
+// (engine/core/bvh.h Intersect per ray) as its reference. The layout is
+// shaders/shared/ray_list_layout.h.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -60,7 +66,6 @@ struct RaycastJob {
   RaycastInto into = {};
 };
 
-constexpr uint32_t kNoHit = 0xffffffffu;
 
 struct RaycastResult {
   Image depth;                     // F32, 1 channel, metres
@@ -71,6 +76,10 @@ struct RaycastResult {
 };
 
 RaycastResult RaycastCpu(const Bvh& bvh, const RaycastJob& job, const RaycastOptions& options = {});
+
+// The reference of Raycaster::CastRays: Intersect per ray. Throws std::invalid_argument for a ray
+// whose numbers are not finite (t_max may be INFINITY) or whose t_max <= t_min.
+std::vector<RayListHit> CastRaysCpu(const Bvh& bvh, std::span<const CastRay> rays);
 
 struct RaycastSceneOptions {
   // The most bytes one binding of the node or triangle array may hold; 0: the device's
@@ -128,6 +137,11 @@ class Raycaster {
   // Every job in one submission; results in job order. Throws std::invalid_argument for bad
   // options or a RaycastInto span of the wrong size.
   std::vector<RaycastResult> Run(const Scene& scene, std::span<const RaycastJob> jobs, const RaycastOptions& options = {});
+
+  // The closest hit of every ray of the list, in one submission (CastRaysCpu is its reference;
+  // the same checks). Throws std::runtime_error when the list needs more texels than the device's
+  // maxTexelBufferElements (2 per ray: 64 M rays on lavapipe).
+  std::vector<RayListHit> CastRays(const Scene& scene, std::span<const CastRay> rays);
 
  private:
   struct Impl;

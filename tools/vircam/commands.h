@@ -38,5 +38,6 @@ Runner AddEvalCommand(CLI::App& app);
 Runner AddLocalizeCommand(CLI::App& app);
 Runner AddRetrieveCommand(CLI::App& app);
 Runner AddSynthCommand(CLI::App& app);
+Runner AddLidarCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   add(AddLocalizeCommand);
   add(AddRetrieveCommand);
   add(AddSynthCommand);
+  add(AddLidarCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
