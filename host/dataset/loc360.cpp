@@ -137,8 +137,15 @@ Loc360Scene OpenLoc360Scene(const std::filesystem::path& root) {
 
   if (const fs::path cfg = root / "camera_config"; IsDir(cfg))
     for (const fs::path& f : Entries(cfg, /*want_dirs=*/false))
-      if (const std::string ext = Lower(f.extension().string()); ext == ".yaml" || ext == ".yml")
-        scene.cameras.emplace(f.stem().string(), ReadCameraFile(f));  // its errors name the file
+      if (const std::string ext = Lower(f.extension().string()); ext == ".yaml" || ext == ".yml") {
+        try {
+          scene.cameras.emplace(f.stem().string(), ReadCameraFile(f));
+        } catch (const std::exception& e) {
+          std::string reason = e.what();  // its errors name the file
+          if (reason.rfind(f.string() + ": ", 0) == 0) reason = reason.substr(f.string().size() + 2);
+          scene.camera_errors.emplace(f.stem().string(), Loc360Scene::CameraFileError{f, reason});
+        }
+      }
 
   if (const fs::path pose = root / "pose"; IsDir(pose))
     for (const fs::path& f : Entries(pose, /*want_dirs=*/false))
@@ -166,8 +173,14 @@ Loc360Scene OpenLoc360Scene(const std::filesystem::path& root) {
 
 Camera Loc360Scene::CameraOrPreset(const std::string& name) const {
   if (auto it = cameras.find(name); it != cameras.end()) return it->second;
+  if (auto bad = camera_errors.find(name); bad != camera_errors.end()) throw std::runtime_error(bad->second.message());
   if (auto preset = CameraPreset(name)) return *preset;
   throw std::invalid_argument("camera '" + name + "' is neither a camera_config/ file of " + root.string() + " nor a preset");
+}
+
+std::string Loc360Scene::MissingCameraReason(const std::string& name) const {
+  if (auto bad = camera_errors.find(name); bad != camera_errors.end()) return bad->second.message();
+  return (root / "camera_config" / (name + ".yaml")).string() + ": no such camera file";
 }
 
 }  // namespace vircam

@@ -16,7 +16,7 @@
 // Only what is present is listed: a scene with only mapping/ is fine, and query_<camera>/ sequences
 // usually ship poses without images. Errors (std::runtime_error naming the path): a sequence folder
 // whose name is malformed or names another camera, a sequence with images but no camera_pose.json,
-// a camera file ReadCameraFile rejects, a path that is not a directory. Entries whose name starts
+// a path that is not a directory. A camera file ReadCameraFile rejects is kept in camera_errors. Entries whose name starts
 // with '.' (hidden, and the temp files of atomic writes) and other files at any level are ignored.
 // Nothing is read but directory listings and the camera files: pose files are read by ReadPoses.
 #include <filesystem>
@@ -70,12 +70,24 @@ struct Loc360Sequence {
 struct Loc360Scene {
   std::filesystem::path root;
   std::map<std::string, Camera> cameras;             // camera_config/<name>.yaml, by <name>
+  // camera_config/<name>.yaml files that ReadCameraFile rejected, by <name>: the file and why. Not in `cameras`: the runs that need the camera fail its items with this reason,
+  // the others go on (docs/formats.md).
+  struct CameraFileError {
+    std::filesystem::path file;
+    std::string reason;  // ReadCameraFile's message without the file's name
+    std::string message() const { return file.string() + ": " + reason; }
+  };
+  std::map<std::string, CameraFileError> camera_errors;
   std::vector<std::filesystem::path> pose_files;     // pose/*.txt, sorted
   std::vector<Loc360Sequence> sequences;             // sorted by (group, name): mapping, query_360, query_*
 
   // A camera by name: camera_config/<name>.yaml, else the preset of that name (camera_file.h).
-  // Throws std::invalid_argument naming both places when it is neither.
+  // Throws std::invalid_argument naming both places when it is neither, and with the file's
+  // error when the file is there but bad (never the preset in its place).
   Camera CameraOrPreset(const std::string& name) const;
+  // Why `name` is not in `cameras`: the file's error, else "<root>/camera_config/<name>.yaml: no
+  // such camera file".
+  std::string MissingCameraReason(const std::string& name) const;
 
   // The sequences of one kind (and, if given, one camera), in order.
   std::vector<const Loc360Sequence*> Find(Loc360Kind kind, std::string_view camera = {}) const;

@@ -187,8 +187,20 @@ TEST(Loc360, MalformedScenesAreRejectedNamingThePath) {
   }
   {
     TempDir dir;
+    // A bad camera file does not stop the scene from opening: it is kept with its reason, and
+    // asking for that camera gives the file's error, never the preset of the same name.
     Touch(dir / "camera_config/fisheye1.yaml", "imgw: 1280\nimgh: 1024\nfx: -3\nfy: 3\ncx: 640\ncy: 512\nxi: 0\nalpha: 0.5\n");
-    ExpectError([&] { OpenLoc360Scene(dir.path()); }, (dir / "camera_config/fisheye1.yaml").string() + ": ", "");
+    Touch(dir / "camera_config/pinhole.yaml", "imgw: 40\nimgh: 30\nfx: 25\nfy: 25\ncx: 20\ncy: 15\n");
+    const Loc360Scene scene = OpenLoc360Scene(dir.path());
+    EXPECT_EQ(scene.cameras.count("fisheye1"), 0u);
+    EXPECT_EQ(scene.cameras.count("pinhole"), 1u);
+    ASSERT_EQ(scene.camera_errors.count("fisheye1"), 1u);
+    EXPECT_EQ(scene.camera_errors.at("fisheye1").file, dir / "camera_config/fisheye1.yaml");
+    EXPECT_NE(scene.camera_errors.at("fisheye1").reason.find("focal length must be positive"), std::string::npos)
+        << scene.camera_errors.at("fisheye1").reason;
+    ExpectError([&] { scene.CameraOrPreset("fisheye1"); }, (dir / "camera_config/fisheye1.yaml").string() + ": ", "focal length");
+    EXPECT_EQ(scene.MissingCameraReason("fisheye1"), scene.camera_errors.at("fisheye1").message());
+    EXPECT_EQ(scene.MissingCameraReason("nosuch"), (dir / "camera_config/nosuch.yaml").string() + ": no such camera file");
   }
   {
     TempDir dir;

@@ -73,7 +73,7 @@ RetrievalPairs RetrieveWithGlobalDescriptors(const Loc360Scene& scene, const Glo
   options.Check();
   for (const std::string& c : options.cameras)
     if (c != "360" && !scene.cameras.count(c))
-      throw std::invalid_argument("retrieval: no camera " + c + " in " + (scene.root / "camera_config").string());
+      throw std::invalid_argument("retrieval: no camera " + c + ": " + scene.MissingCameraReason(c));
   const HlocGlobalDescriptors desc = ReadHlocGlobalDescriptors(options.descriptors);
   if (desc.names.empty()) throw std::runtime_error(FileList(options.descriptors) + ": no global_descriptor dataset in any image group");
   const NameIndex index(desc);

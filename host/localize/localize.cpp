@@ -436,7 +436,7 @@ void LocalizeOptions::Check() const {
 LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir, const LocalizeOptions& options) {
   options.Check();
   for (const std::string& c : options.cameras)
-    if (c != "360" && !scene.cameras.count(c))
+    if (c != "360" && !scene.cameras.count(c) && !scene.camera_errors.count(c))  // a bad file fails its queries
       throw std::invalid_argument("localize: no camera " + c + ": no camera file " + (scene.root / "camera_config" / (c + ".yaml")).string());
   RetrievalPairs pairs;
   for (const auto& p : options.pairs) pairs.Append(ReadPairs(p));
@@ -608,6 +608,7 @@ LocalizeSummary LocalizeScene(const Loc360Scene& scene, const fs::path& out_dir,
     try {
       auto t = std::chrono::steady_clock::now();
       const Image img = ReadImage(seq->image_dir / name);
+      if (seq->camera != "360" && scene.camera_errors.count(seq->camera)) throw std::runtime_error(scene.MissingCameraReason(seq->camera));
       if (seq->camera != "360" && !scene.cameras.count(seq->camera))
         throw std::runtime_error((scene.root / "camera_config" / (seq->camera + ".yaml")).string() + ": no camera file for " + seq->group +
                                  "/" + seq->name + " (360Loc's form: imgw imgh fx fy cx cy, + xi alpha for Double Sphere)");

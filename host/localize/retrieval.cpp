@@ -273,7 +273,7 @@ RetrievalPairs RetrieveScene(const Loc360Scene& scene, const RetrievalOptions& o
     throw std::invalid_argument("retrieval: mode " + std::string(RetrievalModeName(options.mode)) + " needs a GPU remapper");
   for (const std::string& c : options.cameras)
     if (c != "360" && !scene.cameras.count(c))
-      throw std::invalid_argument("retrieval: no camera " + c + " in " + (scene.root / "camera_config").string());
+      throw std::invalid_argument("retrieval: no camera " + c + ": " + scene.MissingCameraReason(c));
   auto progress = [&](const std::string& line) {
     if (options.on_progress) options.on_progress(line);
   };

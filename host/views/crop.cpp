@@ -191,8 +191,11 @@ void PlanShippedCrops(const Loc360Scene& scene, const CropOptions& options, Crop
       const size_t n = crops.good.size();
       auto cam = scene.cameras.find(s.camera);
       if (cam == scene.cameras.end()) {
-        fail_unowned(scene.root / "camera_config" / (s.camera + ".yaml"),
-                     "no such camera file (needed by " + s.group + "/" + s.name + ")", std::vector<size_t>(n, si));
+        if (auto bad = scene.camera_errors.find(s.camera); bad != scene.camera_errors.end())
+          fail_unowned(bad->second.file, bad->second.reason, std::vector<size_t>(n, si));
+        else
+          fail_unowned(scene.root / "camera_config" / (s.camera + ".yaml"),
+                       "no such camera file (needed by " + s.group + "/" + s.name + ")", std::vector<size_t>(n, si));
         continue;
       }
       if (frames_error) {
@@ -249,7 +252,13 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
     for (const auto& [name, cam] : scene.cameras) names.push_back(name);
   if (names.empty())
     throw std::invalid_argument("--sample: no camera_config/*.yaml in " + scene.root.string() + "; name the cameras with --cameras");
-  for (const std::string& n : names) cameras.emplace(n, scene.CameraOrPreset(n));
+  // A camera file that is there but bad fails that camera's crops (named with the reason); the
+  // other cameras' crops go on. A name that is neither a file nor a preset stops the run.
+  std::map<std::string, Loc360Scene::CameraFileError> bad_cameras;
+  for (const std::string& n : names) {
+    if (auto bad = scene.camera_errors.find(n); bad != scene.camera_errors.end()) bad_cameras.emplace(n, bad->second);
+    else cameras.emplace(n, scene.CameraOrPreset(n));
+  }
 
   struct Out {
     size_t seq;
@@ -295,6 +304,11 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
     }
     std::vector<size_t> all_seqs;
     for (const Out& o : outs) all_seqs.insert(all_seqs.end(), size_t(sm.count), o.seq);
+    for (const auto& [cname, bad] : bad_cameras) {
+      const size_t si = summary.sequences.size();
+      summary.sequences.push_back({"query_" + cname, time + "_" + cname + "_" + std::to_string(src.index)});
+      unowned.push_back({bad.file, bad.reason, std::vector<size_t>(src.images.size() * size_t(sm.count), si)});
+    }
 
     std::map<std::string, Frame> frames;
     for (const std::string& f : src.images) {

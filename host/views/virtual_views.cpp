@@ -148,9 +148,12 @@ ViewJobSummary RenderVc1(const Loc360Scene& scene, const Vc1Options& vc1, const 
     const fs::path dir = o.out / s->group / s->name;
     auto cam = scene.cameras.find(s->camera);
     if (cam == scene.cameras.end()) {
-      unowned.push_back({scene.root / "camera_config" / (s->camera + ".yaml"),
-                         "no such camera file (needed by " + s->group + "/" + s->name + ")",
-                         std::vector<size_t>(s->images.size(), 0)});
+      if (auto bad = scene.camera_errors.find(s->camera); bad != scene.camera_errors.end())
+        unowned.push_back({bad->second.file, bad->second.reason, std::vector<size_t>(s->images.size(), 0)});
+      else
+        unowned.push_back({scene.root / "camera_config" / (s->camera + ".yaml"),
+                           "no such camera file (needed by " + s->group + "/" + s->name + ")",
+                           std::vector<size_t>(s->images.size(), 0)});
       continue;
     }
     if (s->camera_pose_json) {

@@ -411,6 +411,17 @@ INSTANTIATE_TEST_SUITE_P(
                     },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     ""},  // the dataset's only crop camera
+        // The same beside a good camera file ("wide", pinhole's original): wide's crops are written.
+        BadDataCase{"crop_impossible_camera_beside_a_good_one", "crop {DS} --sample 2 --cameras pinhole,wide --ext png --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) {
+                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
+                      testing::WriteTextFile(ds / "camera_config/wide.yaml", yaml);
+                      const size_t at = yaml.find("fx: ");
+                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
+                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
+                    },
+                    {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
+                    "query_wide/daytime_wide_1/image/00000_1.png"},
         // A bad reference is named once and left out; every query goes on with the other references.
         BadDataCase{"localize_truncated_reference_depth", "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
                     [](const fs::path& ds, const fs::path&) { Truncate(ds / "mapping/daytime_360_0/depth/00001.exr"); },
