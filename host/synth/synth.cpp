@@ -16,7 +16,10 @@
 #include "engine/core/camera_file.h"
 #include "engine/core/scene_io.h"
 #include "engine/gpu/context.h"
+#include "host/io/atomic_file.h"
 #include "host/io/contact_sheet.h"
+#include "host/lidar/lidar_scan.h"
+#include "engine/core/lidar.h"
 #include "host/views/crop.h"
 #include "host/dataset/loc360.h"
 #include "host/io/image_io.h"
@@ -117,6 +120,45 @@ void SynthOptions::Check() const {
   if (!(night_noise >= 0 && night_noise <= 1)) throw std::invalid_argument("synth: night noise must be in [0, 1]");
   if (jpeg_quality < 1 || jpeg_quality > 100) throw std::invalid_argument("synth: JPEG quality must be in 1..100");
   if (batch < 1) throw std::invalid_argument("synth: batch must be >= 1");
+  if (!lidar.empty()) LidarPreset(lidar);  // throws naming the presets
+  if (!(lidar_speed_mps > 0 && lidar_speed_mps <= 100)) throw std::invalid_argument("synth: lidar speed must be in (0, 100] m/s");
+}
+
+LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& o, const Trajectory& mapping, double period) {
+  if (mapping.poses.empty()) throw std::invalid_argument("synth: the lidar rig needs mapping frames");
+  LidarRig rig;
+  rig.speed_mps = o.lidar_speed_mps;
+  rig.lidar_from_camera.linear() = LidarFromCameraAxes();
+  // The lidar's centre 0.15 m above the camera's (camera -y is up): t = -R c.
+  rig.lidar_from_camera.translation() = Eigen::Vector3d::Zero() - LidarFromCameraAxes() * Eigen::Vector3d(0, -0.15, 0);
+  // Frames are equal steps of the route apart (PlanTrajectories); the rig walks the route itself
+  // between them (so it stays in the walkable area round a corner), turning from one frame's
+  // heading to the next's.
+  const Loop loop(scene.route, scene.route_open);
+  const double step = loop.length / double(o.frames);
+  const double s0 = loop.length * (scene.route_open ? 0.5 : 0.0) / o.frames;
+  for (size_t k = 0; k < mapping.poses.size(); ++k) rig.frame_times_s.push_back(double(k) * step / o.lidar_speed_mps);
+  const Eigen::Isometry3d camera_from_lidar = rig.lidar_from_camera.inverse();
+  const double last = rig.frame_times_s.back();
+  const size_t scans = size_t(std::floor(last / period + 1e-9)) + 1;
+  size_t k = 0;
+  for (size_t j = 0; j < scans; ++j) {
+    const double t = double(j) * period;
+    while (k + 2 < mapping.poses.size() && t > rig.frame_times_s[k + 1]) ++k;
+    Eigen::Isometry3d world_from_camera = mapping.poses[k].pose.world_from_cam();
+    if (k + 1 < mapping.poses.size()) {
+      const double f = std::clamp((t - rig.frame_times_s[k]) / (rig.frame_times_s[k + 1] - rig.frame_times_s[k]), 0.0, 1.0);
+      world_from_camera = InterpolatePose(world_from_camera, mapping.poses[k + 1].pose.world_from_cam(), f);
+      // On the route: at a frame's time exactly the frame's own position (the same arithmetic).
+      const double s = f == 0 ? loop.length * (double(k) + (scene.route_open ? 0.5 : 0.0)) / o.frames
+                       : f == 1 ? loop.length * (double(k + 1) + (scene.route_open ? 0.5 : 0.0)) / o.frames
+                                : s0 + o.lidar_speed_mps * t;
+      const Vec2f p = loop.At(s).first;
+      world_from_camera.translation() = Eigen::Vector3d(p.x(), scene.eye_height, p.y());
+    }
+    rig.world_from_lidar.push_back(world_from_camera * camera_from_lidar);
+  }
+  return rig;
 }
 
 Pose UprightPose(const Vec2f& xz, float height, double heading) {
@@ -471,6 +513,47 @@ SynthSummary Synthesize(const SynthOptions& o, gpu::Context& context,
     job.RemoveStaleTempsIn(o.out / (t == &plan.mapping ? "mapping" : "query_360") / t->sequence);
   for (const std::string& cam : o.cameras)
     for (const char* time : {"daytime_", "nighttime_"}) job.RemoveStaleTempsIn(o.out / ("query_" + cam) / (time + cam + "_1"));
+  if (!o.lidar.empty()) {
+    // The rig's scans: a unit of their own (their counts in the details, their failures in the
+    // job's), split by the same shard.
+    LidarRunOptions lo{.model = LidarPreset(o.lidar), .seed = o.seed};
+    const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, lo.model.period_s());
+    const fs::path dir = o.out / "lidar";
+    const LidarScanner scanner(scene.scene.mesh, TriangleAlbedo(scene.scene), summary.renderer == "gpu" ? &context : nullptr);
+    Job scans("synth", job.options(), "scans");
+    scans.summary().input = o.scene;
+    WriteLidarRun(scanner, rig.world_from_lidar, lo, dir, scans);
+    const Eigen::Quaterniond q(rig.lidar_from_camera.linear());
+    const Eigen::Vector3d t = rig.lidar_from_camera.translation() + Eigen::Vector3d::Zero();  // no -0
+    nlohmann::ordered_json frames = nlohmann::ordered_json::array();
+    for (size_t k = 0; k < plan.mapping.poses.size(); ++k)
+      frames.push_back({{"name", "mapping/" + plan.mapping.sequence + "/image/" + plan.mapping.poses[k].name},
+                        {"time_s", rig.frame_times_s[k]}});
+    const nlohmann::ordered_json rig_json = {
+        {"lidar", o.lidar},
+        {"lidar_from_camera", {{"qw", q.w()}, {"qx", q.x()}, {"qy", q.y()}, {"qz", q.z()},
+                               {"tx", t.x()}, {"ty", t.y()}, {"tz", t.z()}}},
+        {"lidar_from_camera_matrix", {{rig.lidar_from_camera(0, 0), rig.lidar_from_camera(0, 1), rig.lidar_from_camera(0, 2), t.x()},
+                                      {rig.lidar_from_camera(1, 0), rig.lidar_from_camera(1, 1), rig.lidar_from_camera(1, 2), t.y()},
+                                      {rig.lidar_from_camera(2, 0), rig.lidar_from_camera(2, 1), rig.lidar_from_camera(2, 2), t.z()},
+                                      {0, 0, 0, 1}}},
+        {"walking_speed_mps", rig.speed_mps},
+        {"scan_period_s", lo.model.period_s()},
+        {"scans", rig.world_from_lidar.size()},
+        {"scan_start_time_s", "scan j starts at j * scan_period_s"},
+        {"mapping_frames", frames}};
+    const std::string text = rig_json.dump(2) + "\n";
+    WriteFileAtomic(dir / "rig.json", std::as_bytes(std::span(text)));
+    const JobSummary& ls = scans.summary();
+    JobSummary& js = job.summary();
+    for (const JobFailure& f : ls.failures) js.failures.push_back(f);
+    js.stale_temps_removed += ls.stale_temps_removed;
+    summary.scans = ls.written;
+    summary.failures += ls.failed;
+    nlohmann::ordered_json details = nlohmann::ordered_json::parse(js.details);
+    details["lidar"] = {{"preset", o.lidar}, {"written", ls.written}, {"skipped", ls.skipped}, {"failed", ls.failed}};
+    js.details = details.dump();
+  }
   if (!o.contact_sheet.empty()) WriteImage(o.contact_sheet, SynthContactSheet(o.out), jpeg);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

@@ -15,6 +15,8 @@
 //                                        rendered through host/views/crop.h (what `vircam crop` runs)
 //   <out>/pose/*.txt                     360loc-txt: 360_mapping_gt.txt, query_gt_<cam>_<day|night>.txt
 //                                        (names are paths from <out>, as hloc spells them)
+//   <out>/lidar/                         with `lidar`: the rig's scans along the mapping route
+//                                        (host/lidar/lidar_scan.h's folder) and rig.json (PlanLidarRig)
 // and, if asked, <out>/scene/<name>.gltf (+ textures) of the procedural scene.
 //
 // Poses are exact: the images are rendered at the very poses the files give (camera_pose.json
@@ -64,6 +66,9 @@ struct SynthOptions {
   enum class Backend { Auto, Gpu, Cpu } backend = Backend::Auto;
   int threads = 0;              // RenderCpu threads; 0: hardware threads
   std::filesystem::path contact_sheet;  // if set, SynthContactSheet of the dataset is written here
+  // The rig's lidar (a preset of engine/core/lidar.h, "" for none): <out>/lidar/ (PlanLidarRig).
+  std::string lidar;
+  double lidar_speed_mps = 1.2;  // the rig's walking speed along the mapping route
   void Check() const;           // throws std::invalid_argument
 };
 
@@ -92,10 +97,30 @@ void ApplyNightSensor(Image& rgb, uint64_t seed, const std::string& key, float n
 // A camera preset scaled by `scale` (image size rounded; focal and principal point scaled with it).
 Camera ScaledPreset(const std::string& name, double scale);
 
+// The rig of `--lidar` (docs/ground_truth.md, "The rig in vircam synth"): the 360° camera and a
+// lidar fixed 0.15 m above it (lidar_from_camera: the axes of LidarFromCameraAxes, the camera
+// 0.15 m below the lidar), carried along the mapping route at a constant walking speed: mapping
+// frame k is taken at time frame_times_s[k] = (its arc length - frame 0's) / speed; between two
+// frames the camera walks the route (its position at arc length frame 0's + speed * t, eye
+// height) and turns from one frame's orientation to the next's (a slerp, engine/core/lidar.h
+// InterpolatePose), and
+// scans start every scan period from time 0 to the last frame's time (one scan where there is
+// one frame). So the rig's camera is at the mapping poses exactly at the frame times, and
+// world_from_lidar = world_from_camera(t) * lidar_from_camera^-1.
+struct LidarRig {
+  Eigen::Isometry3d lidar_from_camera = Eigen::Isometry3d::Identity();
+  double speed_mps = 0;
+  std::vector<double> frame_times_s;               // one per mapping frame
+  std::vector<Eigen::Isometry3d> world_from_lidar; // at each scan's start, scan j at j * period
+};
+LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& options, const Trajectory& mapping,
+                      double scan_period_s);
+
 struct SynthSummary {
   std::string scene;        // the scene's name
   size_t mapping = 0, day = 0, night = 0;  // 360° frames written
   size_t crops = 0;         // virtual-camera crops written
+  size_t scans = 0;         // lidar scans written (--lidar)
   size_t failures = 0;      // frames and crops that failed (their messages went to on_message)
   std::string renderer;     // "gpu" or "cpu": which one rendered the 360° frames
   double seconds = 0;

@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "engine/core/lidar.h"
 #include "engine/gpu/context.h"
 #include "host/synth/synth.h"
 #include "tools/vircam/commands.h"
@@ -40,6 +41,11 @@ Runner AddSynthCommand(CLI::App& app) {
   cmd->add_option("--threads", o->s.threads, "CPU renderer threads (default: one per hardware thread)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--contact-sheet", o->contact_sheet, "also write a contact sheet (reference, depth, day/night query, one crop per camera) to this image file");
   cmd->add_flag("--gltf", o->s.write_gltf, "also write the scene as <out>/scene/<name>.gltf with PNG textures");
+  cmd->add_option("--lidar", o->s.lidar, "also carry a lidar (" + JoinNames(LidarPresetNames(), ", ") +
+                                            ") 0.15 m above the 360° camera along the mapping route: <out>/lidar/ (scans, poses, rig.json)")
+      ->check(CLI::IsMember(LidarPresetNames()));
+  cmd->add_option("--lidar-speed", o->s.lidar_speed_mps, "the rig's walking speed in m/s (default 1.2): scans every 0.1 s along the route")
+      ->check(CLI::Range(0.01, 100.0));
   o->job.Add(cmd, "360° frames (day queries, night queries, then references)");
   AddDeviceOption(cmd, o->device);
   return [o]() -> int {
@@ -61,6 +67,7 @@ Runner AddSynthCommand(CLI::App& app) {
                 s.scene.c_str(), o->out.c_str(), s.mapping, s.day, s.night, s.crops, s.seconds, s.renderer.c_str());
     const int status = job.Finish();
     std::printf("%s\n", job.summary().Line().c_str());
+    if (!o->s.lidar.empty()) std::printf("vircam synth: %zu lidar scans (%s) -> %s/lidar\n", s.scans, o->s.lidar.c_str(), o->out.c_str());
     if (s.failures) std::fprintf(stderr, "vircam synth: %zu frames and crops failed\n", s.failures);
     return status;
   };

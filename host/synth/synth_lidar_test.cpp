@@ -1,0 +1,46 @@
+// The rig of `vircam synth --lidar` (PlanLidarRig): the lidar rides 0.15 m above the 360° camera,
+// the rig's camera passes through every mapping pose at its frame time, and scans start every scan
+// period.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/core/lidar.h"
+#include "host/synth/synth.h"
+
+namespace vircam::synth {
+namespace {
+
+// At a walking speed that puts the frames exactly 1 s apart, scan 10k starts at frame k: there,
+// world_from_lidar * lidar_from_camera is the mapping pose (1e-9); the lidar's centre is 0.15 m
+// above the camera's (world +y); and the scans cover the route from frame 0 to the last frame.
+TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
+  const SynthScene scene = MakeSynthScene("hall", 0);
+  SynthOptions o;
+  o.frames = 5;
+  o.out = "unused";
+  double length = 0;
+  for (size_t i = 0; i < scene.route.size(); ++i)
+    length += (scene.route[(i + 1) % scene.route.size()] - scene.route[i]).cast<double>().norm();
+  o.lidar_speed_mps = length / o.frames;  // one frame step per second
+  const SynthPlan plan = PlanTrajectories(scene, o);
+  const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
+  ASSERT_EQ(rig.frame_times_s.size(), 5u);
+  EXPECT_NEAR(rig.frame_times_s[4], 4.0, 1e-12);
+  ASSERT_EQ(rig.world_from_lidar.size(), 41u);
+  for (size_t k = 0; k < 5; ++k) {
+    const Eigen::Isometry3d camera = rig.world_from_lidar[10 * k] * rig.lidar_from_camera;
+    const Eigen::Isometry3d expect = plan.mapping.poses[k].pose.world_from_cam();
+    EXPECT_LT((camera.matrix() - expect.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "frame " << k;
+    const Eigen::Vector3d up = rig.world_from_lidar[10 * k].translation() - expect.translation();
+    EXPECT_LT((up - Eigen::Vector3d(0, 0.15, 0)).norm(), 1e-9);
+    // The lidar's z axis is the world's up.
+    EXPECT_LT((rig.world_from_lidar[10 * k].linear().col(2) - Eigen::Vector3d::UnitY()).norm(), 1e-9);
+  }
+  // Between frames, consecutive scan starts are speed * period apart where the route is straight.
+  EXPECT_NEAR((rig.world_from_lidar[1].translation() - rig.world_from_lidar[0].translation()).norm(),
+              0.1 * o.lidar_speed_mps, 0.1 * o.lidar_speed_mps * 0.05);
+}
+
+}  // namespace
+}  // namespace vircam::synth
