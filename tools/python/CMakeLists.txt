@@ -4,7 +4,7 @@
 # One file per area (bindings.h lists them); array.h: the NumPy conversions several areas take.
 pybind11_add_module(vircam_python MODULE NO_EXTRAS
   module.cpp array.cpp camera.cpp device.cpp remap.cpp dataset.cpp localize.cpp metrics.cpp depth.cpp
-  sampling.cpp render.cpp)
+  sampling.cpp render.cpp lidar.cpp)
 set_target_properties(vircam_python PROPERTIES OUTPUT_NAME vircam)
 target_link_libraries(vircam_python PRIVATE vircam_host vircam_warnings)
 

@@ -10,9 +10,12 @@
 #include <utility>
 #include <vector>
 
+#include "engine/core/bvh.h"
 #include "engine/core/camera.h"
 #include "engine/core/mesh.h"
 #include "engine/core/mesh_io.h"
+#include "engine/core/scene.h"
+#include "engine/core/scene_io.h"
 #include "engine/ops/remap.h"
 
 namespace vircam::python {
@@ -28,6 +31,7 @@ void BindMetrics(py::module_& m);   // metrics.cpp: pose errors, retrieval pairs
 void BindDepth(py::module_& m);     // depth.cpp: Mesh, Bvh, RaycastScene, depth, raycast_cpu
 void BindSampling(py::module_& m);  // sampling.cpp: query sampling, crop
 void BindRender(py::module_& m);    // render.cpp: Scene, RenderScene, render, render_cpu
+void BindLidar(py::module_& m);     // lidar.cpp: lidar_scan, read_lidar_scan, lidar_presets
 
 // camera.cpp: a camera argument: a Camera, or what the command line's --to / --from take (a preset
 // name, a camera file, `equirect`, `equirect:WxH`), with `equirect` sized `default_size`.
@@ -52,6 +56,14 @@ std::vector<Eigen::Isometry3d> PosesArg(const py::handle& obj, bool* single);
 struct PyMesh {
   Mesh mesh;
   MeshFileStats stats;
+};
+
+// render.cpp binds it (vircam.Scene); lidar.cpp's lidar_scan takes one. A renderable scene and
+// its BVH (built once, when the scene is read).
+struct PyScene {
+  Scene scene;
+  Bvh bvh;
+  SceneFileStats stats;
 };
 
 }  // namespace vircam::python

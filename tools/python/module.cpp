@@ -34,4 +34,5 @@ PYBIND11_MODULE(vircam, m) {
   BindDepth(m);
   BindSampling(m);
   BindRender(m);
+  BindLidar(m);
 }

@@ -25,13 +25,6 @@ using namespace pybind11::literals;
 
 namespace {
 
-// A renderable scene and its BVH (built once, when the scene is read).
-struct PyScene {
-  Scene scene;
-  Bvh bvh;
-  SceneFileStats stats;
-};
-
 // A scene on a Gpu, uploaded once; one render() call at a time.
 struct PyRenderScene {
   py::object gpu_owner;    // the vircam.Gpu
