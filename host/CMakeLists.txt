@@ -1,6 +1,8 @@
 # host: CPU side (image IO, datasets, streaming, localization, metrics). Above engine.
 file(GLOB_RECURSE _host_sources CONFIGURE_DEPENDS *.cpp)
 list(FILTER _host_sources EXCLUDE REGEX "_test\\.cpp$")
+# host/groundtruth is its own library (it links Open3D): added below.
+list(FILTER _host_sources EXCLUDE REGEX "/groundtruth/")
 add_library(vircam_host STATIC ${_host_sources})
 add_library(vircam::host ALIAS vircam_host)
 target_link_libraries(vircam_host PUBLIC vircam_engine OpenImageIO::OpenImageIO PRIVATE nlohmann_json::nlohmann_json vircam_warnings)
@@ -27,3 +29,5 @@ pkg_check_modules(VIRCAM_HDF5 REQUIRED hdf5)
 target_include_directories(vircam_host SYSTEM PRIVATE ${VIRCAM_HDF5_INCLUDE_DIRS})
 target_link_libraries(vircam_host PRIVATE ${VIRCAM_HDF5_LINK_LIBRARIES})
 set_target_properties(vircam_host PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_subdirectory(groundtruth)

@@ -8,6 +8,10 @@ set(_gpu_tests ${_all_tests})
 list(FILTER _gpu_tests INCLUDE REGEX "_gpu_test\\.cpp$")
 set(_unit_tests ${_all_tests})
 list(FILTER _unit_tests EXCLUDE REGEX "_gpu_test\\.cpp$")
+# host/groundtruth's tests link Open3D (through vircam_groundtruth): their own executable below.
+set(_groundtruth_tests ${_unit_tests})
+list(FILTER _groundtruth_tests INCLUDE REGEX "/host/groundtruth/")
+list(FILTER _unit_tests EXCLUDE REGEX "/host/groundtruth/")
 
 add_library(vircam_test_support STATIC support/test_support.cpp)
 target_link_libraries(vircam_test_support PUBLIC vircam_host GTest::gtest nlohmann_json::nlohmann_json)
@@ -27,6 +31,10 @@ pkg_check_modules(VIRCAM_HDF5 REQUIRED hdf5)
 target_include_directories(vircam_unit_tests SYSTEM PRIVATE ${VIRCAM_HDF5_INCLUDE_DIRS})
 target_link_libraries(vircam_unit_tests PRIVATE ${VIRCAM_HDF5_LINK_LIBRARIES})
 gtest_discover_tests(vircam_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(vircam_groundtruth_tests ${_groundtruth_tests})
+target_link_libraries(vircam_groundtruth_tests PRIVATE vircam_test_support vircam_groundtruth GTest::gtest_main vircam_warnings)
+gtest_discover_tests(vircam_groundtruth_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(vircam_gpu_tests ${_gpu_tests} support/gpu_test_main.cpp)
 target_link_libraries(vircam_gpu_tests PRIVATE vircam_test_support GTest::gtest vircam_warnings)

@@ -3,7 +3,7 @@ file(GLOB _cli_sources CONFIGURE_DEPENDS vircam/*.cpp)
 list(FILTER _cli_sources EXCLUDE REGEX "_test\\.cpp$")
 add_executable(vircam ${_cli_sources})
 target_compile_definitions(vircam PRIVATE VIRCAM_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
-target_link_libraries(vircam PRIVATE vircam_host CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp vircam_warnings)
+target_link_libraries(vircam PRIVATE vircam_host vircam_groundtruth CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp vircam_warnings)
 
 if(VIRCAM_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -14,6 +14,7 @@ VIRCAM_PACKAGES=(
   pybind11-dev python3-dev python3-numpy python3-pytest python3-torch python3-torchvision
   libopengv-dev libhdf5-dev python3-h5py
   libtinygltf-dev libstb-dev libassimp-dev libembree-dev ffmpeg
+  libopen3d-dev
   clang-14 libclang-rt-14-dev
   slurm-wlm munge
 )

@@ -1,0 +1,59 @@
+#pragma once
+// Lidar scans as the lidar simulator writes them, and the scan folder around them
+// (docs/ground_truth.md, docs/formats.md).
+//
+// A scan file is a binary_little_endian PLY whose vertex element has, in this order,
+//   float x, float y, float z   metres, in the sensor frame (x, y, z as the simulator's sensor axes)
+//   float time                  seconds since the scan's start (its pose in poses.txt)
+//   float intensity
+//   ushort ring                 the beam's index
+// A scan folder holds scans/00000.ply ..., poses.txt (hloc form, sensor_from_world at each scan's
+// start, named "scans/00000.ply"), lidar.json ({"scan_period": seconds, ...}) and, for a rig,
+// rig.json ({"lidar_from_camera": 4x4 row-major}).
+//
+// Reading checks everything and throws std::runtime_error "<file>: <reason>": a missing file, a
+// header that is not this layout, a truncated body, a non-finite coordinate, an empty scan.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "host/dataset/pose.h"
+
+namespace vircam::groundtruth {
+
+struct LidarScan {
+  std::vector<Eigen::Vector3f> points;  // sensor frame (at the point's own time where it moved)
+  std::vector<float> time;              // s since the scan's start, one per point
+  std::vector<float> intensity;         // one per point
+  std::vector<uint16_t> ring;           // one per point
+
+  size_t size() const { return points.size(); }
+};
+
+LidarScan ReadScanPly(const std::filesystem::path& path);
+// Atomic (host/io/atomic_file.h). For tests and for clouds vircam makes itself.
+void WriteScanPly(const std::filesystem::path& path, const LidarScan& scan);
+
+struct ScanFolder {
+  std::filesystem::path dir;
+  PoseList poses;                  // sensor_from_world at each scan's start, in file order
+  double scan_period = 0;          // s; 0 when lidar.json does not say
+  std::optional<Eigen::Isometry3d> lidar_from_camera;  // rig.json, when there is one
+
+  std::filesystem::path ScanPath(size_t i) const { return dir / poses[i].name; }
+};
+
+// Reads DIR/poses.txt (hloc), lidar.json and rig.json if present, and checks that every scan the
+// poses name exists (a folder without poses.txt, a pose with NaN, a missing scan: runtime_error
+// naming the file). The scans themselves are read by ReadScanPly, one at a time.
+ScanFolder OpenScanFolder(const std::filesystem::path& dir);
+
+// Writes poses.txt (hloc) into `dir`, names as given. The register command's output.
+void WriteScanPoses(const std::filesystem::path& dir, const PoseList& poses);
+
+}  // namespace vircam::groundtruth
