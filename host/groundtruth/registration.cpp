@@ -37,13 +37,6 @@ Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& motion, double s) {
   return m;
 }
 
-// The guess's motion from scan i to scan i+1 (world_from_sensor form: start_from_next).
-Eigen::Isometry3d GuessStep(const PoseList& guess, size_t i) {
-  if (guess.size() < 2) return Eigen::Isometry3d::Identity();
-  const size_t a = std::min(i, guess.size() - 2);
-  return guess[a].pose.cam_from_world() * guess[a + 1].pose.world_from_cam();
-}
-
 std::vector<Eigen::Vector3d> Transformed(const std::vector<Eigen::Vector3d>& points, const Eigen::Isometry3d& t) {
   std::vector<Eigen::Vector3d> out(points.size());
   for (size_t i = 0; i < points.size(); ++i) out[i] = t * points[i];
@@ -118,6 +111,12 @@ IcpResult AlignPointToPlane(const std::vector<Eigen::Vector3d>& source, const st
   return out;
 }
 
+Eigen::Isometry3d StepToNext(const PoseList& poses, size_t i) {
+  if (poses.size() < 2) return Eigen::Isometry3d::Identity();
+  const size_t a = std::min(i, poses.size() - 2);
+  return poses[a].pose.cam_from_world() * poses[a + 1].pose.world_from_cam();
+}
+
 std::vector<Eigen::Vector3d> ToDouble(const LidarScan& scan) {
   std::vector<Eigen::Vector3d> out(scan.size());
   for (size_t i = 0; i < scan.size(); ++i) out[i] = scan.points[i].cast<double>();
@@ -140,12 +139,12 @@ MappingResult MapScans(const std::vector<LidarScan>& scans, const PoseList& gues
   Eigen::Isometry3d world_from_sensor = guess[0].pose.world_from_cam();
   for (size_t i = 0; i < scans.size(); ++i) {
     const std::vector<Eigen::Vector3d> points =
-        options.deskew ? Deskew(scans[i], GuessStep(guess, i), period) : ToDouble(scans[i]);
+        options.deskew ? Deskew(scans[i], StepToNext(guess, i), period) : ToDouble(scans[i]);
     IcpResult icp;
     if (i == 0) {
       icp.fitness = 1;
     } else {
-      world_from_sensor = world_from_sensor * GuessStep(guess, i - 1);
+      world_from_sensor = world_from_sensor * StepToNext(guess, i - 1);
       try {
         icp = RegisterToMap(points, map, world_from_sensor, options);
       } catch (const std::exception& e) {
@@ -171,7 +170,7 @@ MappingResult LocalizeScans(const std::vector<LidarScan>& scans, const PoseList&
   const PointCloud cloud = Cloud(map);
   for (size_t i = 0; i < scans.size(); ++i) {
     const std::vector<Eigen::Vector3d> points =
-        options.deskew ? Deskew(scans[i], GuessStep(guess, i), period) : ToDouble(scans[i]);
+        options.deskew ? Deskew(scans[i], StepToNext(guess, i), period) : ToDouble(scans[i]);
     IcpResult icp;
     try {
       icp = RegisterToMap(points, cloud, guess[i].pose.world_from_cam(), options);

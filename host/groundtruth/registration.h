@@ -44,6 +44,9 @@ IcpResult AlignPointToPlane(const std::vector<Eigen::Vector3d>& source, const st
 // (rotation slerped, translation linear in t / period) into the scan-start frame.
 std::vector<Eigen::Vector3d> Deskew(const LidarScan& scan, const Eigen::Isometry3d& start_from_end, double period);
 std::vector<Eigen::Vector3d> ToDouble(const LidarScan& scan);  // the points as they are
+// The motion of scan i along a trajectory (sensor_from_world poses): poses[i]^-1 poses[i+1] as
+// start_from_end; the last scan takes the step before it (constant velocity).
+Eigen::Isometry3d StepToNext(const PoseList& poses, size_t i);
 
 struct MappingOptions {
   IcpOptions icp;

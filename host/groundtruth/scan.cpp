@@ -162,6 +162,7 @@ ScanFolder OpenScanFolder(const fs::path& dir) {
       const nlohmann::json j = nlohmann::json::parse(ReadAll(lidar));
       for (const char* key : {"scan_period", "scan_period_s"})
         if (j.contains(key)) folder.scan_period = j[key].get<double>();
+      if (j.contains("points_frame")) folder.points_frame = j["points_frame"].get<std::string>();
     } catch (const nlohmann::json::exception& e) {
       Fail(lidar, e.what());
     }

@@ -9,7 +9,8 @@
 //   ushort ring                 the beam's index
 // A scan folder holds scans/00000.ply ..., poses.txt (hloc form, sensor_from_world at each scan's
 // start, named "scans/00000.ply"), lidar.json ({"scan_period": seconds, ...}) and, for a rig,
-// rig.json ({"lidar_from_camera": 4x4 row-major}).
+// rig.json ({"lidar_from_camera": 4x4 row-major, or {rotation: [qw, qx, qy, qz],
+// translation: [x, y, z]}}).
 //
 // Reading checks everything and throws std::runtime_error "<file>: <reason>": a missing file, a
 // header that is not this layout, a truncated body, a non-finite coordinate, an empty scan.
@@ -43,6 +44,9 @@ struct ScanFolder {
   std::filesystem::path dir;
   PoseList poses;                  // sensor_from_world at each scan's start, in file order
   double scan_period = 0;          // s; 0 when lidar.json does not say
+  // lidar.json's points_frame: "firing_time" (raw, motion-distorted: deskew), "scan_start"
+  // (deskewed already), "" when it does not say.
+  std::string points_frame;
   std::optional<Eigen::Isometry3d> lidar_from_camera;  // rig.json, when there is one
 
   std::filesystem::path ScanPath(size_t i) const { return dir / poses[i].name; }

@@ -39,5 +39,8 @@ Runner AddLocalizeCommand(CLI::App& app);
 Runner AddRetrieveCommand(CLI::App& app);
 Runner AddSynthCommand(CLI::App& app);
 Runner AddLidarCommand(CLI::App& app);
+Runner AddRegisterCommand(CLI::App& app);
+Runner AddFuseCommand(CLI::App& app);
+Runner AddDepthErrorCommand(CLI::App& app);
 
 }  // namespace vircam::cli

@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
   add(AddRetrieveCommand);
   add(AddSynthCommand);
   add(AddLidarCommand);
+  add(AddRegisterCommand);
+  add(AddFuseCommand);
+  add(AddDepthErrorCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
