@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/core/bvh.h"
 #include "engine/core/mesh_io.h"
@@ -14,11 +15,13 @@
 #include "host/groundtruth/scan.h"
 #include "host/groundtruth/trajectory_error.h"
 #include "host/groundtruth/tsdf.h"
+#include "host/lidar/lidar_scan.h"
 #include "tests/support/test_support.h"
 
 namespace vircam::groundtruth {
 namespace {
 
+namespace fs = std::filesystem;
 using Eigen::Vector3d;
 constexpr double kDeg = std::numbers::pi / 180;
 
@@ -225,8 +228,8 @@ TEST(TrajectoryError, MatchesHandComputedValues) {
 TEST(ScanFiles, RoundTripAndBadInputsGiveClearErrors) {
   testing::TempDir dir;
   const LidarScan scan = ScanRoom(Eigen::Isometry3d::Identity(), 5, 30);
-  WriteScanPly(dir / "scans/00000.ply", scan);
-  const LidarScan back = ReadScanPly(dir / "scans/00000.ply");
+  WriteLidarPly(dir / "scans/00000.ply", scan);
+  const LidarScan back = ReadScan(dir / "scans/00000.ply");
   ASSERT_EQ(back.size(), scan.size());
   EXPECT_EQ(back.points[3], scan.points[3]);
   EXPECT_EQ(back.ring[7], scan.ring[7]);
@@ -240,12 +243,12 @@ TEST(ScanFiles, RoundTripAndBadInputsGiveClearErrors) {
     return std::string("no error");
   };
   // An empty scan.
-  WriteScanPly(dir / "scans/00001.ply", LidarScan{});
-  EXPECT_NE(message([&] { ReadScanPly(dir / "scans/00001.ply"); }).find("00001.ply: empty scan"), std::string::npos);
+  WriteLidarPly(dir / "scans/00001.ply", LidarScan{});
+  EXPECT_NE(message([&] { ReadScan(dir / "scans/00001.ply"); }).find("00001.ply: empty scan"), std::string::npos);
   // A truncated one.
   std::string bytes = testing::ReadTextFile(dir / "scans/00000.ply");
   testing::WriteTextFile(dir / "scans/00002.ply", bytes.substr(0, bytes.size() - 5));
-  EXPECT_NE(message([&] { ReadScanPly(dir / "scans/00002.ply"); }).find("truncated"), std::string::npos);
+  EXPECT_NE(message([&] { ReadScan(dir / "scans/00002.ply"); }).find("truncated"), std::string::npos);
   // A folder without poses.
   EXPECT_NE(message([&] { OpenScanFolder(dir.path()); }).find("no poses.txt"), std::string::npos);
   // A pose with NaN.
@@ -257,6 +260,54 @@ TEST(ScanFiles, RoundTripAndBadInputsGiveClearErrors) {
   // Mapping an empty scan list, fusing nothing.
   EXPECT_THROW(MapScans({}, {}, 0, MappingOptions{}), std::invalid_argument);
   EXPECT_THROW(FuseScans({}, {}, TsdfOptions{}), std::runtime_error);
+}
+
+
+// vircam register + fuse on a tiny scan folder: four static scans of the box room.
+TEST(GroundTruthCli, RegisterAndFuseATinyScanFolder) {
+  testing::TempDir dir;
+  const fs::path scans = dir / "lidar";
+  PoseList exact;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Isometry3d w = WorldFromSensor({-2.0 + 1.1 * i, 0.1, -0.5 + 0.3 * i}, 25.0 * i);
+    char name[32];
+    std::snprintf(name, sizeof name, "scans/%05d.ply", i);
+    exact.push_back({name, Pose::FromWorldFromCam(w)});
+    WriteLidarPly(scans / name, ScanRoom(w, 31, 2.0));
+  }
+  WritePoses(scans / "poses.txt", exact, PoseFormat::Hloc);
+  testing::WriteTextFile(scans / "lidar.json", R"({"scan_period_s": 0.1, "points_frame": "scan_start"})");
+  const std::string vircam = testing::VircamBinary().string();
+  const auto reg = testing::RunCommand(vircam + " register --scans " + scans.string() + " --out " + (dir / "reg").string() +
+                                       " --odometry-noise 0.05,1 --seed 3");
+  ASSERT_EQ(reg.exit_code, 0) << reg.err;
+  EXPECT_NE(reg.out.find("4 scans (scan to map, not deskewed)"), std::string::npos) << reg.out;
+  const auto j = nlohmann::json::parse(testing::ReadTextFile(dir / "reg/trajectory_error.json"));
+  std::printf("register: ATE %.3g m (the guess %.3g m)\n", j["ate_m"]["rmse"].get<double>(), j["guess_ate_m"]["rmse"].get<double>());
+  EXPECT_LT(j["ate_m"]["rmse"].get<double>(), 3e-3);
+  EXPECT_GT(j["guess_ate_m"]["rmse"].get<double>(), 0.02);
+  EXPECT_EQ(ReadPoses(dir / "reg/poses.txt", PoseFormat::Hloc).size(), 4u);
+  // The map aligns a scan of it again (--map), from a guess 0.3 m and 3° off.
+  const auto align = testing::RunCommand(vircam + " register --scans " + scans.string() + " --map " + (dir / "reg").string() +
+                                         " --out " + (dir / "q").string());
+  ASSERT_EQ(align.exit_code, 0) << align.err;
+  EXPECT_LT(nlohmann::json::parse(testing::ReadTextFile(dir / "q/trajectory_error.json"))["ate_m"]["max"].get<double>(), 3e-3);
+
+  const auto fuse = testing::RunCommand(vircam + " fuse --scans " + scans.string() + " --poses " + (dir / "reg/poses.txt").string() +
+                                        " --out " + (dir / "mesh.ply").string() + " --voxel 0.1 --face-size 96 --splat 2.5");
+  ASSERT_EQ(fuse.exit_code, 0) << fuse.err;
+  EXPECT_GT(ReadMesh(dir / "mesh.ply").triangle_count(), 1000u);
+
+  // Bad inputs: no poses.txt; an empty scan (and no mesh left behind).
+  fs::create_directories(dir / "empty");
+  const auto no_poses = testing::RunCommand(vircam + " register --scans " + (dir / "empty").string() + " --out " + (dir / "x").string());
+  EXPECT_EQ(no_poses.exit_code, 1);
+  EXPECT_NE(no_poses.err.find("no poses.txt"), std::string::npos) << no_poses.err;
+  WriteLidarPly(scans / "scans/00002.ply", LidarScan{});
+  const auto empty = testing::RunCommand(vircam + " fuse --scans " + scans.string() + " --out " + (dir / "m2.ply").string());
+  EXPECT_EQ(empty.exit_code, 1);
+  EXPECT_NE(empty.err.find("00002.ply: empty scan"), std::string::npos) << empty.err;
+  EXPECT_FALSE(fs::exists(dir / "m2.ply"));
 }
 
 }  // namespace

@@ -8,17 +8,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "host/io/atomic_file.h"
+#include "host/lidar/lidar_scan.h"
 
 namespace vircam::groundtruth {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The one vertex layout the simulator writes (scan.h); 22 bytes a point.
-constexpr const char* kProperties[][2] = {{"float", "x"},    {"float", "y"},         {"float", "z"},
-                                          {"float", "time"}, {"float", "intensity"}, {"ushort", "ring"}};
-constexpr size_t kPointBytes = 5 * 4 + 2;
 
 [[noreturn]] void Fail(const fs::path& path, const std::string& why) {
   throw std::runtime_error(path.string() + ": " + why);
@@ -66,85 +61,12 @@ Eigen::Isometry3d IsometryFromJson(const nlohmann::json& j, const fs::path& path
 
 }  // namespace
 
-LidarScan ReadScanPly(const fs::path& path) {
-  const std::string bytes = ReadAll(path);
-  const size_t end = bytes.find("end_header\n");
-  if (bytes.rfind("ply\n", 0) != 0 || end == std::string::npos) Fail(path, "not a PLY file (no ply ... end_header)");
-  std::istringstream header(bytes.substr(0, end));
-  std::string line;
-  size_t count = 0;
-  bool seen_vertex = false, other_element = false;
-  int property = 0;
-  while (std::getline(header, line)) {
-    std::istringstream words(line);
-    std::string word;
-    words >> word;
-    if (word == "format") {
-      std::string format;
-      words >> format;
-      if (format != "binary_little_endian") Fail(path, "format " + format + ": only binary_little_endian scans are read");
-    } else if (word == "element") {
-      std::string name;
-      long long n = -1;
-      words >> name >> n;
-      if (name == "vertex" && !seen_vertex && n >= 0) {
-        seen_vertex = true;
-        count = static_cast<size_t>(n);
-      } else {
-        other_element = true;
-      }
-    } else if (word == "property" && seen_vertex && !other_element) {
-      std::string type, name;
-      words >> type >> name;
-      if (property >= 6 || type != kProperties[property][0] || name != kProperties[property][1])
-        Fail(path, "vertex property \"" + type + " " + name +
-                       "\": expected float x, float y, float z, float time, float intensity, ushort ring");
-      ++property;
-    }
-  }
-  if (!seen_vertex || property != 6)
-    Fail(path, "no vertex element with float x, float y, float z, float time, float intensity, ushort ring");
-  if (other_element) Fail(path, "a scan has only a vertex element");
-  if (count == 0) Fail(path, "empty scan (0 points)");
-  const size_t body = end + std::strlen("end_header\n");
-  if (bytes.size() - body < count * kPointBytes)
-    Fail(path, "truncated: " + std::to_string(count) + " points need " + std::to_string(count * kPointBytes) +
-                   " bytes, the file has " + std::to_string(bytes.size() - body));
-  LidarScan scan;
-  scan.points.resize(count);
-  scan.time.resize(count);
-  scan.intensity.resize(count);
-  scan.ring.resize(count);
-  const char* p = bytes.data() + body;
-  for (size_t i = 0; i < count; ++i, p += kPointBytes) {
-    float v[5];
-    std::memcpy(v, p, sizeof v);  // little-endian host (x86-64, aarch64)
-    std::memcpy(&scan.ring[i], p + 20, 2);
-    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]) || !std::isfinite(v[3]))
-      Fail(path, "point " + std::to_string(i) + " is not finite");
-    scan.points[i] = {v[0], v[1], v[2]};
-    scan.time[i] = v[3];
-    scan.intensity[i] = v[4];
-  }
+LidarScan ReadScan(const fs::path& path) {
+  LidarScan scan = ReadLidarPly(path);
+  if (scan.size() == 0) Fail(path, "empty scan (0 points)");
+  for (size_t i = 0; i < scan.size(); ++i)
+    if (!scan.points[i].allFinite() || !std::isfinite(scan.time[i])) Fail(path, "point " + std::to_string(i) + " is not finite");
   return scan;
-}
-
-void WriteScanPly(const fs::path& path, const LidarScan& scan) {
-  const size_t n = scan.size();
-  if (scan.time.size() != n || scan.intensity.size() != n || scan.ring.size() != n)
-    throw std::invalid_argument(path.string() + ": a scan needs time, intensity and ring for every point");
-  std::string out = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(n) +
-                    "\nproperty float x\nproperty float y\nproperty float z\nproperty float time\n"
-                    "property float intensity\nproperty ushort ring\nend_header\n";
-  const size_t body = out.size();
-  out.resize(body + n * kPointBytes);
-  char* p = out.data() + body;
-  for (size_t i = 0; i < n; ++i, p += kPointBytes) {
-    const float v[5] = {scan.points[i].x(), scan.points[i].y(), scan.points[i].z(), scan.time[i], scan.intensity[i]};
-    std::memcpy(p, v, sizeof v);
-    std::memcpy(p + 20, &scan.ring[i], 2);
-  }
-  WriteFileAtomic(path, std::as_bytes(std::span(out.data(), out.size())));
 }
 
 ScanFolder OpenScanFolder(const fs::path& dir) {

@@ -2,18 +2,16 @@
 // Lidar scans as the lidar simulator writes them, and the scan folder around them
 // (docs/ground_truth.md, docs/formats.md).
 //
-// A scan file is a binary_little_endian PLY whose vertex element has, in this order,
-//   float x, float y, float z   metres, in the sensor frame (x, y, z as the simulator's sensor axes)
-//   float time                  seconds since the scan's start (its pose in poses.txt)
-//   float intensity
-//   ushort ring                 the beam's index
-// A scan folder holds scans/00000.ply ..., poses.txt (hloc form, sensor_from_world at each scan's
-// start, named "scans/00000.ply"), lidar.json ({"scan_period": seconds, ...}) and, for a rig,
+// The scan files are host/lidar/lidar_scan.h's (vircam lidar, vircam synth --lidar): binary PLY,
+// float x y z (sensor frame x forward, y left, z up), float time (s since the scan's start),
+// float intensity, ushort ring. A scan folder holds scans/00000.ply ..., poses.txt (hloc form,
+// sensor_from_world at each scan's start, named "scans/00000.ply"), lidar.json
+// ({"scan_period_s": seconds, "points_frame": "firing_time" | "scan_start", ...}) and, for a rig,
 // rig.json ({"lidar_from_camera": 4x4 row-major, or {rotation: [qw, qx, qy, qz],
 // translation: [x, y, z]}}).
 //
-// Reading checks everything and throws std::runtime_error "<file>: <reason>": a missing file, a
-// header that is not this layout, a truncated body, a non-finite coordinate, an empty scan.
+// Reading throws std::runtime_error "<file>: <reason>": a missing file, a header that is not this
+// layout, a truncated body, a non-finite coordinate, an empty scan.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -23,22 +21,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "engine/core/lidar.h"
 #include "host/dataset/pose.h"
 
 namespace vircam::groundtruth {
 
-struct LidarScan {
-  std::vector<Eigen::Vector3f> points;  // sensor frame (at the point's own time where it moved)
-  std::vector<float> time;              // s since the scan's start, one per point
-  std::vector<float> intensity;         // one per point
-  std::vector<uint16_t> ring;           // one per point
-
-  size_t size() const { return points.size(); }
-};
-
-LidarScan ReadScanPly(const std::filesystem::path& path);
-// Atomic (host/io/atomic_file.h). For tests and for clouds vircam makes itself.
-void WriteScanPly(const std::filesystem::path& path, const LidarScan& scan);
+// The scan at `path` (ReadLidarPly), refused when it has no points or a non-finite one.
+LidarScan ReadScan(const std::filesystem::path& path);
 
 struct ScanFolder {
   std::filesystem::path dir;

@@ -21,6 +21,7 @@
 #include "host/groundtruth/tsdf.h"
 #include "host/io/atomic_file.h"
 #include "host/io/image_io.h"
+#include "host/lidar/lidar_scan.h"
 #include "tools/vircam/commands.h"
 #include "tools/vircam/options.h"
 
@@ -34,9 +35,9 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::vector<gt::LidarScan> ReadScans(const gt::ScanFolder& folder) {
-  std::vector<gt::LidarScan> scans;
-  for (size_t i = 0; i < folder.poses.size(); ++i) scans.push_back(gt::ReadScanPly(folder.ScanPath(i)));
+std::vector<LidarScan> ReadScans(const gt::ScanFolder& folder) {
+  std::vector<LidarScan> scans;
+  for (size_t i = 0; i < folder.poses.size(); ++i) scans.push_back(gt::ReadScan(folder.ScanPath(i)));
   return scans;
 }
 
@@ -94,7 +95,7 @@ Runner AddRegisterCommand(CLI::App& app) {
   return [o]() -> int {
     const auto t0 = std::chrono::steady_clock::now();
     const gt::ScanFolder folder = gt::OpenScanFolder(o->scans);
-    const std::vector<gt::LidarScan> scans = ReadScans(folder);
+    const std::vector<LidarScan> scans = ReadScans(folder);
     gt::MappingOptions options;
     options.map_voxel = o->voxel;
     options.icp.source_voxel = o->voxel;
@@ -113,20 +114,20 @@ Runner AddRegisterCommand(CLI::App& app) {
     } else {
       const auto [t, r] = NoisePair(o->guess, "--guess-noise");
       guess = gt::PerturbedGuess(folder.poses, t, r, o->seed);
-      const gt::LidarScan map = gt::ReadScanPly(fs::path(o->map) / "map.ply");
+      const LidarScan map = gt::ReadScan(fs::path(o->map) / "map.ply");
       result = gt::LocalizeScans(scans, guess, folder.scan_period, gt::ToDouble(map), options);
     }
     fs::create_directories(o->out);
     gt::WriteScanPoses(o->out, result.poses);
     if (mapping) {
-      gt::LidarScan map;
+      LidarScan map;
       for (const Eigen::Vector3d& p : result.map) {
         map.points.push_back(p.cast<float>());
         map.time.push_back(0);
         map.intensity.push_back(0);
         map.ring.push_back(0);
       }
-      gt::WriteScanPly(fs::path(o->out) / "map.ply", map);
+      WriteLidarPly(fs::path(o->out) / "map.ply", map);
     }
     // Against the folder's exact poses: the frames are shared (the map is anchored at the first
     // exact pose, queries are aligned to that map), so the unaligned ATE is the one that counts;
@@ -198,7 +199,7 @@ Runner AddFuseCommand(CLI::App& app) {
     const bool deskew = WantsDeskew(folder, o->no_deskew);
     std::vector<std::vector<Eigen::Vector3d>> points;
     for (size_t i = 0; i < poses.size(); ++i) {
-      const gt::LidarScan scan = gt::ReadScanPly(folder.ScanPath(i));
+      const LidarScan scan = gt::ReadScan(folder.ScanPath(i));
       points.push_back(deskew ? gt::Deskew(scan, gt::StepToNext(poses, i), folder.scan_period) : gt::ToDouble(scan));
     }
     gt::FuseStats stats;
