@@ -8,7 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+
 #include <open3d/geometry/BoundingVolume.h>
+#include <open3d/geometry/KDTreeFlann.h>
 #include <open3d/geometry/KDTreeSearchParam.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/Registration.h>
@@ -46,6 +49,33 @@ std::vector<Eigen::Vector3d> Transformed(const std::vector<Eigen::Vector3d>& poi
 std::vector<Eigen::Vector3d> Thinned(const std::vector<Eigen::Vector3d>& points, double voxel) {
   if (voxel <= 0) return points;
   return Cloud(points).VoxelDownSample(voxel)->points_;
+}
+
+// The target points whose neighbourhood is a surface, with its normal. A spinning lidar's points
+// lie on rings (2° apart on a VLP-16): far from the sensor a point's neighbours are all on its own
+// ring, a line, whose PCA "normal" is any direction across it, and point-to-plane ICP then pulls
+// along a made-up direction (a few cm of drift per scan, seen). So a point is kept only where
+// the middle eigenvalue of its neighbours' covariance is at least kPlanarity of the largest.
+constexpr double kPlanarity = 0.05;
+PointCloud PlanarTarget(const std::vector<Eigen::Vector3d>& points, const IcpOptions& options) {
+  const PointCloud cloud = Cloud(points);
+  o3d::geometry::KDTreeFlann tree(cloud);
+  PointCloud out;
+  std::vector<int> idx;
+  std::vector<double> d2;
+  for (const Eigen::Vector3d& p : points) {
+    if (tree.SearchHybrid(p, options.normal_radius, options.normal_neighbours, idx, d2) < 5) continue;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int i : idx) mean += points[i];
+    mean /= double(idx.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int i : idx) cov += (points[i] - mean) * (points[i] - mean).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // ascending eigenvalues
+    if (!(eig.eigenvalues()(1) >= kPlanarity * eig.eigenvalues()(2))) continue;
+    out.points_.push_back(p);
+    out.normals_.push_back(eig.eigenvectors().col(0));
+  }
+  return out;
 }
 
 void CheckSizes(const std::vector<LidarScan>& scans, const PoseList& guess, double period, const MappingOptions& options) {
@@ -92,8 +122,8 @@ IcpResult AlignPointToPlane(const std::vector<Eigen::Vector3d>& source, const st
   if (const std::string why = options.Check(); !why.empty()) throw std::invalid_argument(why);
   if (source.empty() || target.empty()) throw std::invalid_argument("ICP needs two non-empty point clouds");
   PointCloud src = Cloud(Thinned(source, options.source_voxel));
-  PointCloud dst = Cloud(target);
-  dst.EstimateNormals(o3d::geometry::KDTreeSearchParamHybrid(options.normal_radius, options.normal_neighbours));
+  PointCloud dst = PlanarTarget(target, options);
+  if (dst.points_.size() < 10) throw std::runtime_error("fewer than 10 target points lie on a surface (planar neighbourhood)");
   namespace reg = o3d::pipelines::registration;
   Eigen::Matrix4d t = initial.matrix();
   reg::RegistrationResult result;

@@ -21,8 +21,8 @@ struct IcpOptions {
   // Coarse to fine: one ICP run per distance, each starting where the previous one ended.
   std::vector<double> max_correspondence = {1.0, 0.3, 0.1};
   int max_iterations = 40;      // per stage
-  double normal_radius = 0.5;   // target normals from the neighbours within this radius ...
-  int normal_neighbours = 20;   // ... at most this many
+  double normal_radius = 1.0;   // target normals from the neighbours within this radius ...
+  int normal_neighbours = 30;   // ... at most this many (only where they span a surface)
   double source_voxel = 0.1;    // the source is thinned to one point per voxel first (0: not)
   std::string Check() const;    // "" when valid, else what is wrong
 };
@@ -51,7 +51,7 @@ Eigen::Isometry3d StepToNext(const PoseList& poses, size_t i);
 struct MappingOptions {
   IcpOptions icp;
   double map_voxel = 0.1;        // the map keeps one point per voxel
-  double local_map_radius = 25;  // each scan is registered to the map within this box half-size
+  double local_map_radius = 15;  // each scan is registered to the map within this box half-size
   bool deskew = true;            // needs a scan period (ScanFolder::scan_period > 0)
   std::string Check() const;
 };

@@ -43,6 +43,11 @@ Eigen::Isometry3d IsometryFromJson(const nlohmann::json& j, const fs::path& path
     t.translation() = m.topRightCorner<3, 1>();
     return t;
   }
+  if (j.is_object() && j.contains("qw")) {  // vircam synth --lidar's form
+    for (const char* k : {"qw", "qx", "qy", "qz", "tx", "ty", "tz"})
+      if (!j.contains(k) || !j[k].is_number()) Fail(path, std::string("lidar_from_camera: no number ") + k);
+    return IsometryFromJson({{"rotation", {j["qw"], j["qx"], j["qy"], j["qz"]}}, {"translation", {j["tx"], j["ty"], j["tz"]}}}, path);
+  }
   if (j.is_object() && j.contains("rotation") && j.contains("translation")) {  // qw qx qy qz, t
     const auto& q = j["rotation"];
     const auto& v = j["translation"];
@@ -56,7 +61,7 @@ Eigen::Isometry3d IsometryFromJson(const nlohmann::json& j, const fs::path& path
     if (!t.translation().allFinite()) Fail(path, "lidar_from_camera: non-finite translation");
     return t;
   }
-  Fail(path, "lidar_from_camera: expected a 4x4 matrix or {rotation, translation}");
+  Fail(path, "lidar_from_camera: expected a 4x4 matrix, {qw, qx, qy, qz, tx, ty, tz} or {rotation, translation}");
 }
 
 }  // namespace

@@ -7,8 +7,8 @@
 // float intensity, ushort ring. A scan folder holds scans/00000.ply ..., poses.txt (hloc form,
 // sensor_from_world at each scan's start, named "scans/00000.ply"), lidar.json
 // ({"scan_period_s": seconds, "points_frame": "firing_time" | "scan_start", ...}) and, for a rig,
-// rig.json ({"lidar_from_camera": 4x4 row-major, or {rotation: [qw, qx, qy, qz],
-// translation: [x, y, z]}}).
+// rig.json ({"lidar_from_camera": {qw, qx, qy, qz, tx, ty, tz}} as vircam synth --lidar writes
+// it, or a 4x4 row-major, or {rotation: [qw, qx, qy, qz], translation: [x, y, z]}).
 //
 // Reading throws std::runtime_error "<file>: <reason>": a missing file, a header that is not this
 // layout, a truncated body, a non-finite coordinate, an empty scan.
