@@ -4,12 +4,13 @@
 # with an independent reference (oiiotool's resize of the same panorama) so that a silent clip
 # would show.
 #
-#   tools/limits.sh [WORK_DIR] [pano|mesh|poses]...   (default: all three, in ./build-limits)
+#   tools/limits.sh [WORK_DIR] [pano|remap16k|mesh|poses]...   (default: pano mesh poses, in ./build-limits)
 #
 #   pano   a 16384 x 8192 RGB8 JPEG panorama (oiiotool's four-corner gradient) through
 #          `vircam remap --to equirect:1024x512` and `vircam crop` (four pinhole crops, one toward
 #          each edge); the same from oiiotool's 4096 x 2048 resize of it; oiiotool --diff compares
 #          (the remap with oiiotool's 1024 x 512 resize of that 4k)
+#   remap16k  the same panorama through `vircam remap` only, against oiiotool's 1024 x 512 gradient
 #   mesh   a 20 M-triangle heightfield (binary PLY, numpy) through `vircam depth` (one pose); its
 #          ranges at 4000 pixels against the analytic surface
 #   poses  a 100 000-entry pose file through `vircam depth --shard 0/100000` (all read and
@@ -81,6 +82,18 @@ for what in "${WHAT[@]}"; do
           "$WORK/crop4k/query_pinhole/daytime_pinhole_1/image/00000_$i.png" --diff 2>&1 | grep -E 'Peak SNR|Max error' | tr -s ' ')"
       done
       ;;
+    remap16k)
+      # The remap alone, checked against oiiotool's own rendering of the same four-corner gradient
+      # at 1024 x 512 (a box average of a bilinear gradient is its value at the box's centre), away
+      # from the seam, where the aa filter wraps and the gradient does not.
+      [[ -f $WORK/pano16k.jpg ]] || nice -n 10 oiiotool --pattern fill:topleft=1,0,0:topright=0,1,0:bottomleft=0,0,1:bottomright=1,1,1 \
+        16384x8192 3 -d uint8 -o "$WORK/pano16k.jpg"
+      oiiotool --pattern fill:topleft=1,0,0:topright=0,1,0:bottomleft=0,0,1:bottomright=1,1,1 1024x512 3 -d uint8 \
+        -o "$WORK/pattern_1024.png"
+      timed remap16k "$VIRCAM" remap "$WORK/pano16k.jpg" --to equirect:1024x512 --out "$WORK/remap16k_1024.png"
+      echo "  remap 16k -> 1024x512 (aa) vs oiiotool's 1024x512 gradient, columns 8..1015: $(oiiotool "$WORK/remap16k_1024.png" \
+        --crop 1008x512+8+0 "$WORK/pattern_1024.png" --crop 1008x512+8+0 --diff 2>&1 | grep -E 'Mean error|Peak SNR|Max error' | tr -s ' ' | tr '\n' ' ')"
+      ;;
     mesh)
       [[ -f $WORK/mesh20m.ply ]] || nice -n 10 /usr/bin/python3 - "$WORK/mesh20m.ply" <<'EOF'
 import sys
@@ -151,6 +164,6 @@ with open(sys.argv[1], 'w') as f:
       timed poses100k "$VIRCAM" depth --scene "$WORK/tri.obj" --camera equirect:64x32 --poses "$WORK/poses100k.txt" --format hloc \
         --out "$WORK/depth100k" --shard 0/100000 --force
       ;;
-    *) echo "unknown: $what (pano, mesh, poses)" >&2; exit 2 ;;
+    *) echo "unknown: $what (pano, remap16k, mesh, poses)" >&2; exit 2 ;;
   esac
 done
