@@ -21,6 +21,11 @@ layout(constant_id = 4) const int WRITE_MASK = 1;
 // 0 when the camera has no fov limit, so the check (a length() per call) folds away.
 layout(constant_id = 5) const int SRC_FOV = 1;
 layout(constant_id = 6) const int DST_FOV = 1;
+// Remap plans (engine/ops/remap.h): REMAP_PLAN_NONE computes each position from the cameras;
+// REMAP_PLAN_BUILD writes the positions (two float words per pixel, REMAP_PLAN_INVALID where the
+// input does not see the ray) instead of sampling; REMAP_PLAN_RUN reads them back. BUILD and NONE
+// run the same map_position, so a plan's outputs equal the direct kernel's bit for bit.
+layout(constant_id = 7) const int PLAN = REMAP_PLAN_NONE;
 
 // A uniform buffer, not a storage buffer: CPU drivers (lavapipe) load storage-buffer fields per
 // invocation lane, which was this kernel's largest cost; uniform fields are loaded once.
@@ -31,10 +36,12 @@ layout(std140, set = 0, binding = 0) uniform ParamsBuffer { RemapParams job; };
 // texel buffers may be far larger than maxStorageBufferRange.
 layout(set = 0, binding = 1) uniform usamplerBuffer in_texels;
 uint in_words(uint i) { return texelFetch(in_texels, int(i)).r; }
+// A plan's positions (PLAN == REMAP_PLAN_RUN), one R32G32_UINT texel per output pixel.
+layout(set = 0, binding = 2) uniform usamplerBuffer plan_texels;
 // The output image and mask words, as R32_UINT storage texel buffers (image stores, for the
-// same reason).
-layout(set = 0, binding = 2, r32ui) uniform writeonly uimageBuffer out_img;
-layout(set = 0, binding = 3, r32ui) uniform writeonly uimageBuffer mask_img;
+// same reason); a plan's words when PLAN == REMAP_PLAN_BUILD.
+layout(set = 0, binding = 3, r32ui) uniform writeonly uimageBuffer out_img;
+layout(set = 0, binding = 4, r32ui) uniform writeonly uimageBuffer mask_img;
 void out_word(uint i, uint v) { imageStore(out_img, int(i), uvec4(v)); }
 
 #include "pixel_io.glsl"
@@ -247,14 +254,26 @@ vec2 derivative(vec2 p, bool ok, vec2 q) {
   return ok ? d : vec2(0.0);
 }
 
-bool remap_pixel(uint x, uint y, out vec4 value) {
+// Output pixel (x, y), flat index i -> input position and validity: from the cameras, or read
+// from the plan.
+bool input_position(uint x, uint y, uint i, out vec2 px_in) {
+  if (PLAN == REMAP_PLAN_RUN) {
+    uvec2 w = texelFetch(plan_texels, int(i)).xy;
+    px_in = uintBitsToFloat(w);
+    return w.x != REMAP_PLAN_INVALID;
+  }
   vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
-  vec2 px_in;
   bool ok_map = map_position(px_out, px_in);
   bool inside = SRC_MODEL == CAM_EQUIRECT || cam_in_image(job.src, px_in);
-  bool ok = ok_map && inside;
+  return ok_map && inside;
+}
+
+bool remap_pixel(uint x, uint y, uint i, out vec4 value) {
+  vec2 px_in;
+  bool ok = input_position(x, y, i, px_in);
   vec2 p = ok ? px_in : vec2(0.5);  // an invalid position may be NaN or far away
-  if (INTERP == REMAP_AA) {
+  if (INTERP == REMAP_AA && PLAN == REMAP_PLAN_NONE) {
+    vec2 px_out = vec2(float(x) + 0.5, float(y) + 0.5);
     vec2 pa;
     vec2 pb;
     bool ok_a = map_position(px_out + vec2(float(REMAP_AA_STEP), 0.0), pa);
@@ -267,6 +286,21 @@ bool remap_pixel(uint x, uint y, out vec4 value) {
   }
   value = ok ? value : vec4(0.0);
   return ok;
+}
+
+// REMAP_PLAN_BUILD: the positions of the invocation's pixels, two words each (x, y bits).
+void build_plan(uint first, uint x, uint y) {
+  for (int k = 0; k < REMAP_PIXELS_PER_INVOCATION; ++k) {
+    vec2 px_in;
+    bool ok = input_position(x, y, first + uint(k), px_in);
+    uint i = 2u * (first + uint(k));
+    imageStore(out_img, int(i), uvec4(ok ? floatBitsToUint(px_in.x) : REMAP_PLAN_INVALID));
+    imageStore(out_img, int(i + 1u), uvec4(ok ? floatBitsToUint(px_in.y) : REMAP_PLAN_INVALID));
+    ++x;
+    bool wrap = x == uint(job.dst.width);
+    x = wrap ? 0u : x;
+    y = wrap ? y + 1u : y;
+  }
 }
 
 void main() {
@@ -283,11 +317,15 @@ void main() {
   if (y * w > first) --y;
   else if ((y + 1u) * w <= first) ++y;
   uint x = first - y * w;
+  if (PLAN == REMAP_PLAN_BUILD) {
+    build_plan(first, x, y);
+    return;
+  }
   vec4 v[4];
   uint mask_word = 0u;
   for (int k = 0; k < REMAP_PIXELS_PER_INVOCATION; ++k) {
     // Past the last pixel (the last invocation's tail), values land in the buffer's padding.
-    bool ok = remap_pixel(x, y, v[k]);
+    bool ok = remap_pixel(x, y, first + uint(k), v[k]);
     mask_word |= all(bvec2(ok, first + uint(k) < count)) ? 0xffu << (uint(k) * 8u) : 0u;
     ++x;
     bool wrap = x == w;

@@ -138,7 +138,50 @@ GpuRemapParams MakeParams(const Camera& src, const RemapOutput& out, const MipLa
   return p;
 }
 
+// The device memory of a view's plan: two words per output pixel, the output rounded up to whole
+// invocations as the kernel writes it.
+uint64_t PlanBytes(const Camera& out) { return RoundUp(uint64_t(out.width()) * out.height(), kPixelsPerInvocation) * 8; }
+
+// What a view's positions depend on: both cameras (model, parameters, fov limit) and the rotation,
+// i.e. the parameter block without the mip layout, and the kernel's fov specializations.
+std::string PlanKey(const Camera& src, const RemapOutput& out) {
+  const GpuRemapParams p = MakeParams(src, out, nullptr);
+  std::string key(reinterpret_cast<const char*>(&p), sizeof(p));
+  key.push_back(char(src.fov_limit_deg().has_value()));
+  key.push_back(char(out.camera.fov_limit_deg().has_value()));
+  return key;
+}
+
 }  // namespace
+
+// One view of a plan: its positions, R32G32_UINT texels (x and y float bits) read by the kernel.
+struct PlanView {
+  RemapOutput output;
+  gpu::Buffer buffer;
+  gpu::BufferView view;  // R32G32_UINT: what the kernel reads
+  uint64_t bytes = 0;
+};
+
+struct Remapper::Plan::State {
+  Camera input_camera;
+  std::vector<std::unique_ptr<PlanView>> views;
+  size_t bytes = 0;
+};
+
+Remapper::Plan::Plan() = default;
+Remapper::Plan::~Plan() = default;
+Remapper::Plan::Plan(Plan&&) noexcept = default;
+Remapper::Plan& Remapper::Plan::operator=(Plan&&) noexcept = default;
+size_t Remapper::Plan::views() const { return state_ ? state_->views.size() : 0; }
+size_t Remapper::Plan::bytes() const { return state_ ? state_->bytes : 0; }
+const Camera& Remapper::Plan::input_camera() const {
+  if (!state_) throw std::logic_error("empty remap plan");
+  return state_->input_camera;
+}
+const RemapOutput& Remapper::Plan::view(size_t i) const {
+  if (i >= views()) throw std::out_of_range("remap plan view " + std::to_string(i) + " of " + std::to_string(views()));
+  return state_->views[i]->output;
+}
 
 struct Remapper::ResidentImage::State {
   int width, height, channels;
@@ -165,14 +208,159 @@ int Remapper::ResidentImage::channels() const { return state_ ? state_->channels
 PixelType Remapper::ResidentImage::type() const { return state_ ? state_->type : PixelType::U8; }
 
 struct Remapper::Impl {
+  Impl(gpu::Context& c, const RemapperOptions& o) : ctx(c), options(o) {}
   gpu::Context& ctx;
+  RemapperOptions options;
   // The kernel's specialization constants -> pipeline.
   struct Key {
-    int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov;
+    int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov, plan;
     auto operator<=>(const Key&) const = default;
   };
   std::map<Key, gpu::ComputePipeline> pipelines;
   std::map<std::pair<int, int>, gpu::ComputePipeline> mip_pipelines;  // (channels, type)
+
+  // What the kernel binds where a job reads or writes nothing: 16 bytes, as either kind of texel
+  // buffer, one texel or two words.
+  struct Dummy {
+    gpu::Buffer buffer;
+    gpu::BufferView r32, rg32;
+  };
+  std::optional<Dummy> dummy;
+  const Dummy& GetDummy() {
+    if (!dummy) {
+      gpu::Buffer b(ctx, {.size = 16,
+                          .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                          .memory = gpu::MemoryUsage::DeviceLocal, .name = "remap unused binding"});
+      gpu::BufferView r32(ctx, b, VK_FORMAT_R32_UINT, 4);
+      gpu::BufferView rg32(ctx, b, VK_FORMAT_R32G32_UINT, 8);
+      dummy.emplace(Dummy{std::move(b), std::move(r32), std::move(rg32)});
+    }
+    return *dummy;
+  }
+
+  // Automatic plans (RemapperOptions::plan_cache_bytes): key (PlanKey) -> plan, with the call
+  // that last used it; and how often each view without a plan has been seen (bounded: cleared
+  // when it grows past kSeenLimit keys, which only delays a plan).
+  struct CachedPlan {
+    std::unique_ptr<PlanView> view;
+    uint64_t last_use = 0;
+  };
+  std::map<std::string, CachedPlan> plan_cache;
+  uint64_t plan_cache_bytes = 0;
+  std::map<std::string, size_t> seen;
+  static constexpr size_t kSeenLimit = 4096;
+  uint64_t calls = 0;
+
+  // The positions of `views` of an image from `src`, in one submission.
+  std::vector<std::unique_ptr<PlanView>> BuildPlanViews(const Camera& src, std::span<const RemapOutput* const> views) {
+    std::vector<std::unique_ptr<PlanView>> out;
+    if (views.empty()) return out;
+    std::vector<GpuRemapParams> blocks;
+    for (const RemapOutput* v : views) {
+      const uint64_t bytes = PlanBytes(v->camera);
+      gpu::RequireTexelBufferElements(ctx, bytes / 4, "remap plan of a " + std::to_string(v->camera.width()) + "x" +
+                                                          std::to_string(v->camera.height()) + " view");
+      auto pv = std::make_unique<PlanView>(PlanView{
+          *v,
+          gpu::Buffer(ctx, gpu::BufferDesc{.size = bytes,
+                                           .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                                           .memory = gpu::MemoryUsage::DeviceLocal,
+                                           .name = "remap plan " + std::to_string(v->camera.width()) + "x" +
+                                                   std::to_string(v->camera.height())}),
+          {},
+          bytes});
+      pv->view = gpu::BufferView(ctx, pv->buffer, VK_FORMAT_R32G32_UINT, 8);
+      out.push_back(std::move(pv));
+      blocks.push_back(MakeParams(src, *v, nullptr));
+    }
+    const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRemapParams>(blocks), "remap plan params");
+    const Dummy& d = GetDummy();
+    std::vector<gpu::BufferView> words;  // the R32_UINT views the kernel writes
+    gpu::DescriptorArena arena(ctx, uint32_t(views.size()));
+    std::vector<gpu::DescriptorSet> sets;
+    std::vector<const gpu::ComputePipeline*> pipes;
+    words.reserve(views.size());
+    for (size_t k = 0; k < views.size(); ++k) {
+      words.emplace_back(ctx, out[k]->buffer, VK_FORMAT_R32_UINT, 4);
+      pipes.push_back(&Pipeline(src, views[k]->camera, Interp::Nearest, 1, PixelType::U8, false, REMAP_PLAN_BUILD));
+      gpu::DescriptorSet set = arena.Allocate(*pipes.back());
+      set.Bind(0, params.buffer, params.offset(k), sizeof(GpuRemapParams));
+      set.Bind(1, d.r32);
+      set.Bind(2, d.rg32);
+      set.Bind(3, words.back());
+      set.Bind(4, d.r32);
+      sets.push_back(set);
+    }
+    ctx.Submit([&](VkCommandBuffer cmd) {
+      for (size_t k = 0; k < views.size(); ++k) {
+        const Camera& oc = views[k]->camera;
+        const uint32_t groups =
+            gpu::DivUp(gpu::DivUp(uint64_t(oc.width()) * oc.height(), uint32_t(kPixelsPerInvocation)), kWorkgroupSize);
+        const uint32_t gx = std::min<uint32_t>(groups, 32768);
+        gpu::Dispatch(cmd, *pipes[k], sets[k], nullptr, 0, gx, gpu::DivUp(groups, gx), 1);
+      }
+      gpu::ComputeToComputeBarrier(cmd);
+    });
+    return out;
+  }
+
+  // Fills plan_of[j] for the jobs whose view repeats: in this call, or seen by an earlier one.
+  void AutoPlans(std::span<const Input> inputs, std::span<const Job> jobs, std::vector<const PlanView*>& plan_of) {
+    if (options.plan_cache_bytes == 0) return;
+    ++calls;
+    std::map<std::string, std::vector<size_t>> groups;
+    for (size_t j = 0; j < jobs.size(); ++j)
+      if (!plan_of[j] && jobs[j].output.interp != Interp::Aa)
+        groups[PlanKey(inputs[jobs[j].input].camera, jobs[j].output)].push_back(j);
+    std::vector<std::pair<std::string, const std::vector<size_t>*>> build;
+    for (const auto& [key, js] : groups) {
+      auto it = plan_cache.find(key);
+      if (it != plan_cache.end()) {
+        it->second.last_use = calls;
+        for (size_t j : js) plan_of[j] = it->second.view.get();
+        continue;
+      }
+      if (seen.size() >= kSeenLimit && !seen.count(key)) seen.clear();
+      size_t& n = seen[key];
+      n += js.size();
+      if (n < 2) continue;
+      const uint64_t bytes = PlanBytes(jobs[js[0]].output.camera);
+      if (bytes > options.plan_cache_bytes) continue;
+      try {  // a view too large for a plan's texel buffer runs the direct kernel
+        gpu::RequireTexelBufferElements(ctx, bytes / 4, "remap plan");
+      } catch (const std::runtime_error&) {
+        continue;
+      }
+      // Make room: drop the least recently used plans that this call does not use.
+      while (plan_cache_bytes + bytes > options.plan_cache_bytes) {
+        auto lru = plan_cache.end();
+        for (auto e = plan_cache.begin(); e != plan_cache.end(); ++e)
+          if (e->second.last_use < calls && (lru == plan_cache.end() || e->second.last_use < lru->second.last_use)) lru = e;
+        if (lru == plan_cache.end()) break;
+        plan_cache_bytes -= lru->second.view->bytes;
+        plan_cache.erase(lru);
+      }
+      if (plan_cache_bytes + bytes > options.plan_cache_bytes) continue;
+      plan_cache_bytes += bytes;  // reserved now, so that the next view sees it
+      build.emplace_back(key, &js);
+    }
+    // One submission per input camera (a plan's positions depend on it).
+    for (size_t b = 0; b < build.size();) {
+      const Camera& src = inputs[jobs[(*build[b].second)[0]].input].camera;
+      size_t e = b;
+      std::vector<const RemapOutput*> views;
+      while (e < build.size() && inputs[jobs[(*build[e].second)[0]].input].camera == src)
+        views.push_back(&jobs[(*build[e++].second)[0]].output);
+      std::vector<std::unique_ptr<PlanView>> made = BuildPlanViews(src, views);
+      for (size_t k = 0; k < made.size(); ++k) {
+        const auto& [key, js] = build[b + k];
+        seen.erase(key);
+        for (size_t j : *js) plan_of[j] = made[k].get();
+        plan_cache[key] = CachedPlan{std::move(made[k]), calls};
+      }
+      b = e;
+    }
+  }
 
   // Builds `im`'s mip pyramid on the device if it has none: a copy of level 0, then one
   // dispatch per level, each reading the level before it.
@@ -232,17 +420,19 @@ struct Remapper::Impl {
     im.pyramid = std::move(pyr);
   }
 
+  // plan: REMAP_PLAN_NONE, _BUILD or _RUN (a plan's reader does not depend on the output camera).
   const gpu::ComputePipeline& Pipeline(const Camera& src, const Camera& dst, Interp interp, int channels,
-                                       PixelType type, bool mask) {
-    const Key key{src.model_id(), dst.model_id(), int(interp), channels, int(type), int(mask),
-                  int(src.fov_limit_deg().has_value()), int(dst.fov_limit_deg().has_value())};
+                                       PixelType type, bool mask, int plan) {
+    const bool reads_plan = plan == REMAP_PLAN_RUN;
+    const Key key{src.model_id(), reads_plan ? 0 : dst.model_id(), int(interp), channels, int(type), int(mask),
+                  int(src.fov_limit_deg().has_value()), reads_plan ? 0 : int(dst.fov_limit_deg().has_value()), plan};
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return it->second;
     gpu::ComputePipelineDesc desc{
         .spirv = gpu::FindShader(ShaderFor(type)),
         .uniform_buffers = 1,          // binding 0: RemapParams
-        .texel_buffers = 1,            // binding 1: the input image's words
-        .storage_texel_buffers = 2,    // bindings 2, 3: the output image's and the mask's words
+        .texel_buffers = 2,            // bindings 1, 2: the input image's words, the plan's positions
+        .storage_texel_buffers = 2,    // bindings 3, 4: the output image's and the mask's words
         .push_constant_bytes = 0,
         .specialization = {{0, uint32_t(key.src_model)},
                            {1, uint32_t(key.dst_model)},
@@ -250,14 +440,16 @@ struct Remapper::Impl {
                            {3, uint32_t(key.channels)},
                            {4, uint32_t(key.mask)},
                            {5, uint32_t(key.src_fov)},
-                           {6, uint32_t(key.dst_fov)}},
+                           {6, uint32_t(key.dst_fov)},
+                           {7, uint32_t(key.plan)}},
         .name = std::string(ShaderFor(type)),
     };
     return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
   }
 };
 
-Remapper::Remapper(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}, {}})) {}
+Remapper::Remapper(gpu::Context& context, const RemapperOptions& options)
+    : impl_(std::make_unique<Impl>(context, options)) {}
 Remapper::~Remapper() = default;
 Remapper::Remapper(Remapper&&) noexcept = default;
 Remapper& Remapper::operator=(Remapper&&) noexcept = default;
@@ -284,6 +476,34 @@ Remapper::ResidentImage Remapper::Upload(const ImageView& im) {
       ResidentImage::State{im.width, im.height, im.channels, im.type, std::move(buffer), std::move(view)});
   return r;
 }
+
+Remapper::Plan Remapper::MakePlan(const Camera& input_camera, std::span<const RemapOutput> views) {
+  std::vector<const RemapOutput*> ptrs;
+  for (size_t k = 0; k < views.size(); ++k) {
+    if (views[k].interp == Interp::Aa)
+      throw std::invalid_argument("remap plan view " + std::to_string(k) + ": plans do not cover interp aa (it runs the direct kernel)");
+    ptrs.push_back(&views[k]);
+  }
+  Plan plan;
+  plan.state_ = std::make_unique<Plan::State>(Plan::State{input_camera, impl_->BuildPlanViews(input_camera, ptrs), 0});
+  for (const auto& v : plan.state_->views) plan.state_->bytes += v->bytes;
+  return plan;
+}
+
+std::vector<RemapResult> Remapper::Run(const Plan& plan, std::span<const Input> inputs, bool want_mask) {
+  std::vector<Job> jobs;
+  for (size_t i = 0; i < inputs.size(); ++i)
+    for (size_t k = 0; k < plan.views(); ++k) {
+      Job job{i, plan.view(k), want_mask};
+      job.plan = &plan;
+      job.plan_view = k;
+      jobs.push_back(job);
+    }
+  return Run(inputs, jobs);
+}
+
+size_t Remapper::cached_plans() const { return impl_->plan_cache.size(); }
+size_t Remapper::cached_plan_bytes() const { return impl_->plan_cache_bytes; }
 
 RemapResult Remapper::Run(const Image& input, const Camera& input_camera, const RemapOutput& output) {
   Input in{&input, input_camera};
@@ -314,6 +534,24 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     RequireInputFits(sh.width, sh.height, sh.channels, sh.type);
     shapes.push_back(sh);
   }
+  // A job with a plan reads its output from the plan; the rest may get an automatic plan.
+  std::vector<Job> own_jobs;
+  std::vector<const PlanView*> plan_of(jobs.size(), nullptr);
+  if (std::any_of(jobs.begin(), jobs.end(), [](const Job& j) { return j.plan != nullptr; })) {
+    own_jobs.assign(jobs.begin(), jobs.end());
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const Plan* plan = jobs[j].plan;
+      if (!plan) continue;
+      if (jobs[j].plan_view >= plan->views())
+        throw std::invalid_argument("remap job " + std::to_string(j) + " names view " + std::to_string(jobs[j].plan_view) +
+                                    " of a plan of " + std::to_string(plan->views()));
+      if (jobs[j].input < inputs.size() && !(inputs[jobs[j].input].camera == plan->input_camera()))
+        throw std::invalid_argument("remap job " + std::to_string(j) + ": its input's camera is not its plan's input camera");
+      plan_of[j] = plan->state_->views[jobs[j].plan_view].get();
+      own_jobs[j].output = plan_of[j]->output;
+    }
+    jobs = own_jobs;
+  }
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].input >= inputs.size())
       throw std::invalid_argument("remap job " + std::to_string(j) + " names input " + std::to_string(jobs[j].input) +
@@ -332,6 +570,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     gpu::RequireTexelBufferElements(ctx, pixels * shapes[jobs[j].input].pixel_bytes() / 4,
                                     "output image " + std::to_string(oc.width()) + "x" + std::to_string(oc.height()));
   }
+
+  impl_->AutoPlans(inputs, jobs, plan_of);
 
   // Inputs not already on the device are uploaded for this call only.
   std::vector<ResidentImage> uploaded;
@@ -354,9 +594,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     blocks.push_back(MakeParams(inputs[job.input].camera, job.output,
                                 job.output.interp == Interp::Aa ? &in_states[job.input]->pyramid->layout : nullptr));
   const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRemapParams>(blocks), "remap params");
-  gpu::Buffer dummy_mask(ctx, {.size = 16, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                               .memory = gpu::MemoryUsage::DeviceLocal, .name = "remap no mask"});
-  gpu::BufferView dummy_mask_view(ctx, dummy_mask, VK_FORMAT_R32_UINT, 4);
+  const Impl::Dummy& dummy = impl_->GetDummy();
 
   std::vector<gpu::Buffer> out_bufs, mask_bufs;
   std::vector<gpu::BufferView> out_views, mask_views;
@@ -382,12 +620,13 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
     }
     pipes.push_back(&impl_->Pipeline(inputs[job.input].camera, oc, job.output.interp, im.channels, im.type,
-                                     job.want_mask));
+                                     job.want_mask, plan_of[j] ? REMAP_PLAN_RUN : REMAP_PLAN_NONE));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRemapParams));
     set.Bind(1, job.output.interp == Interp::Aa ? in_states[job.input]->pyramid->view : in_states[job.input]->view);
-    set.Bind(2, out_views.back());
-    set.Bind(3, job.want_mask ? mask_views.back() : dummy_mask_view);
+    set.Bind(2, plan_of[j] ? plan_of[j]->view : dummy.rg32);
+    set.Bind(3, out_views.back());
+    set.Bind(4, job.want_mask ? mask_views.back() : dummy.r32);
     sets.push_back(set);
   }
 

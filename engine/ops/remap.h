@@ -65,12 +65,29 @@ struct RemapResult {
 // the input camera's size.
 RemapResult RemapCpu(const Image& input, const Camera& input_camera, const RemapOutput& output);
 
+// Remap plans: the per-pixel input positions of (input camera, output camera, rotation) views,
+// computed once on the device and then read by the kernel instead of the camera math, for views
+// that repeat (a fixed rig over a video or over every reference of a scene). A plan stores each
+// position as two float32 words, 8 bytes per output pixel (a pinhole 1920x1200 view: 18.4 MB),
+// written by the same camera math the direct kernel runs, so a plan's outputs are the direct
+// kernel's bit for bit (engine/ops/remap_plan_gpu_test.cpp). Why float32 and not CV_16SC2-style
+// fixed point or float16: docs/performance.md, "Remap plans". Plans cover every interpolation but
+// "aa" (which needs the footprint as well; it always runs the direct kernel).
+struct RemapperOptions {
+  // Device memory (bytes) that the plans Remapper makes by itself may hold, least recently used
+  // dropped first. A view gets an automatic plan the second time Run sees it (in one call or
+  // over several), never the first: a view used once runs the direct kernel, which costs less
+  // than building a plan. 0 turns automatic plans off. Plans made by MakePlan are the caller's
+  // and not counted.
+  size_t plan_cache_bytes = size_t(256) << 20;
+};
+
 // GPU remap on a vircam::gpu::Context. Pipelines are built on first use per (input model, output
 // model, interpolation, channels, pixel type) and cached. Not thread-safe: one Remapper per
 // thread (they may share a Context).
 class Remapper {
  public:
-  explicit Remapper(gpu::Context& context);
+  explicit Remapper(gpu::Context& context, const RemapperOptions& options = {});
   ~Remapper();
   Remapper(Remapper&&) noexcept;
   Remapper& operator=(Remapper&&) noexcept;
@@ -98,6 +115,28 @@ class Remapper {
   // once, during the call (an Image converts to a view).
   ResidentImage Upload(const ImageView& image);
 
+  // A remap plan (above) for one input camera and a rig of views. Move-only; it must be destroyed
+  // before the Remapper's Context.
+  class Plan {
+   public:
+    Plan();
+    ~Plan();
+    Plan(Plan&&) noexcept;
+    Plan& operator=(Plan&&) noexcept;
+    size_t views() const;
+    const Camera& input_camera() const;  // throws std::logic_error on an empty plan
+    const RemapOutput& view(size_t i) const;
+    size_t bytes() const;  // device memory of the positions: 8 bytes per output pixel
+
+   private:
+    friend class Remapper;
+    struct State;
+    std::unique_ptr<State> state_;
+  };
+  // The plan of these views of an image from `input_camera`. Throws std::invalid_argument for an
+  // "aa" view, std::runtime_error when a view's positions are more than the device can bind.
+  Plan MakePlan(const Camera& input_camera, std::span<const RemapOutput> views);
+
   // Exactly one of `image` (uploaded by Run) and `resident` (already on the device) is set.
   struct Input {
     const Image* image = nullptr;
@@ -114,6 +153,10 @@ class Remapper {
     // width * height).
     std::span<std::byte> image_into = {};
     std::span<std::byte> mask_into = {};
+    // Optional: view `plan_view` of this plan is the output (`output` is then not read); the
+    // input's camera must be the plan's input camera.
+    const Plan* plan = nullptr;
+    size_t plan_view = 0;
   };
 
   // All jobs in one submission. Results are in job order. Throws std::invalid_argument for a bad
@@ -124,6 +167,14 @@ class Remapper {
   std::vector<RemapResult> Run(std::span<const Input> inputs, std::span<const Job> jobs);
 
   RemapResult Run(const Image& input, const Camera& input_camera, const RemapOutput& output);
+
+  // Every input through every view of the plan, in one submission: result i * plan.views() + k
+  // is input i seen by view k.
+  std::vector<RemapResult> Run(const Plan& plan, std::span<const Input> inputs, bool want_mask = true);
+
+  // Automatic plans held now (RemapperOptions::plan_cache_bytes), and their bytes.
+  size_t cached_plans() const;
+  size_t cached_plan_bytes() const;
 
   // Throws std::runtime_error if an input image of this size and type is more than the device can
   // bind (Run checks it too; a caller can check before reading a large file).

@@ -63,7 +63,7 @@ struct Encoded {
 class Pipeline {
  public:
   Pipeline(const std::vector<FrameTask>& tasks, const StreamOptions& o, gpu::Context& ctx)
-      : tasks_(tasks), o_(o), remapper_(ctx), remaining_(tasks.size()) {
+      : tasks_(tasks), o_(o), remapper_(ctx, RemapperOptions{.plan_cache_bytes = o.plan_cache_bytes}), remaining_(tasks.size()) {
     budget_ = o.memory_budget ? o.memory_budget : DefaultMemoryBudget();
     for (size_t i = 0; i < tasks.size(); ++i) {
       remaining_[i] = tasks[i].views.size();

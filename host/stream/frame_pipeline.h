@@ -83,6 +83,9 @@ struct StreamOptions {
   int decode_threads = 0;    // 0: the number of hardware threads
   int encode_threads = 0;    // 0: the number of hardware threads
   size_t max_frames_per_submit = 8;
+  // The remap plans the GPU thread's Remapper may keep for views that repeat across frames (a
+  // fixed rig; RemapperOptions::plan_cache_bytes): device memory, not counted in memory_budget.
+  size_t plan_cache_bytes = RemapperOptions{}.plan_cache_bytes;
   WriteOptions write;
   // Called from pipeline threads, one call at a time (never concurrently); may be empty.
   std::function<void(const StreamFailure&)> on_failure;

@@ -347,7 +347,8 @@ void PlanSampledCrops(const Loc360Scene& scene, const CropOptions& options, Crop
         for (Out& o : outs)
           for (int j = 0; j < sm.count; ++j) {
             const Mat3 frame_from_crop =
-                SampleRotation(sm.seed, o.camera + "/" + src.name + "/" + stem, uint64_t(j), sm.distribution);
+                SampleRotation(sm.seed, sm.fixed_rig ? o.camera : o.camera + "/" + src.name + "/" + stem, uint64_t(j),
+                               sm.distribution);
             const std::string name = stem + "_" + std::to_string(j);
             fr.crops.push_back({o.seq, &cameras.at(o.camera), frame_from_crop, o.dir / "image" / (name + "." + options.extension)});
             // crop_from_world = crop_from_frame * frame_from_world; the crop shares the frame's centre.

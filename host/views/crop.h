@@ -96,6 +96,10 @@ struct CropSampling {
   int count = 0;  // crops per frame per camera; 0: render the shipped crop poses
   std::optional<PlainFrames> plain;  // the frames from a plain folder instead of the scene's query_360/
   uint64_t seed = 0;
+  // The same `count` rotations for every frame of a camera (a fixed rig, as on a vehicle; key
+  // <camera> instead of <camera>/<sequence>/<frame>): the GPU then reuses one remap plan per
+  // view (engine/ops/remap.h) instead of computing the camera math for every frame.
+  bool fixed_rig = false;
   RotationDistribution distribution;
   std::filesystem::path out;  // required when count > 0
 };

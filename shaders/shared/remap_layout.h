@@ -21,6 +21,13 @@
 // Mip levels of an input (level 0 included) at most: enough for 65536 pixels.
 #define REMAP_MAX_LEVELS 16
 
+// Remap plans: the kernel's PLAN mode, and the word a plan stores where the input does not see
+// the ray (a NaN's bits, which no valid position has).
+#define REMAP_PLAN_NONE 0
+#define REMAP_PLAN_BUILD 1
+#define REMAP_PLAN_RUN 2
+#define REMAP_PLAN_INVALID 0xffffffffu
+
 #define REMAP_PIXELS_PER_INVOCATION 4
 #define REMAP_WORKGROUP_SIZE 64
 

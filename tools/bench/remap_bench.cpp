@@ -6,7 +6,8 @@
 //   (a) a new rotation every frame: OpenCV rebuilds its map every frame (vircam's camera math on the
 //       CPU, 2 threads through cv::parallel_for_) and then runs cv::remap; vircam runs Remapper::Run.
 //   (b) a fixed rotation: OpenCV's map is built once, untimed, and used as CV_16SC2 fixed point
-//       (OpenCV's fastest path) and as CV_32FC2; vircam runs the same Run every frame.
+//       (OpenCV's fastest path) and as CV_32FC2; vircam runs the same Run every frame, without and
+//       with a remap plan (Remapper::MakePlan, made once, untimed, as OpenCV's map is).
 // vircam's time is the whole Run call: upload of the input, compute, download of the output into a
 // new Image (OpenCV writes into a cv::Mat it reuses). The API has no resident-input path yet, so
 // "input already on the device" is not timed; --profile estimates it as Run - upload.
@@ -585,7 +586,11 @@ int Run(const Options& o) {
   gpu::ContextOptions context_options;
   context_options.device = o.device;
   gpu::Context context(context_options);
-  Remapper remapper(context);
+  // Without automatic plans: the rows "without plans" time the direct kernel even where a variant
+  // repeats a view; the plan rows use explicit plans (Remapper::MakePlan).
+  RemapperOptions direct_only;
+  direct_only.plan_cache_bytes = 0;
+  Remapper remapper(context, direct_only);
   const char* lp = std::getenv("LP_NUM_THREADS");
   const char* shader_dir = std::getenv("VIRCAM_SHADER_DIR");
   std::printf("vircam_bench_remap: median of %d frame(s) per case, after %d warm-up; variants interleaved\n", o.frames,
@@ -679,15 +684,30 @@ int Run(const Options& o) {
     const RemapOutput fixed = output_for(0);
     BuildMap(in_cam, fixed, o.map_double, map);
     cv::convertMaps(map, cv::noArray(), map16, map16_frac, CV_16SC2);
+    // vircam's plan of the view (engine/ops/remap.h), made once, untimed, as OpenCV's map is.
+    const Remapper::Plan plan = remapper.MakePlan(in_cam, {&fixed, 1});
+    {
+      const RemapResult direct = vircam_run(fixed, true);
+      const RemapResult planned = std::move(remapper.Run(plan, {&vin, 1}).front());
+      const bool same = direct.image.data == planned.image.data && direct.mask.data == planned.mask.data;
+      agree = agree && same;
+      std::snprintf(line, sizeof line, "(b) %s: plan %.1f MB; its image and mask vs the direct kernel's: %s", oc.name.c_str(),
+                    double(plan.bytes()) / 1e6, same ? "the same bytes" : "DIFFERENT");
+      notes.push_back(line);
+    }
     const std::vector<Timing> tb = TimeInterleaved(o, {
         [&](int) { cv::remap(input_mat, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
         [&](int) { cv::remap(input_mat, dst, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
         [&](int) { vircam_run(fixed, false); },
         [&](int) { vircam_run(fixed, false, true); },
+        [&](int) { remapper.Run(plan, {&vin, 1}, false); },
+        [&](int) { remapper.Run(plan, {&vin_resident, 1}, false); },
     }, &others_b);
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_16SC2", tb[0], tb[2], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_32FC2", tb[1], tb[2], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, resident input", tb[0], tb[3], pixels, others_b});
+    rows.push_back({"(b) " + oc.name + ", fixed, plan, CV_16SC2", tb[0], tb[4], pixels, others_b});
+    rows.push_back({"(b) " + oc.name + ", fixed, plan+resident, 16SC2", tb[0], tb[5], pixels, others_b});
   }
 
   PrintTable(rows);
@@ -695,7 +715,7 @@ int Run(const Options& o) {
   for (const std::string& n : notes) std::printf("%s\n", n.c_str());
   std::printf("load average %s at the end\n", LoadAverage().c_str());
   if (!agree) {
-    std::fprintf(stderr, "error: vircam's output disagrees with OpenCV's (PSNR below %.0f dB)\n", kMinPsnrDb);
+    std::fprintf(stderr, "error: vircam's output disagrees with OpenCV's (PSNR below %.0f dB), or a plan's with the direct kernel's\n", kMinPsnrDb);
     return 2;
   }
   return 0;

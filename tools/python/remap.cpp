@@ -72,8 +72,15 @@ struct PyRemapper {
   Gpu* gpu;
   Remapper remapper;
   std::mutex mutex;
-  explicit PyRemapper(py::object owner)
-      : gpu_owner(std::move(owner)), gpu(gpu_owner.cast<Gpu*>()), remapper(gpu->context()) {}
+  PyRemapper(py::object owner, const RemapperOptions& options)
+      : gpu_owner(std::move(owner)), gpu(gpu_owner.cast<Gpu*>()), remapper(gpu->context(), options) {}
+};
+
+// A remap plan (Remapper.make_plan): one output camera and a stack of K rotations.
+struct PyPlan {
+  py::object remapper_owner;  // the vircam.Remapper (and so its Gpu) outlives the plan
+  Remapper::Plan plan;
+  bool stacked = false;  // the rotations were given as a stack: outputs have a K axis
 };
 
 struct PyResident {
@@ -188,6 +195,94 @@ py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handl
   return py::make_tuple(out, mask);
 }
 
+PyPlan MakePlan(PyRemapper& self, const py::object& self_obj, const py::handle& to, const py::object& from,
+                const py::object& rotation, const py::object& rotate, const py::object& quat, bool invert_rotation,
+                const std::string& interp_name) {
+  const Interp interp = InterpArg(interp_name);
+  if (interp == Interp::Aa) throw py::value_error("make_plan: plans do not cover interp 'aa' (run it without a plan)");
+  if (from.is_none()) throw py::value_error("make_plan needs from_ (the input camera, e.g. \"equirect:4096x2048\")");
+  const Camera src = CameraArg(from, "from_", {0, 0});
+  const Camera dst = CameraArg(to, "to", {src.width(), src.height()});
+  PyPlan p{self_obj, {}, false};
+  std::vector<Mat3> rotations = ParseRotations(rotation, rotate, quat, &p.stacked);
+  if (invert_rotation)
+    for (Mat3& r : rotations) r.transposeInPlace();
+  std::vector<RemapOutput> views;
+  for (const Mat3& r : rotations) views.push_back({dst, r, interp});
+  py::gil_scoped_release release;
+  std::lock_guard lock(self.mutex);
+  p.plan = self.remapper.MakePlan(src, views);
+  return p;
+}
+
+py::tuple RunPlan(PyRemapper& self, const py::object& self_obj, const PyPlan& plan, const py::handle& image,
+                  bool want_mask, const py::object& out_arg, const py::object& mask_out_arg) {
+  if (!plan.remapper_owner.is(self_obj)) throw py::value_error("plan was made by another vircam.Remapper");
+  std::optional<ImageArg> arg;
+  const PyResident* resident = nullptr;
+  int width, height, channels, n;
+  PixelType type;
+  bool has_channels, batch;
+  if (py::isinstance<PyResident>(image)) {
+    resident = &image.cast<const PyResident&>();
+    if (!resident->remapper_owner.is(self_obj)) throw py::value_error("image was uploaded by another vircam.Remapper");
+    width = resident->image.width(), height = resident->image.height(), channels = resident->image.channels();
+    type = resident->image.type(), has_channels = resident->has_channels, batch = false, n = 1;
+  } else {
+    arg = ParseImages(image, "image");
+    width = arg->width, height = arg->height, channels = arg->channels, type = arg->type;
+    has_channels = arg->has_channels, batch = arg->batch, n = arg->n;
+  }
+  const Camera& src = plan.plan.input_camera();
+  if (src.width() != width || src.height() != height)
+    throw py::value_error("image is " + std::to_string(width) + "x" + std::to_string(height) +
+                          " but the plan's input camera is " + src.Describe());
+  const Camera& dst = plan.plan.view(0).camera;
+  const int k = int(plan.plan.views());
+  std::vector<py::ssize_t> shape;
+  if (batch) shape.push_back(n);
+  if (plan.stacked) shape.push_back(k);
+  shape.push_back(dst.height());
+  shape.push_back(dst.width());
+  std::vector<py::ssize_t> mask_shape = shape;
+  if (has_channels) shape.push_back(channels);
+  py::array out = OutputArray(out_arg, "out", DtypeOf(type), shape);
+  py::object mask = py::none();
+  const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
+  const size_t mask_bytes = size_t(dst.width()) * dst.height();
+  std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
+  std::byte* mask_data = nullptr;
+  if (!want_mask && !mask_out_arg.is_none()) throw py::value_error("mask_out given with mask=False");
+  if (want_mask) {
+    py::array m = OutputArray(mask_out_arg, "mask_out", py::dtype::of<uint8_t>(), mask_shape);
+    mask_data = static_cast<std::byte*>(m.mutable_data());
+    mask = m;
+  }
+  {
+    py::gil_scoped_release release;
+    std::lock_guard lock(self.mutex);
+    std::vector<Remapper::ResidentImage> uploaded;
+    std::vector<Remapper::Input> inputs;
+    uploaded.reserve(size_t(n));
+    for (int i = 0; i < n; ++i) {
+      if (resident == nullptr) uploaded.push_back(self.remapper.Upload(arg->view(i)));
+      inputs.push_back({nullptr, src, resident ? &resident->image : &uploaded.back()});
+    }
+    std::vector<Remapper::Job> jobs;
+    for (int i = 0; i < n; ++i)
+      for (int r = 0; r < k; ++r) {
+        const size_t j = size_t(i) * k + r;
+        Remapper::Job job{size_t(i), plan.plan.view(size_t(r)), want_mask, {out_data + j * out_bytes, out_bytes},
+                          want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>()};
+        job.plan = &plan.plan;
+        job.plan_view = size_t(r);
+        jobs.push_back(job);
+      }
+    self.remapper.Run(inputs, jobs);
+  }
+  return py::make_tuple(out, mask);
+}
+
 constexpr const char* kRemapDoc = R"doc(Render camera `to` from `image`, an image of camera `from_` (a virtual camera, or painting one back).
 
 The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
@@ -235,16 +330,44 @@ void BindRemap(py::module_& m) {
       .def_property_readonly("height", [](const PyResident& r) { return r.image.height(); })
       .def_property_readonly("channels", [](const PyResident& r) { return r.image.channels(); });
 
+  py::class_<PyPlan>(m, "RemapPlan", "Per-pixel input positions of a rig of views (Remapper.make_plan), for run(plan, image).")
+      .def_property_readonly("views", [](const PyPlan& p) { return p.plan.views(); })
+      .def_property_readonly("bytes", [](const PyPlan& p) { return p.plan.bytes(); });
+
   py::class_<PyRemapper>(m, "Remapper", R"doc(The GPU remap on one Gpu, with its pipelines cached across calls.
 
-Remapper(gpu=None): gpu None makes a vircam.Gpu() of its own. vircam.remap uses one shared
-Remapper on the default Gpu; make your own to choose the device or to upload inputs once.)doc")
-      .def(py::init([](py::object gpu) {
+Remapper(gpu=None, *, plan_cache_mb=256): gpu None makes a vircam.Gpu() of its own. vircam.remap
+uses one shared Remapper on the default Gpu; make your own to choose the device or to upload
+inputs once. A view (cameras and rotation) that a Remapper sees a second time gets a remap plan
+of its own (make_plan), kept while plan_cache_mb allows (least recently used dropped; 0: never).)doc")
+      .def(py::init([](py::object gpu, double plan_cache_mb) {
              if (gpu.is_none()) gpu = py::module_::import("vircam").attr("Gpu")();
              if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
-             return std::make_unique<PyRemapper>(gpu);
+             if (!(plan_cache_mb >= 0)) throw py::value_error("plan_cache_mb must be >= 0");
+             RemapperOptions options;
+             options.plan_cache_bytes = size_t(plan_cache_mb * double(1 << 20));
+             return std::make_unique<PyRemapper>(gpu, options);
            }),
-           "gpu"_a = py::none())
+           "gpu"_a = py::none(), py::kw_only(), "plan_cache_mb"_a = 256.0)
+      .def_property_readonly("cached_plans", [](const PyRemapper& r) { return r.remapper.cached_plans(); },
+                             "Automatic plans held now (views seen twice; at most plan_cache_mb of them).")
+      .def_property_readonly("cached_plan_bytes", [](const PyRemapper& r) { return r.remapper.cached_plan_bytes(); })
+      .def("make_plan", [](py::object self_obj, const py::handle& to, const py::object& from_,
+                           const py::object& rotation, const py::object& rotate, const py::object& quat,
+                           bool invert_rotation, const std::string& interp) {
+            return MakePlan(self_obj.cast<PyRemapper&>(), self_obj, to, from_, rotation, rotate, quat, invert_rotation, interp);
+          }, "to"_a, py::kw_only(), "from_"_a = py::none(), "rotation"_a = py::none(), "rotate"_a = py::none(),
+          "quat"_a = py::none(), "invert_rotation"_a = false, "interp"_a = "bilinear", R"doc(A remap plan: the per-pixel input positions of camera `to` seen from camera `from_` (required:
+the input camera, e.g. "equirect:4096x2048") at each rotation, computed once on the device (8
+bytes per output pixel) and read by run(plan, image) instead of the camera math. The arguments
+are run()'s; interp "aa" has no plan. run(plan, image) gives the same bytes as run(image, to, ...)
+with the same arguments.)doc")
+      .def("run", [](py::object self_obj, const PyPlan& plan, const py::handle& image, bool mask,
+                     const py::object& out, const py::object& mask_out) {
+            return RunPlan(self_obj.cast<PyRemapper&>(), self_obj, plan, image, mask, out, mask_out);
+          }, "plan"_a, "image"_a, py::kw_only(), "mask"_a = true, "out"_a = py::none(), "mask_out"_a = py::none(),
+          "run(plan, image, *, mask=True, out=None, mask_out=None): every view of a RemapPlan of `image` (an array, a "
+          "batch or a ResidentImage of the plan's input camera), shaped as run(image, to, ...) would.")
       .def_property_readonly("gpu", [](const PyRemapper& r) { return r.gpu_owner; })
       .def("upload", [](py::object self_obj, const py::handle& image) {
             PyRemapper& self = self_obj.cast<PyRemapper&>();

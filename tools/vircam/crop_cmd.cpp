@@ -24,7 +24,7 @@ Runner AddCropCommand(CLI::App& app) {
     std::string out, pitch = "-30,30", roll = "-10,10", images, sequence = "daytime_360_0";
     int quality = 95, sample = 0;
     uint64_t seed = 0;
-    bool so3 = false;
+    bool so3 = false, fixed_rig = false;
     PoseFileCli poses;
     StreamCli stream;
     JobCli job;
@@ -48,6 +48,8 @@ Runner AddCropCommand(CLI::App& app) {
   cmd->add_option("--pitch", o->pitch, "with --sample: pitch range MIN,MAX in degrees (default -30,30)");
   cmd->add_option("--roll", o->roll, "with --sample: roll range MIN,MAX in degrees (default -10,10)");
   cmd->add_flag("--so3", o->so3, "with --sample: rotations uniform on SO(3) instead of yaw/pitch/roll ranges");
+  cmd->add_flag("--fixed-rig", o->fixed_rig,
+                "with --sample: the same N rotations for every frame of a camera (a fixed rig; one remap plan per view)");
   o->stream.Add(cmd, "360° frames");
   o->job.Add(cmd, "360° frames");
   AddDeviceOption(cmd, o->device);
@@ -59,8 +61,8 @@ Runner AddCropCommand(CLI::App& app) {
     opt.extension = o->ext;
     const JobOptions jo = o->job.Make();
     AsUsage([&] {
-      if (o->sample == 0 && (!o->out.empty() || o->so3 || !o->images.empty()))
-        throw std::invalid_argument("--out, --so3 and --images go with --sample N");
+      if (o->sample == 0 && (!o->out.empty() || o->so3 || o->fixed_rig || !o->images.empty()))
+        throw std::invalid_argument("--out, --so3, --fixed-rig and --images go with --sample N");
       if (o->scene.empty() == o->images.empty()) throw std::invalid_argument("give either SCENE or --images (with --sample)");
       if (!o->images.empty()) {
         if (o->poses.poses.empty()) throw std::invalid_argument("--images needs --poses FILE");
@@ -69,6 +71,7 @@ Runner AddCropCommand(CLI::App& app) {
       opt.sample.count = o->sample;
       opt.sample.out = o->out;
       opt.sample.seed = o->seed;
+      opt.sample.fixed_rig = o->fixed_rig;
       if (o->so3) opt.sample.distribution.kind = RotationDistribution::Kind::SO3;
       auto range = [](const std::string& text, const char* what, double& lo, double& hi) {
         std::vector<double> v;

@@ -41,12 +41,15 @@ void StreamCli::Add(CLI::App* cmd, const std::string& what) {
   cmd->add_option("--threads", threads, "decode and encode threads each (default: one per hardware thread)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--batch", batch, what + " per GPU submission (default 8)")->check(CLI::PositiveNumber);
+  cmd->add_option("--plan-cache", plan_cache,
+                  "device memory for remap plans of views that repeat, e.g. 256M (default), 0 for none");
 }
 
 void StreamCli::Apply(StreamOptions& s) const {
   if (!memory.empty()) s.memory_budget = AsUsage([&] { return ParseByteSize(memory); });
   s.decode_threads = s.encode_threads = threads;
   s.max_frames_per_submit = size_t(batch);
+  if (!plan_cache.empty()) s.plan_cache_bytes = plan_cache == "0" ? 0 : AsUsage([&] { return ParseByteSize(plan_cache); });
 }
 
 std::vector<std::string> PoseFormatChoices() {

@@ -72,7 +72,7 @@ struct JobCli {
 
 // --memory, --threads, --batch of a streaming command.
 struct StreamCli {
-  std::string memory;
+  std::string memory, plan_cache;
   int threads = 0;
   int batch = 8;
   // `what`: what a submission batches ("360° frames", "input images").
