@@ -5,7 +5,8 @@
 // (pinhole, fisheye1, fisheye2, fisheye3 presets) per frame out as JPEG (quality 95), bilinear.
 // Stages alone, each over all frames, one after the other:
 //   decode  ReadImage of each frame (OpenImageIO -> libjpeg-turbo), one thread
-//   remap   Remapper::Run of the frame's 8 crops (upload, compute, download), one submission each
+//   remap   Remapper::Run of the frame's 8 crops (upload, compute, download), one submission each,
+//           with the automatic remap plans of views that repeat (--fixed-rig)
 //   encode  WriteImage of the 8 crops (JPEG q95, atomic: temp + fsync + rename), one thread
 // For each stage: wall time and this process's CPU time (all its threads: lavapipe's compute
 // threads are in the process). Bounds:
@@ -17,7 +18,13 @@
 // Then the pipeline (RenderQueryCrops with --force semantics) on the same scene: frames/s and its
 // ratio to the bound for the device it ran on (goal >= 0.9).
 //
-// Usage: vircam_bench_crop [--quick] [--frames N] [--width W] [--device NAME] [--keep DIR]
+// The pipeline runs twice, interleaved over --reps rounds (best of each): with remap plans (the
+// default: a view seen again reuses its positions, engine/ops/remap.h) and with plan_cache_bytes 0.
+// With --fixed-rig every frame has the same pose, so its 8 crops repeat from frame to frame (a rig
+// fixed on a vehicle) and the plans pay; without it each frame turns by 17 degrees, nothing
+// repeats, and the two runs show what the plans' bookkeeping costs.
+//
+// Usage: vircam_bench_crop [--quick] [--frames N] [--width W] [--fixed-rig] [--reps R] [--device NAME] [--keep DIR]
 //   --quick   3 frames of 1024x512 (a smoke run: checks that the pipeline's crops are the stage
 //             run's, byte for byte)
 //   --frames  frames (default 12); --width equirect width (default 4096; height = width / 2)
@@ -106,14 +113,14 @@ Image Panorama(int w, int f) {
 const char* kCameras[] = {"pinhole", "fisheye1", "fisheye2", "fisheye3"};
 
 // The scene: query_360/daytime_360_0 with `frames` JPEGs, and 2 crops per camera per frame.
-void MakeScene(const fs::path& root, int frames, int width) {
+void MakeScene(const fs::path& root, int frames, int width, bool fixed_rig) {
   nlohmann::ordered_json frame_poses;
   std::vector<nlohmann::ordered_json> crops(4);
   for (int f = 0; f < frames; ++f) {
     char name[16];
     std::snprintf(name, sizeof name, "%05d", f);
     WriteImage(root / "query_360/daytime_360_0/image" / (std::string(name) + ".jpg"), Panorama(width, f), {95});
-    const Mat3 wf = RotationFromYawPitchRoll(17.0 * f, 0, 0);
+    const Mat3 wf = RotationFromYawPitchRoll(fixed_rig ? 0.0 : 17.0 * f, 0, 0);
     frame_poses[std::string(name) + ".jpg"] = Matrix(wf, f);
     for (int c = 0; c < 4; ++c)
       for (int k = 0; k < 2; ++k)
@@ -134,9 +141,9 @@ void MakeScene(const fs::path& root, int frames, int width) {
 }
 
 int Run(int argc, char** argv) {
-  int frames = 12, width = 4096;
+  int frames = 12, width = 4096, reps = 1;
   std::string device, keep;
-  bool quick = false;
+  bool quick = false, fixed_rig = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -147,11 +154,14 @@ int Run(int argc, char** argv) {
     else if (a == "--frames") frames = std::stoi(value());
     else if (a == "--width") width = std::stoi(value());
     else if (a == "--device") device = value();
+    else if (a == "--fixed-rig") fixed_rig = true;
+    else if (a == "--reps") reps = std::stoi(value());
     else if (a == "--keep") keep = value();
     else throw std::invalid_argument("unknown option " + a + " (see the comment at the top of tools/bench/crop_bench.cpp)");
   }
   if (quick) frames = 3, width = 1024;
-  if (frames < 1 || width < 64 || width % 2) throw std::invalid_argument("--frames >= 1 and an even --width >= 64");
+  if (frames < 1 || width < 64 || width % 2 || reps < 1)
+    throw std::invalid_argument("--frames >= 1, an even --width >= 64, --reps >= 1");
 
   fs::path root;
   if (keep.empty()) {
@@ -168,9 +178,9 @@ int Run(int argc, char** argv) {
     }
   } cleanup{keep.empty() ? root : fs::path()};
 
-  std::printf("vircam_bench_crop: %d frames %dx%d JPEG q95 -> 2 crops x 4 cameras (pinhole, fisheye1-3), bilinear, JPEG q95\n",
-              frames, width, width / 2);
-  MakeScene(root, frames, width);
+  std::printf("vircam_bench_crop: %d frames %dx%d JPEG q95 -> 2 crops x 4 cameras (pinhole, fisheye1-3), bilinear, JPEG q95; %s\n",
+              frames, width, width / 2, fixed_rig ? "fixed rig (the same 8 views every frame)" : "each frame turned by 17 deg");
+  MakeScene(root, frames, width, fixed_rig);
   const Loc360Scene scene = OpenLoc360Scene(root);
   gpu::Context ctx({.device = device});
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
@@ -228,16 +238,23 @@ int Run(int argc, char** argv) {
   });
   remapped.clear();
 
-  // The pipeline.
+  // The pipeline, with and without remap plans, alternating; the best of `reps` of each.
   CropOptions opt;
   opt.force = true;
   CropSummary sum;
-  const Times pipe = Measure([&] { sum = RenderQueryCrops(scene, opt, ctx); });
-  if (!sum.ok() || sum.written != size_t(8 * frames)) {
-    std::fprintf(stderr, "pipeline run failed: %zu written, %zu failures%s%s\n", sum.written, sum.failures.size(),
-                 sum.failures.empty() ? "" : ": ", sum.failures.empty() ? "" : sum.failures[0].message().c_str());
-    return 1;
-  }
+  Times pipe{1e30, 0}, pipe_direct{1e30, 0};
+  for (int r = 0; r < reps; ++r)
+    for (const bool plans : {false, true}) {
+      opt.stream.plan_cache_bytes = plans ? RemapperOptions{}.plan_cache_bytes : 0;
+      const Times t = Measure([&] { sum = RenderQueryCrops(scene, opt, ctx); });
+      if (!sum.ok() || sum.written != size_t(8 * frames)) {
+        std::fprintf(stderr, "pipeline run failed: %zu written, %zu failures%s%s\n", sum.written, sum.failures.size(),
+                     sum.failures.empty() ? "" : ": ", sum.failures.empty() ? "" : sum.failures[0].message().c_str());
+        return 1;
+      }
+      Times& best = plans ? pipe : pipe_direct;
+      if (t.wall < best.wall) best = t;
+    }
   // The pipeline's crops are the stage run's, byte for byte.
   int differ = 0;
   for (int f = 0; f < frames; ++f)
@@ -270,6 +287,9 @@ int Run(int argc, char** argv) {
               double(sum.peak_reserved_bytes) / (1 << 20));
   std::printf("ratio: pipeline / %s = %.2f (goal >= 0.90)\n", cpu_device ? "CPU-shared bound" : "codec floor",
               fps / (cpu_device ? bound : floor));
+  std::printf("pipeline without remap plans (plan_cache_bytes 0): %.2f frames/s (%.1f ms/frame wall, %.1f ms/frame CPU); "
+              "with plans / without: %.2fx\n",
+              n / pipe_direct.wall, 1e3 * pipe_direct.wall / n, 1e3 * pipe_direct.cpu / n, pipe_direct.wall / pipe.wall);
   std::printf("pipeline vs stages run one after the other: %.2fx\n", (decode.wall + remap.wall + encode.wall) / pipe.wall);
   if (differ) {
     std::fprintf(stderr, "%d pipeline crops differ from the stage run's\n", differ);

@@ -5,7 +5,8 @@
 # folder: one process, the frames as an image sequence, both crops from one decode (split), 2
 # threads for the codecs and 2 for the filter. vircam runs `vircam crop` on the same frames laid
 # out as a 360Loc scene. The two outputs are compared (PSNR, must be >= 30 dB: the same views), and
-# the wall times alternate over --reps runs (best of each). docs/performance.md has the results.
+# the wall times alternate over --reps runs (best of each); case (a) runs vircam with and without
+# remap plans (--plan-cache 0). docs/performance.md has the results.
 #
 #   tools/bench/v360_bench.sh [--frames 8] [--width 4096] [--reps 3] [--quick] [--vircam PATH] [--keep DIR]
 #
@@ -143,16 +144,19 @@ ffmpeg_turning() {  # one process per frame, each with its rotations
       -map "[p]" -q:v 2 "$work/ff_turning/p_$n.jpg" -map "[f]" -q:v 2 "$work/ff_turning/f_$n.jpg"
   done
 }
-vircam_crop() { "$vircam" crop "$1" --cameras pinhole,equidistant --interp bilinear --quality 95 --force >/dev/null 2>&1; }
+vircam_crop() { "$vircam" crop "$@" --cameras pinhole,equidistant --interp bilinear --quality 95 --force >/dev/null 2>&1; }
 now() { date +%s.%N; }
 elapsed() { awk -v x="$1" -v y="$2" 'BEGIN { print y - x }'; }
 min() { awk -v a="$1" -v b="$2" 'BEGIN { print (b < a) ? b : a }'; }
-ff_a=1e9 vc_a=1e9 ff_b=1e9 vc_b=1e9
+# (a) also without remap plans (--plan-cache 0: the camera math of every view on every frame).
+ff_a=1e9 vc_a=1e9 vc_a0=1e9 ff_b=1e9 vc_b=1e9
 for ((r = 0; r < reps; r++)); do
   t0=$(now); ffmpeg_fixed; t1=$(now); vircam_crop "$fixed"; t2=$(now)
   ffmpeg_turning; t3=$(now); vircam_crop "$turning"; t4=$(now)
+  vircam_crop "$fixed" --plan-cache 0; t5=$(now)
   ff_a=$(min "$ff_a" "$(elapsed "$t0" "$t1")"); vc_a=$(min "$vc_a" "$(elapsed "$t1" "$t2")")
   ff_b=$(min "$ff_b" "$(elapsed "$t2" "$t3")"); vc_b=$(min "$vc_b" "$(elapsed "$t3" "$t4")")
+  vc_a0=$(min "$vc_a0" "$(elapsed "$t4" "$t5")")
 done
 
 # The same views? PSNR of vircam's crops against FFmpeg's (first and last frame, both cameras).
@@ -175,9 +179,10 @@ echo "         (a) the same rotations for every frame: one process over the imag
 echo "         (b) each frame its own rotations (yaw + $step deg per frame): one process per frame"
 echo "vircam:  vircam crop (decode / remap / encode pipeline) on $("$vircam" devices 2>/dev/null | awk -F "  +" '$1 == "0" { print $2 }')"
 echo "best of $reps, alternating"
-awk -v n="$frames" -v a="$ff_a" -v b="$vc_a" -v c="$ff_b" -v d="$vc_b" 'BEGIN {
+awk -v n="$frames" -v a="$ff_a" -v b="$vc_a" -v c="$ff_b" -v d="$vc_b" -v e="$vc_a0" 'BEGIN {
   printf "                                ffmpeg v360 s  vircam s   ffmpeg f/s  vircam f/s  vircam / ffmpeg\n"
-  printf "(a) same rotations, all frames  %13.3f  %8.3f  %11.2f  %10.2f  %14.2fx\n", a, b, n / a, n / b, a / b
+  printf "(a) same rotations, all frames  %13.3f  %8.3f  %11.2f  %10.2f  %14.2fx   (remap plans)\n", a, b, n / a, n / b, a / b
+  printf "(a) same, --plan-cache 0        %13.3f  %8.3f  %11.2f  %10.2f  %14.2fx   (no plans)\n", a, e, n / a, n / e, a / e
   printf "(b) rotations per frame         %13.3f  %8.3f  %11.2f  %10.2f  %14.2fx\n", c, d, n / c, n / d, c / d }'
 echo "same views: PSNR (dB) vircam vs ffmpeg, pinhole / fisheye:$report worst $worst (must be >= 30)"
 echo "uptime: $(uptime)"

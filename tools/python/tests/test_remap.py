@@ -149,3 +149,38 @@ def test_out_arrays_are_written_in_place(cameras):
         vircam.remap(batch, cam, rotate=[(0, 0, 0), (45, 0, 0)], out=ro)
     with pytest.raises(ValueError, match="mask_out given with mask=False"):
         vircam.remap(batch, cam, mask=False, mask_out=mask)
+
+
+def test_plans_give_the_bytes_of_the_direct_remap(cameras):
+    # make_plan / run(plan, image): the same arrays as run(image, to, ...) with the same arguments
+    # (a plan stores the positions the direct kernel computes), for a batch and a rotation stack,
+    # a resident input and out= arrays; the automatic plans of repeated views likewise.
+    cam, _ = cameras["fish"]
+    batch = random_image((2, 48, 96, 3), np.uint8, seed=11)
+    rot = [(0, 0, 0), (170, 20, 5), (-60, 70, 0)]
+    direct = vircam.Remapper(plan_cache_mb=0)
+    ref, ref_mask = direct.run(batch, cam, rotate=rot, interp="bicubic")
+    assert direct.cached_plans == 0
+    remapper = vircam.Remapper()
+    plan = remapper.make_plan(cam, from_="equirect:96x48", rotate=rot, interp="bicubic")
+    assert plan.views == 3 and plan.bytes == 3 * 48 * 40 * 8
+    out, mask = remapper.run(plan, batch)
+    assert out.shape == ref.shape == (2, 3, 40, 48, 3)
+    np.testing.assert_array_equal(out, ref)
+    np.testing.assert_array_equal(mask, ref_mask)
+    resident = remapper.upload(batch[1])
+    into = np.zeros_like(ref[1])
+    got, got_mask = remapper.run(plan, resident, out=into, mask=False)
+    assert got is into and got_mask is None
+    np.testing.assert_array_equal(into, ref[1])
+    # automatic: a view seen a second time gets a plan, with the same bytes
+    for k in range(3):
+        again, _ = remapper.run(batch[0], cam, rotate=rot[0], interp="bicubic")
+        np.testing.assert_array_equal(again, ref[0, 0])
+    assert remapper.cached_plans == 1 and remapper.cached_plan_bytes == 48 * 40 * 8
+    with pytest.raises(ValueError, match="aa"):
+        remapper.make_plan(cam, from_="equirect:96x48", interp="aa")
+    with pytest.raises(ValueError, match="another vircam.Remapper"):
+        direct.run(plan, batch)
+    with pytest.raises(ValueError, match="input camera"):
+        remapper.run(plan, batch[:, :, :48])
