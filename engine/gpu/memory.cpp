@@ -340,12 +340,14 @@ void Allocator::Free(MemoryAllocation& allocation) {
     return;
   }
   if (block->live != 0) return;
-  // An empty block is kept only while it is the sole block of its kind, so a loop that creates
-  // and destroys one buffer does not allocate device memory every time.
-  const auto same_kind = std::count_if(blocks_.begin(), blocks_.end(), [&](const auto& b) {
-    return b->memory_type == block->memory_type && b->linear == block->linear;
+  // One empty standard block of each kind is kept, so a loop that creates and destroys buffers
+  // does not allocate (and the kernel zero and fault in) fresh device memory every time, even
+  // while long-lived buffers (remap plans, resident inputs) hold other blocks.
+  const auto empty_same_kind = std::count_if(blocks_.begin(), blocks_.end(), [&](const auto& b) {
+    return b->memory_type == block->memory_type && b->linear == block->linear && b->live == 0 &&
+           b->size <= block_size_;
   });
-  if (same_kind > 1 || block->size > block_size_) {
+  if (empty_same_kind > 1 || block->size > block_size_) {
     std::erase_if(blocks_, [&](const auto& b) { return b.get() == block; });
   }
 }

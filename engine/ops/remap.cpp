@@ -247,7 +247,11 @@ struct Remapper::Impl {
   };
   std::map<std::string, CachedPlan> plan_cache;
   uint64_t plan_cache_bytes = 0;
-  std::map<std::string, size_t> seen;
+  struct Seen {
+    size_t count = 0;
+    uint64_t pixels = 0;  // output pixels of the view, over its sightings
+  };
+  std::map<std::string, Seen> seen;
   static constexpr size_t kSeenLimit = 4096;
   uint64_t calls = 0;
 
@@ -321,10 +325,18 @@ struct Remapper::Impl {
         continue;
       }
       if (seen.size() >= kSeenLimit && !seen.count(key)) seen.clear();
-      size_t& n = seen[key];
-      n += js.size();
-      if (n < 2) continue;
-      const uint64_t bytes = PlanBytes(jobs[js[0]].output.camera);
+      Seen& n = seen[key];
+      const Camera& oc = jobs[js[0]].output.camera;
+      n.count += js.size();
+      n.pixels += js.size() * uint64_t(oc.width()) * uint64_t(oc.height());
+      if (n.count < 2) continue;
+      // The first plan of a model pair compiles the kernel's BUILD and RUN specializations
+      // (~0.2 s each on lavapipe): made only once the view's pixels would repay that.
+      const Camera& src = inputs[jobs[js[0]].input].camera;
+      const Key build_key{src.model_id(), oc.model_id(), int(Interp::Nearest), 1, int(PixelType::U8), 0,
+                          int(src.fov_limit_deg().has_value()), int(oc.fov_limit_deg().has_value()), REMAP_PLAN_BUILD};
+      if (!pipelines.count(build_key) && n.pixels < options.plan_after_pixels) continue;
+      const uint64_t bytes = PlanBytes(oc);
       if (bytes > options.plan_cache_bytes) continue;
       try {  // a view too large for a plan's texel buffer runs the direct kernel
         gpu::RequireTexelBufferElements(ctx, bytes / 4, "remap plan");

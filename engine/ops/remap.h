@@ -75,11 +75,17 @@ RemapResult RemapCpu(const Image& input, const Camera& input_camera, const Remap
 // "aa" (which needs the footprint as well; it always runs the direct kernel).
 struct RemapperOptions {
   // Device memory (bytes) that the plans Remapper makes by itself may hold, least recently used
-  // dropped first. A view gets an automatic plan the second time Run sees it (in one call or
-  // over several), never the first: a view used once runs the direct kernel, which costs less
-  // than building a plan. 0 turns automatic plans off. Plans made by MakePlan are the caller's
+  // dropped first. A view gets an automatic plan at the earliest the second time Run sees it (in
+  // one call or over several; plan_after_pixels below), never the first: a view used once runs
+  // the direct kernel, which costs less than building a plan. 0 turns automatic plans off. Plans made by MakePlan are the caller's
   // and not counted.
   size_t plan_cache_bytes = size_t(256) << 20;
+  // The first automatic plan for a pair of camera models also compiles two pipelines (~0.2 s
+  // each on lavapipe, more on a loaded machine): it is made only once the view's output pixels
+  // over its sightings reach this (32 Mpixel: 14 frames of the 1920x1200 pinhole, 122 cube faces
+  // of 512x512; the camera math a plan saves is ~5-10 ns per pixel there). Later plans of that
+  // model pair are made at the second sighting.
+  uint64_t plan_after_pixels = uint64_t(32) << 20;
 };
 
 // GPU remap on a vircam::gpu::Context. Pipelines are built on first use per (input model, output

@@ -1,8 +1,8 @@
 // Remap plans (engine/ops/remap.h) against the direct kernel: the same bytes (tolerance 0: a plan
 // stores the float positions the direct kernel computes), for pinhole, Double Sphere and equirect
 // outputs, from equirect and fisheye inputs, every interpolation a plan covers and every pixel
-// type; the automatic plans (made on a view's second use, bounded by their budget, never for
-// "aa"); and that plans give their device memory back. Runs with validation on.
+// type; the automatic plans (made on a view's second use once their pipelines pay, bounded by
+// their budget, never for "aa"); and that plans give their device memory back. Runs with validation on.
 #include <algorithm>
 
 #include <gtest/gtest.h>
@@ -164,7 +164,15 @@ TEST_F(RemapPlanGpu, AutomaticPlansForRepeatedViews) {
   Remapper direct(ctx(), none);
   const RemapResult ra = direct.Run(input, src, a), rb = direct.Run(input, src, b), rc = direct.Run(input, src, c);
 
-  Remapper remapper(ctx());
+  // By default the first plan of a model pair waits for 32 Mpixel of the view (it compiles two
+  // pipelines): these small views are seen 3 times and still run direct.
+  Remapper cautious(ctx());
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(SameBytes(cautious.Run(input, src, a).image, ra.image));
+  EXPECT_EQ(cautious.cached_plans(), 0u);
+
+  RemapperOptions eager;
+  eager.plan_after_pixels = 0;
+  Remapper remapper(ctx(), eager);
   EXPECT_TRUE(SameBytes(remapper.Run(input, src, a).image, ra.image));
   EXPECT_EQ(remapper.cached_plans(), 0u);  // seen once: direct
   EXPECT_TRUE(SameBytes(remapper.Run(input, src, a).image, ra.image));
@@ -182,7 +190,7 @@ TEST_F(RemapPlanGpu, AutomaticPlansForRepeatedViews) {
   EXPECT_EQ(remapper.cached_plans(), 2u);  // a and b; never aa
 
   // A budget for two of the three views: c's plan drops the least recently used (a).
-  RemapperOptions small;
+  RemapperOptions small = eager;
   small.plan_cache_bytes = 96 * 60 * 8 + 80 * 64 * 8;
   Remapper bounded(ctx(), small);
   for (const RemapOutput* v : {&a, &a, &b, &b, &c, &c}) bounded.Run(input, src, *v);
@@ -198,7 +206,9 @@ TEST_F(RemapPlanGpu, AutomaticPlansForRepeatedViews) {
 TEST_F(RemapPlanGpu, PlansAreReleased) {
   const gpu::AllocatorStats before = ctx().allocator().stats();
   {
-    Remapper remapper(ctx());
+    RemapperOptions eager;
+    eager.plan_after_pixels = 0;
+    Remapper remapper(ctx(), eager);
     const Camera src(160, 80, EquirectModel{});
     const Image input = Noise(160, 80, 3, PixelType::U8);
     const RemapOutput view{Outputs()[1], RotationFromYawPitchRoll(10, 20, 30)};

@@ -338,8 +338,10 @@ void BindRemap(py::module_& m) {
 
 Remapper(gpu=None, *, plan_cache_mb=256): gpu None makes a vircam.Gpu() of its own. vircam.remap
 uses one shared Remapper on the default Gpu; make your own to choose the device or to upload
-inputs once. A view (cameras and rotation) that a Remapper sees a second time gets a remap plan
-of its own (make_plan), kept while plan_cache_mb allows (least recently used dropped; 0: never).)doc")
+inputs once. A view (cameras and rotation) that a Remapper sees again gets a remap plan of its
+own (make_plan): at its second sighting once the Remapper has compiled the plan kernels for that
+pair of camera models, else once 32 Mpixel of the view were seen; kept while plan_cache_mb allows
+(least recently used dropped; 0: never).)doc")
       .def(py::init([](py::object gpu, double plan_cache_mb) {
              if (gpu.is_none()) gpu = py::module_::import("vircam").attr("Gpu")();
              if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
