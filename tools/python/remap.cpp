@@ -6,6 +6,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <span>
@@ -119,49 +120,48 @@ py::array OutputArray(const py::object& given, const char* what, const py::dtype
   return a;
 }
 
-py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handle& image, const py::handle& to,
-                   const py::object& from, const py::object& rotation, const py::object& rotate,
-                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask,
-                   const py::object& out_arg, const py::object& mask_out_arg) {
-  // Everything is checked before the GPU is touched, as the command line does.
-  const Interp interp = InterpArg(interp_name);
+// The `image` argument of run(): arrays (one image or a batch) or a ResidentImage of this Remapper.
+struct InputArg {
   std::optional<ImageArg> arg;
   const PyResident* resident = nullptr;
-  int width, height, channels, n;
-  PixelType type;
-  bool has_channels, batch;
-  if (py::isinstance<PyResident>(image)) {
-    resident = &image.cast<const PyResident&>();
-    if (!resident->remapper_owner.is(self_obj))
-      throw py::value_error("image was uploaded by another vircam.Remapper");
-    width = resident->image.width(), height = resident->image.height(), channels = resident->image.channels();
-    type = resident->image.type(), has_channels = resident->has_channels, batch = false, n = 1;
-  } else {
-    arg = ParseImages(image, "image");
-    width = arg->width, height = arg->height, channels = arg->channels, type = arg->type;
-    has_channels = arg->has_channels, batch = arg->batch, n = arg->n;
-  }
-  const Camera src = from.is_none() ? Camera::Equirect(width, height) : CameraArg(from, "from_", {width, height});
-  if (src.width() != width || src.height() != height)
-    throw py::value_error("image is " + std::to_string(width) + "x" + std::to_string(height) + " but camera from_ is " +
-                          src.Describe());
-  const Camera dst = CameraArg(to, "to", {src.width(), src.height()});
-  bool stacked = false;
-  std::vector<Mat3> rotations = ParseRotations(rotation, rotate, quat, &stacked);
-  if (invert_rotation)
-    for (Mat3& r : rotations) r.transposeInPlace();
-  const int k = int(rotations.size());
+  int width = 0, height = 0, channels = 0, n = 1;
+  PixelType type = PixelType::U8;
+  bool has_channels = true, batch = false;
+};
 
+InputArg ParseInput(const py::handle& image, const py::object& self_obj) {
+  InputArg in;
+  if (py::isinstance<PyResident>(image)) {
+    in.resident = &image.cast<const PyResident&>();
+    if (!in.resident->remapper_owner.is(self_obj))
+      throw py::value_error("image was uploaded by another vircam.Remapper");
+    const Remapper::ResidentImage& r = in.resident->image;
+    in.width = r.width(), in.height = r.height(), in.channels = r.channels(), in.type = r.type();
+    in.has_channels = in.resident->has_channels;
+  } else {
+    in.arg = ParseImages(image, "image");
+    in.width = in.arg->width, in.height = in.arg->height, in.channels = in.arg->channels, in.type = in.arg->type;
+    in.has_channels = in.arg->has_channels, in.batch = in.arg->batch, in.n = in.arg->n;
+  }
+  return in;
+}
+
+// Every input image through k views of camera `dst` in one submission, into new (or the
+// caller's) arrays shaped [N,] [K,] H, W [, C]; `job(r)` makes the job of view r (its output or
+// plan; the rest is filled here).
+py::tuple RunViews(PyRemapper& self, const InputArg& in, const Camera& src, const Camera& dst, int k, bool stacked,
+                   bool want_mask, const py::object& out_arg, const py::object& mask_out_arg,
+                   const std::function<Remapper::Job(int)>& job) {
   std::vector<py::ssize_t> shape;
-  if (batch) shape.push_back(n);
+  if (in.batch) shape.push_back(in.n);
   if (stacked) shape.push_back(k);
   shape.push_back(dst.height());
   shape.push_back(dst.width());
   std::vector<py::ssize_t> mask_shape = shape;
-  if (has_channels) shape.push_back(channels);
-  py::array out = OutputArray(out_arg, "out", DtypeOf(type), shape);
+  if (in.has_channels) shape.push_back(in.channels);
+  py::array out = OutputArray(out_arg, "out", DtypeOf(in.type), shape);
   py::object mask = py::none();
-  const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
+  const size_t out_bytes = size_t(dst.width()) * dst.height() * in.channels * BytesPerChannel(in.type);
   const size_t mask_bytes = size_t(dst.width()) * dst.height();
   std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
   std::byte* mask_data = nullptr;
@@ -171,28 +171,50 @@ py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handl
     mask_data = static_cast<std::byte*>(m.mutable_data());
     mask = m;
   }
-
+  std::vector<Remapper::Job> jobs;
+  for (int i = 0; i < in.n; ++i)
+    for (int r = 0; r < k; ++r) {
+      const size_t j = size_t(i) * k + r;
+      Remapper::Job jb = job(r);
+      jb.input = size_t(i);
+      jb.want_mask = want_mask;
+      jb.image_into = {out_data + j * out_bytes, out_bytes};
+      jb.mask_into = want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>();
+      jobs.push_back(jb);
+    }
   {
     py::gil_scoped_release release;
     std::lock_guard lock(self.mutex);
     std::vector<Remapper::ResidentImage> uploaded;
     std::vector<Remapper::Input> inputs;
-    uploaded.reserve(size_t(n));
-    for (int i = 0; i < n; ++i) {
-      if (resident == nullptr) uploaded.push_back(self.remapper.Upload(arg->view(i)));
-      inputs.push_back({nullptr, src, resident ? &resident->image : &uploaded.back()});
-    }
-    std::vector<Remapper::Job> jobs;
-    for (int i = 0; i < n; ++i) {
-      for (int r = 0; r < k; ++r) {
-        const size_t j = size_t(i) * k + r;
-        jobs.push_back({size_t(i), {dst, rotations[r], interp}, want_mask, {out_data + j * out_bytes, out_bytes},
-                        want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>()});
-      }
+    uploaded.reserve(size_t(in.n));
+    for (int i = 0; i < in.n; ++i) {
+      if (in.resident == nullptr) uploaded.push_back(self.remapper.Upload(in.arg->view(i)));
+      inputs.push_back({nullptr, src, in.resident ? &in.resident->image : &uploaded.back()});
     }
     self.remapper.Run(inputs, jobs);
   }
   return py::make_tuple(out, mask);
+}
+
+py::tuple RunRemap(PyRemapper& self, const py::object& self_obj, const py::handle& image, const py::handle& to,
+                   const py::object& from, const py::object& rotation, const py::object& rotate,
+                   const py::object& quat, bool invert_rotation, const std::string& interp_name, bool want_mask,
+                   const py::object& out_arg, const py::object& mask_out_arg) {
+  // Everything is checked before the GPU is touched, as the command line does.
+  const Interp interp = InterpArg(interp_name);
+  const InputArg in = ParseInput(image, self_obj);
+  const Camera src = from.is_none() ? Camera::Equirect(in.width, in.height) : CameraArg(from, "from_", {in.width, in.height});
+  if (src.width() != in.width || src.height() != in.height)
+    throw py::value_error("image is " + std::to_string(in.width) + "x" + std::to_string(in.height) + " but camera from_ is " +
+                          src.Describe());
+  const Camera dst = CameraArg(to, "to", {src.width(), src.height()});
+  bool stacked = false;
+  std::vector<Mat3> rotations = ParseRotations(rotation, rotate, quat, &stacked);
+  if (invert_rotation)
+    for (Mat3& r : rotations) r.transposeInPlace();
+  return RunViews(self, in, src, dst, int(rotations.size()), stacked, want_mask, out_arg, mask_out_arg,
+                  [&](int r) { return Remapper::Job{0, {dst, rotations[size_t(r)], interp}}; });
 }
 
 PyPlan MakePlan(PyRemapper& self, const py::object& self_obj, const py::handle& to, const py::object& from,
@@ -218,69 +240,18 @@ PyPlan MakePlan(PyRemapper& self, const py::object& self_obj, const py::handle& 
 py::tuple RunPlan(PyRemapper& self, const py::object& self_obj, const PyPlan& plan, const py::handle& image,
                   bool want_mask, const py::object& out_arg, const py::object& mask_out_arg) {
   if (!plan.remapper_owner.is(self_obj)) throw py::value_error("plan was made by another vircam.Remapper");
-  std::optional<ImageArg> arg;
-  const PyResident* resident = nullptr;
-  int width, height, channels, n;
-  PixelType type;
-  bool has_channels, batch;
-  if (py::isinstance<PyResident>(image)) {
-    resident = &image.cast<const PyResident&>();
-    if (!resident->remapper_owner.is(self_obj)) throw py::value_error("image was uploaded by another vircam.Remapper");
-    width = resident->image.width(), height = resident->image.height(), channels = resident->image.channels();
-    type = resident->image.type(), has_channels = resident->has_channels, batch = false, n = 1;
-  } else {
-    arg = ParseImages(image, "image");
-    width = arg->width, height = arg->height, channels = arg->channels, type = arg->type;
-    has_channels = arg->has_channels, batch = arg->batch, n = arg->n;
-  }
+  const InputArg in = ParseInput(image, self_obj);
   const Camera& src = plan.plan.input_camera();
-  if (src.width() != width || src.height() != height)
-    throw py::value_error("image is " + std::to_string(width) + "x" + std::to_string(height) +
+  if (src.width() != in.width || src.height() != in.height)
+    throw py::value_error("image is " + std::to_string(in.width) + "x" + std::to_string(in.height) +
                           " but the plan's input camera is " + src.Describe());
-  const Camera& dst = plan.plan.view(0).camera;
-  const int k = int(plan.plan.views());
-  std::vector<py::ssize_t> shape;
-  if (batch) shape.push_back(n);
-  if (plan.stacked) shape.push_back(k);
-  shape.push_back(dst.height());
-  shape.push_back(dst.width());
-  std::vector<py::ssize_t> mask_shape = shape;
-  if (has_channels) shape.push_back(channels);
-  py::array out = OutputArray(out_arg, "out", DtypeOf(type), shape);
-  py::object mask = py::none();
-  const size_t out_bytes = size_t(dst.width()) * dst.height() * channels * BytesPerChannel(type);
-  const size_t mask_bytes = size_t(dst.width()) * dst.height();
-  std::byte* out_data = static_cast<std::byte*>(out.mutable_data());
-  std::byte* mask_data = nullptr;
-  if (!want_mask && !mask_out_arg.is_none()) throw py::value_error("mask_out given with mask=False");
-  if (want_mask) {
-    py::array m = OutputArray(mask_out_arg, "mask_out", py::dtype::of<uint8_t>(), mask_shape);
-    mask_data = static_cast<std::byte*>(m.mutable_data());
-    mask = m;
-  }
-  {
-    py::gil_scoped_release release;
-    std::lock_guard lock(self.mutex);
-    std::vector<Remapper::ResidentImage> uploaded;
-    std::vector<Remapper::Input> inputs;
-    uploaded.reserve(size_t(n));
-    for (int i = 0; i < n; ++i) {
-      if (resident == nullptr) uploaded.push_back(self.remapper.Upload(arg->view(i)));
-      inputs.push_back({nullptr, src, resident ? &resident->image : &uploaded.back()});
-    }
-    std::vector<Remapper::Job> jobs;
-    for (int i = 0; i < n; ++i)
-      for (int r = 0; r < k; ++r) {
-        const size_t j = size_t(i) * k + r;
-        Remapper::Job job{size_t(i), plan.plan.view(size_t(r)), want_mask, {out_data + j * out_bytes, out_bytes},
-                          want_mask ? std::span<std::byte>(mask_data + j * mask_bytes, mask_bytes) : std::span<std::byte>()};
-        job.plan = &plan.plan;
-        job.plan_view = size_t(r);
-        jobs.push_back(job);
-      }
-    self.remapper.Run(inputs, jobs);
-  }
-  return py::make_tuple(out, mask);
+  return RunViews(self, in, src, plan.plan.view(0).camera, int(plan.plan.views()), plan.stacked, want_mask, out_arg,
+                  mask_out_arg, [&](int r) {
+                    Remapper::Job job{0, plan.plan.view(size_t(r))};
+                    job.plan = &plan.plan;
+                    job.plan_view = size_t(r);
+                    return job;
+                  });
 }
 
 constexpr const char* kRemapDoc = R"doc(Render camera `to` from `image`, an image of camera `from_` (a virtual camera, or painting one back).
