@@ -4,6 +4,7 @@
 #include "host/groundtruth/registration.h"
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +16,7 @@
 #include <open3d/geometry/KDTreeSearchParam.h>
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/Registration.h>
+#include <open3d/pipelines/registration/RobustKernel.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
 
 #include "host/synth/textures.h"
@@ -128,7 +130,10 @@ IcpResult AlignPointToPlane(const std::vector<Eigen::Vector3d>& source, const st
   Eigen::Matrix4d t = initial.matrix();
   reg::RegistrationResult result;
   for (double d : options.max_correspondence) {
-    result = reg::RegistrationICP(src, dst, d, t, reg::TransformationEstimationPointToPlane(),
+    // Tukey's loss at a third of the stage's distance: wrong pairs (an edge, a column, a surface
+    // the other scan did not see) stop pulling.
+    result = reg::RegistrationICP(src, dst, d, t,
+                                  reg::TransformationEstimationPointToPlane(std::make_shared<reg::TukeyLoss>(d / 3)),
                                   reg::ICPConvergenceCriteria(1e-9, 1e-9, options.max_iterations));
     if (result.fitness_ > 0) t = result.transformation_;
   }
