@@ -41,7 +41,7 @@ std::vector<std::string> Subcommands() {
       continue;
     }
     std::smatch m;
-    if (in_list && std::regex_search(l, m, std::regex(R"(^\s+([a-z0-9]+)\s)"))) subs.push_back(m[1]);
+    if (in_list && std::regex_search(l, m, std::regex(R"(^\s+([a-z0-9][a-z0-9-]*)\s)"))) subs.push_back(m[1]);
   }
   return subs;
 }
@@ -51,7 +51,7 @@ std::map<std::string, std::set<std::string>> DocumentedOptions() {
   const std::string doc = testing::ReadTextFile(testing::SourceDir() / "docs/cli.md");
   std::map<std::string, std::set<std::string>> out;
   std::stringstream in(doc);
-  const std::regex heading(R"(^#{2,3} vircam ([a-z0-9]+)\b(.*)$)");
+  const std::regex heading(R"(^#{2,3} vircam ([a-z0-9][a-z0-9-]*)\b(.*)$)");
   const std::regex option(R"(--[a-z0-9][a-z0-9-]*)");
   for (std::string l; std::getline(in, l);) {
     std::smatch m;
