@@ -12,7 +12,7 @@
 # that once crashed keeps being tried in CI without clang.
 option(VIRCAM_FUZZ "Build the libFuzzer harnesses of the parsers (clang; tools/fuzz.sh)" OFF)
 
-set(VIRCAM_FUZZ_HARNESSES camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
+set(VIRCAM_FUZZ_HARNESSES camera_file pose pairs hloc_h5 gltf mesh image cli_spec lidar_ply)
 set(_vircam_fuzz_dir ${PROJECT_SOURCE_DIR}/tests/fuzz)
 
 # The host-layer files the harnesses reach (the rest of vircam_host needs Vulkan).
@@ -20,6 +20,7 @@ set(_vircam_fuzz_host_sources
   host/dataset/loc360.cpp host/dataset/pairs.cpp host/dataset/pose.cpp
   host/io/atomic_file.cpp host/io/image_io.cpp
   host/jobs/shard.cpp
+  host/lidar/lidar_ply.cpp
   host/localize/hloc_import.cpp
   host/stream/byte_size.cpp
   host/synth/scene_gltf.cpp

@@ -38,7 +38,7 @@ while (($#)); do
   esac
   shift
 done
-HARNESSES=(camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
+HARNESSES=(camera_file pose pairs hloc_h5 gltf mesh image cli_spec lidar_ply)
 [ -n "$ONLY" ] && read -r -a HARNESSES <<<"$ONLY"
 
 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \

@@ -35,6 +35,7 @@
 #include "engine/core/lidar.h"
 #include "engine/core/scene.h"
 #include "host/jobs/job.h"
+#include "host/lidar/lidar_ply.h"
 
 namespace vircam {
 
@@ -64,10 +65,6 @@ class LidarScanner {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-void WriteLidarPly(const std::filesystem::path& path, const LidarScan& scan);
-// Reads a PLY of exactly the layout above; throws std::runtime_error naming the file otherwise.
-LidarScan ReadLidarPly(const std::filesystem::path& path);
 
 struct LidarRunOptions {
   LidarModel model;

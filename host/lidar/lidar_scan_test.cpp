@@ -217,6 +217,18 @@ TEST(LidarScan, PlyRoundTrip) {
   EXPECT_EQ(std::filesystem::file_size(dir / "a.ply"), testing::ReadTextFile(dir / "a.ply").find("end_header\n") + 11 + 22 * s.size());
   testing::WriteTextFile(dir / "b.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
   EXPECT_THROW(ReadLidarPly(dir / "b.ply"), std::runtime_error);
+  // A header claiming more vertices than the file holds, or a cut file: refused, naming why.
+  std::string text = testing::ReadTextFile(dir / "a.ply");
+  const size_t count_at = text.find("element vertex ") + 15;
+  testing::WriteTextFile(dir / "c.ply", text.substr(0, count_at) + "99999999999999999" + text.substr(text.find('\n', count_at)));
+  EXPECT_THROW(ReadLidarPly(dir / "c.ply"), std::runtime_error);
+  testing::WriteTextFile(dir / "d.ply", text.substr(0, text.size() - 5));
+  try {
+    ReadLidarPly(dir / "d.ply");
+    ADD_FAILURE() << "a cut file was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
 }
 
 // A run: poses.txt gives sensor_from_world at each scan's start; a scan far from any geometry (the
