@@ -26,6 +26,9 @@ layout(constant_id = 6) const int DST_FOV = 1;
 // input does not see the ray) instead of sampling; REMAP_PLAN_RUN reads them back. BUILD and NONE
 // run the same map_position, so a plan's outputs equal the direct kernel's bit for bit.
 layout(constant_id = 7) const int PLAN = REMAP_PLAN_NONE;
+// 1 when the input's mip pyramid is split (RemapperOptions::max_pyramid_texels): level 0 in
+// in_texels, levels 1.. in in_hi_texels, their offsets counted from level 1.
+layout(constant_id = 8) const int MIP_SPLIT = 0;
 
 // A uniform buffer, not a storage buffer: CPU drivers (lavapipe) load storage-buffer fields per
 // invocation lane, which was this kernel's largest cost; uniform fields are loaded once.
@@ -35,13 +38,19 @@ layout(std140, set = 0, binding = 0) uniform ParamsBuffer { RemapParams job; };
 // instructions on CPU drivers, where storage-buffer loads go lane by lane, and
 // texel buffers may be far larger than maxStorageBufferRange.
 layout(set = 0, binding = 1) uniform usamplerBuffer in_texels;
-uint in_words(uint i) { return texelFetch(in_texels, int(i)).r; }
 // A plan's positions (PLAN == REMAP_PLAN_RUN), one R32G32_UINT texel per output pixel.
 layout(set = 0, binding = 2) uniform usamplerBuffer plan_texels;
+// Levels 1.. of a split mip pyramid (MIP_SPLIT); read only while g_hi is set (fetch_in, l > 0).
+layout(set = 0, binding = 3) uniform usamplerBuffer in_hi_texels;
+bool g_hi = false;
+uint in_words(uint i) {
+  if (MIP_SPLIT != 0 && g_hi) return texelFetch(in_hi_texels, int(i)).r;
+  return texelFetch(in_texels, int(i)).r;
+}
 // The output image and mask words, as R32_UINT storage texel buffers (image stores, for the
 // same reason); a plan's words when PLAN == REMAP_PLAN_BUILD.
-layout(set = 0, binding = 3, r32ui) uniform writeonly uimageBuffer out_img;
-layout(set = 0, binding = 4, r32ui) uniform writeonly uimageBuffer mask_img;
+layout(set = 0, binding = 4, r32ui) uniform writeonly uimageBuffer out_img;
+layout(set = 0, binding = 5, r32ui) uniform writeonly uimageBuffer mask_img;
 void out_word(uint i, uint v) { imageStore(out_img, int(i), uvec4(v)); }
 
 #include "pixel_io.glsl"
@@ -80,6 +89,7 @@ vec4 fetch_in(int x, int y, int w, int h, uint first, int l) {
     x = clamp(x, 0, w - 1);
     y = clamp(y, 0, h - 1);
   }
+  g_hi = l > 0;
   return load_pixel(first + uint(y) * uint(w) + uint(x));
 }
 

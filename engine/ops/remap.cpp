@@ -190,10 +190,13 @@ struct Remapper::ResidentImage::State {
   gpu::BufferView view;
   // The mip pyramid ("aa"), level 0 included: built on the device the first time an "aa" job
   // reads this input, then kept with it.
+  // Split (RemapperOptions::max_pyramid_texels): level 0 stays in `buffer` above and this one
+  // holds levels 1..; `layout` is what the kernel is given (offsets counted from level 1 then).
   struct Pyramid {
     MipLayout layout;
     gpu::Buffer buffer;
     gpu::BufferView view;
+    bool split = false;
   };
   std::optional<Pyramid> pyramid = std::nullopt;
 };
@@ -213,7 +216,7 @@ struct Remapper::Impl {
   RemapperOptions options;
   // The kernel's specialization constants -> pipeline.
   struct Key {
-    int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov, plan;
+    int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov, plan, mip_split;
     auto operator<=>(const Key&) const = default;
   };
   std::map<Key, gpu::ComputePipeline> pipelines;
@@ -291,8 +294,9 @@ struct Remapper::Impl {
       set.Bind(0, params.buffer, params.offset(k), sizeof(GpuRemapParams));
       set.Bind(1, d.r32);
       set.Bind(2, d.rg32);
-      set.Bind(3, words.back());
-      set.Bind(4, d.r32);
+      set.Bind(3, d.r32);
+      set.Bind(4, words.back());
+      set.Bind(5, d.r32);
       sets.push_back(set);
     }
     ctx.Submit([&](VkCommandBuffer cmd) {
@@ -375,21 +379,36 @@ struct Remapper::Impl {
   }
 
   // Builds `im`'s mip pyramid on the device if it has none: a copy of level 0, then one
-  // dispatch per level, each reading the level before it.
+  // dispatch per level, each reading the level before it. A pyramid larger than one texel buffer
+  // may be is split: level 0 is read from the input's own buffer, levels 1.. from a second one.
   void EnsurePyramid(ResidentImage::State& im) {
     if (im.pyramid) return;
     const MipLayout layout = MipLayoutFor(im.width, im.height);
     const uint64_t words = InputWords(layout.pixels, 1, im.channels, im.type);
-    gpu::RequireTexelBufferElements(ctx, words,
-                                    "the mip pyramid of input image " + ImageDesc(im.width, im.height, im.channels, im.type) +
-                                        " (interp aa: 4/3 of the image)");
-    ResidentImage::State::Pyramid pyr{layout,
-                                      gpu::Buffer(ctx, gpu::BufferDesc{.size = 4 * words,
+    const uint64_t limit = options.max_pyramid_texels ? options.max_pyramid_texels : ctx.info().max_texel_buffer_elements;
+    const bool split = words > limit && layout.levels > 1;
+    // Offsets are multiples of 4 pixels, so a pixel offset is a whole word offset in every layout.
+    const uint64_t level0_words = ExpandsToRgbx(im.channels, im.type)
+                                      ? layout.offset[1]
+                                      : uint64_t(layout.offset[1]) * uint64_t(im.channels) * BytesPerChannel(im.type) / 4;
+    const uint64_t buffer_words = split ? words - level0_words : words;
+    const std::string what = "the mip pyramid of input image " + ImageDesc(im.width, im.height, im.channels, im.type) +
+                             (split ? " (interp aa: levels 1.., 1/3 of the image)" : " (interp aa: 4/3 of the image)");
+    if (options.max_pyramid_texels && buffer_words > limit)
+      throw std::runtime_error(what + " needs " + std::to_string(buffer_words) + " texels of a texel buffer, more than max_pyramid_texels (" +
+                               std::to_string(limit) + ")");
+    gpu::RequireTexelBufferElements(ctx, buffer_words, what);
+    MipLayout kernel_layout = layout;
+    if (split)
+      for (int l = 1; l < layout.levels; ++l) kernel_layout.offset[l] = layout.offset[l] - layout.offset[1];
+    ResidentImage::State::Pyramid pyr{kernel_layout,
+                                      gpu::Buffer(ctx, gpu::BufferDesc{.size = 4 * buffer_words,
                                                                        .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                                                                 VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                                                        .memory = gpu::MemoryUsage::DeviceLocal,
                                                                        .name = "remap mip pyramid " + ImageDesc(im.width, im.height, im.channels, im.type)}),
-                                      {}};
+                                      {},
+                                      split};
     pyr.view = gpu::BufferView(ctx, pyr.buffer, VK_FORMAT_R32_UINT, 4);
     if (layout.levels > 1) {
       auto key = std::make_pair(im.channels, int(im.type));
@@ -404,20 +423,29 @@ struct Remapper::Impl {
         it = mip_pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first;
       }
       const gpu::ComputePipeline& pipe = it->second;
-      gpu::DescriptorArena arena(ctx, 1);
-      gpu::DescriptorSet set = arena.Allocate(pipe);
+      gpu::DescriptorArena arena(ctx, 2);
+      gpu::DescriptorSet set = arena.Allocate(pipe);  // level l - 1 and level l in the pyramid's buffer
       set.Bind(0, pyr.view);
       set.Bind(1, pyr.view);
+      gpu::DescriptorSet first_set = set;  // level 0 -> level 1: from the input's buffer when split
+      if (split) {
+        first_set = arena.Allocate(pipe);
+        first_set.Bind(0, im.view);
+        first_set.Bind(1, pyr.view);
+      }
       ctx.Submit([&](VkCommandBuffer cmd) {
-        VkBufferCopy region{0, 0, im.buffer.size()};
-        vkCmdCopyBuffer(cmd, im.buffer.handle(), pyr.buffer.handle(), 1, &region);
-        gpu::TransferToComputeBarrier(cmd);
+        if (!split) {
+          VkBufferCopy region{0, 0, im.buffer.size()};
+          vkCmdCopyBuffer(cmd, im.buffer.handle(), pyr.buffer.handle(), 1, &region);
+          gpu::TransferToComputeBarrier(cmd);
+        }
         for (int l = 1; l < layout.levels; ++l) {
+          const uint32_t src_first = l == 1 ? 0u : kernel_layout.offset[l - 1];
           struct { uint32_t src_first, dst_first; int32_t src_width, src_height; } push{
-              layout.offset[l - 1], layout.offset[l], im.width >> (l - 1), im.height >> (l - 1)};
+              src_first, kernel_layout.offset[l], im.width >> (l - 1), im.height >> (l - 1)};
           const uint32_t groups = gpu::DivUp(uint64_t(im.width >> l) * uint64_t(im.height >> l), 256);
           const uint32_t gx = std::min<uint32_t>(groups, 32768);
-          gpu::Dispatch(cmd, pipe, set, push, gx, gpu::DivUp(groups, gx), 1);
+          gpu::Dispatch(cmd, pipe, l == 1 ? first_set : set, push, gx, gpu::DivUp(groups, gx), 1);
           gpu::ComputeToComputeBarrier(cmd);
         }
       });
@@ -434,17 +462,19 @@ struct Remapper::Impl {
 
   // plan: REMAP_PLAN_NONE, _BUILD or _RUN (a plan's reader does not depend on the output camera).
   const gpu::ComputePipeline& Pipeline(const Camera& src, const Camera& dst, Interp interp, int channels,
-                                       PixelType type, bool mask, int plan) {
+                                       PixelType type, bool mask, int plan, bool mip_split = false) {
     const bool reads_plan = plan == REMAP_PLAN_RUN;
     const Key key{src.model_id(), reads_plan ? 0 : dst.model_id(), int(interp), channels, int(type), int(mask),
-                  int(src.fov_limit_deg().has_value()), reads_plan ? 0 : int(dst.fov_limit_deg().has_value()), plan};
+                  int(src.fov_limit_deg().has_value()), reads_plan ? 0 : int(dst.fov_limit_deg().has_value()), plan,
+                  int(mip_split)};
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return it->second;
     gpu::ComputePipelineDesc desc{
         .spirv = gpu::FindShader(ShaderFor(type)),
         .uniform_buffers = 1,          // binding 0: RemapParams
-        .texel_buffers = 2,            // bindings 1, 2: the input image's words, the plan's positions
-        .storage_texel_buffers = 2,    // bindings 3, 4: the output image's and the mask's words
+        .texel_buffers = 3,            // bindings 1-3: the input image's words, the plan's positions,
+                                       // a split pyramid's levels 1..
+        .storage_texel_buffers = 2,    // bindings 4, 5: the output image's and the mask's words
         .push_constant_bytes = 0,
         .specialization = {{0, uint32_t(key.src_model)},
                            {1, uint32_t(key.dst_model)},
@@ -453,7 +483,8 @@ struct Remapper::Impl {
                            {4, uint32_t(key.mask)},
                            {5, uint32_t(key.src_fov)},
                            {6, uint32_t(key.dst_fov)},
-                           {7, uint32_t(key.plan)}},
+                           {7, uint32_t(key.plan)},
+                           {8, uint32_t(key.mip_split)}},
         .name = std::string(ShaderFor(type)),
     };
     return pipelines.emplace(key, gpu::ComputePipeline(ctx, desc)).first->second;
@@ -631,14 +662,17 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
                                                   .name = "remap mask " + std::to_string(j)});
       mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
     }
+    const ResidentImage::State& in = *in_states[job.input];
+    const bool aa = job.output.interp == Interp::Aa, split = aa && in.pyramid->split;
     pipes.push_back(&impl_->Pipeline(inputs[job.input].camera, oc, job.output.interp, im.channels, im.type,
-                                     job.want_mask, plan_of[j] ? REMAP_PLAN_RUN : REMAP_PLAN_NONE));
+                                     job.want_mask, plan_of[j] ? REMAP_PLAN_RUN : REMAP_PLAN_NONE, split));
     gpu::DescriptorSet set = arena.Allocate(*pipes.back());
     set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRemapParams));
-    set.Bind(1, job.output.interp == Interp::Aa ? in_states[job.input]->pyramid->view : in_states[job.input]->view);
+    set.Bind(1, aa && !split ? in.pyramid->view : in.view);
     set.Bind(2, plan_of[j] ? plan_of[j]->view : dummy.rg32);
-    set.Bind(3, out_views.back());
-    set.Bind(4, job.want_mask ? mask_views.back() : dummy.r32);
+    set.Bind(3, split ? in.pyramid->view : dummy.r32);
+    set.Bind(4, out_views.back());
+    set.Bind(5, job.want_mask ? mask_views.back() : dummy.r32);
     sets.push_back(set);
   }
 

@@ -86,6 +86,11 @@ struct RemapperOptions {
   // of 512x512; the camera math a plan saves is ~5-10 ns per pixel there). Later plans of that
   // model pair are made at the second sighting.
   uint64_t plan_after_pixels = uint64_t(32) << 20;
+  // The most 32-bit words one texel buffer of an input's mip pyramid ("aa") may hold; 0: the
+  // device's maxTexelBufferElements. A pyramid larger than that (a 16384 x 8192 RGB8 panorama's
+  // is 4/3 of 2^27 words, over lavapipe's 2^27) keeps level 0 in the input's own buffer and levels
+  // 1.. in a second one; the outputs are the same bytes. Tests set it small.
+  uint64_t max_pyramid_texels = 0;
 };
 
 // GPU remap on a vircam::gpu::Context. Pipelines are built on first use per (input model, output

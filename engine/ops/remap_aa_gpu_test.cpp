@@ -156,5 +156,41 @@ TEST_F(RemapAaGpu, ResidentInputAndMixedBatch) {
   }
 }
 
+// A pyramid over the texel-buffer limit (RemapperOptions::max_pyramid_texels, here set just
+// below the pyramid's size, as a 16384 x 8192 RGB8 panorama's is on lavapipe) is split: level 0
+// read from the input's buffer, levels 1.. from a second one. Every format gives the bytes of
+// the unsplit pyramid, across the seam and a pole, for a strong and a mild minification.
+TEST_F(RemapAaGpu, SplitPyramidGivesTheSameBytes) {
+  Camera pano(256, 128, EquirectModel{});
+  const Camera outs[] = {Camera(40, 32, PinholeModel{13, 13, 20, 16}), Camera(96, 64, PinholeModel{60, 60, 48, 32})};
+  struct Case { PixelType type; int channels; };
+  const Case cases[] = {{PixelType::U8, 1}, {PixelType::U8, 3}, {PixelType::U16, 3}, {PixelType::F32, 4}};
+  Remapper whole(ctx());
+  // The level-0 words of each format, + 1: the pyramid (4/3 of that) no longer fits, its levels 1.. do.
+  for (const Case& c : cases) {
+    const uint64_t pixels = uint64_t(pano.width()) * pano.height();
+    const uint64_t level0_words = c.type == PixelType::U8 && c.channels == 3 ? pixels : pixels * c.channels * (c.type == PixelType::U8 ? 1 : c.type == PixelType::U16 ? 2 : 4) / 4;
+    Remapper split(ctx(), RemapperOptions{.max_pyramid_texels = level0_words + 1});
+    const Image img = Noise(pano.width(), pano.height(), c.channels, c.type, 99);
+    for (const Camera& oc : outs)
+      for (const Mat3& r : {RotationFromYawPitchRoll(178, 10, 0), RotationFromYawPitchRoll(-60, 85, 20)}) {
+        const RemapOutput out{oc, r, Interp::Aa};
+        const RemapResult a = whole.Run(img, pano, out), b = split.Run(img, pano, out);
+        EXPECT_EQ(a.image.data, b.image.data) << PixelTypeName(c.type) << " x" << c.channels << " " << oc.Describe();
+        EXPECT_EQ(a.mask.data, b.mask.data);
+      }
+  }
+  // Too small for even levels 1..: refused, naming the pyramid.
+  Remapper tiny(ctx(), RemapperOptions{.max_pyramid_texels = 1000});
+  const Image img = Noise(pano.width(), pano.height(), 3, PixelType::U8, 1);
+  try {
+    tiny.Run(img, pano, RemapOutput{outs[0], Mat3::Identity(), Interp::Aa});
+    ADD_FAILURE() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("the mip pyramid of input image 256x128x3 uint8 (interp aa: levels 1.., 1/3 of the image)"),
+              std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace vircam
