@@ -148,7 +148,7 @@ TEST_P(JobsCli, KilledTenTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
   // Killed with SIGKILL at 10 moments drawn from a generator seeded by the subcommand's name
   // (uniform over the plain run's wall time), each run resuming the one before; after each kill
   // every file under an output name is complete (the plain run's bytes) and the only others are
-  // temp files. Then run to the end: exactly the plain run's files, no temp file left.
+  // temp files and localize's journals. Then run to the end: exactly the plain run's files, no temp file left.
   const fs::path resumed = dir_ / "resumed";
   std::seed_seq seed(GetParam().name.begin(), GetParam().name.end());
   std::mt19937 rng(seed);
@@ -159,6 +159,9 @@ TEST_P(JobsCli, KilledTenTimesThenResumedEqualsAPlainRunAndShardsAddUp) {
     if (!fs::exists(resumed)) continue;  // killed before it made the folder
     for (const auto& [file, bytes] : Tree(resumed)) {
       if (file.filename().string().find(".tmp.") != std::string::npos) continue;
+      // localize's resume state: the queries done so far (docs/cli.md, localize); the final run
+      // must leave none (the tree comparison below).
+      if (file.extension() == ".journal") continue;
       auto it = expected.find(file);
       if (it == expected.end()) {
         ADD_FAILURE() << "unexpected " << file << " after kill " << k;
