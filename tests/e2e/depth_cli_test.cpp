@@ -28,12 +28,7 @@ const Eigen::Vector3d kLo(-2, -1, -3), kHi(3, 1.5, 2);
 class DepthCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    const Mesh box = MakeBox(kLo.cast<float>(), kHi.cast<float>(), 2);
-    std::string obj = "# box room\n";
-    for (const auto& p : box.positions) obj += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
-    for (const auto& t : box.triangles)
-      obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
-    testing::WriteTextFile(dir_ / "room.obj", obj);
+    testing::WriteObj(dir_ / "room.obj", MakeBox(kLo.cast<float>(), kHi.cast<float>(), 2));
     poses_ = {{"a.jpg", Pose::FromWorldFromCam(Eigen::Quaterniond(RotationFromYawPitchRoll(30, 0, 0)), {0.5, 0.2, -0.4})},
               {"seq/b.jpg", Pose::FromWorldFromCam(Eigen::Quaterniond(RotationFromYawPitchRoll(-70, 20, 5)), {-1, 0, 1})}};
     WritePoses(dir_ / "poses.txt", poses_, PoseFormat::Hloc);

@@ -30,12 +30,7 @@ double WallDistance(const Eigen::Vector3d& p) {
 class LidarCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    const Mesh box = MakeBox(kLo.cast<float>(), kHi.cast<float>(), 2);
-    std::string obj = "# box room\n";
-    for (const auto& p : box.positions) obj += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
-    for (const auto& t : box.triangles)
-      obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
-    testing::WriteTextFile(dir_ / "room.obj", obj);
+    testing::WriteObj(dir_ / "room.obj", MakeBox(kLo.cast<float>(), kHi.cast<float>(), 2));
     poses_ = {{"a.jpg", Pose::FromWorldFromCam(Eigen::Quaterniond(RotationFromYawPitchRoll(30, 0, 0)), {0.5, 0.2, -0.4})},
               {"b.jpg", Pose::FromWorldFromCam(Eigen::Quaterniond(RotationFromYawPitchRoll(40, 0, 0)), {0.7, 0.2, -0.3})}};
     WritePoses(dir_ / "traj.txt", poses_, PoseFormat::Hloc);

@@ -42,6 +42,14 @@ Mesh RandomTriangleSoup(int n, uint64_t seed, float size) {
   return m;
 }
 
+void WriteObj(const std::filesystem::path& file, const Mesh& mesh) {
+  std::string obj = "# vircam test mesh\n";
+  for (const auto& p : mesh.positions) obj += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+  for (const auto& t : mesh.triangles)
+    obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+  WriteTextFile(file, obj);
+}
+
 std::vector<std::byte> RandomBytes(size_t count, uint64_t seed) {
   // splitmix64: tiny, and unlike std::uniform_int_distribution the same on every standard library.
   std::vector<std::byte> bytes(count);

@@ -23,6 +23,8 @@ std::vector<std::byte> RandomBytes(size_t count, uint64_t seed);
 // n separate triangles, their first vertex uniform in [-5, 5]^3 and the others within `size` of it
 // on each axis (std::mt19937_64 from `seed`): a BVH test scene where rays both hit and miss.
 Mesh RandomTriangleSoup(int n, uint64_t seed, float size);
+// Writes `mesh` as a Wavefront OBJ (positions and triangles only), for the CLI's --scene.
+void WriteObj(const std::filesystem::path& file, const Mesh& mesh);
 
 // A fresh directory under /tmp (from mkdtemp), removed with everything in it on destruction.
 class TempDir {
