@@ -185,7 +185,16 @@ ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const 
   if (vc2.yaws < 1) throw std::invalid_argument("--yaws must be >= 1");
   const std::vector<CubeFace> faces = CubeFaces(vc2.cube_faces);
   std::vector<std::pair<std::string, Camera>> cameras = {{"cube_face", CubeFaceCamera(vc2.cube_size)}};
-  for (const std::string& c : o.cameras) cameras.emplace_back(c, scene.CameraOrPreset(c));
+  // A camera file the scene could not read fails that camera's views only (named once below);
+  // a name that is neither a file nor a preset is a usage error (CameraOrPreset throws).
+  std::vector<const Loc360Scene::CameraFileError*> bad_cameras;
+  for (const std::string& c : o.cameras) {
+    if (auto bad = scene.camera_errors.find(c); bad != scene.camera_errors.end()) {
+      bad_cameras.push_back(&bad->second);
+      continue;
+    }
+    cameras.emplace_back(c, scene.CameraOrPreset(c));
+  }
   // The views of one reference: (name, camera index, reference_from_view).
   struct View {
     std::string name;
@@ -204,6 +213,10 @@ ViewJobSummary RenderVc2(const Loc360Scene& scene, const Vc2Options& vc2, const 
 
   std::vector<FrameTask> all;
   std::vector<StreamFailure> unowned;
+  size_t references = 0;
+  for (const Loc360Sequence* s : scene.Find(Loc360Kind::Mapping)) references += s->images.size();
+  for (const Loc360Scene::CameraFileError* bad : bad_cameras)
+    unowned.push_back({bad->file, bad->reason, std::vector<size_t>(references * size_t(vc2.yaws), 0)});
   Json index = Json::array();
   for (const Loc360Sequence* s : scene.Find(Loc360Kind::Mapping))
     for (const std::string& image : s->images) {

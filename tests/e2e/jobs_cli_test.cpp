@@ -425,6 +425,16 @@ INSTANTIATE_TEST_SUITE_P(
                     },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     "query_wide/daytime_wide_1/image/00000_1.png"},
+        // vc2's views of a bad camera file are named once and not made; the cube faces are.
+        BadDataCase{"vc2_impossible_camera", "vc2 {DS} --face-size 16 --faces 5 --cameras pinhole --yaws 2 --out {OUT}",
+                    [](const fs::path& ds, const fs::path&) {
+                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
+                      const size_t at = yaml.find("fx: ");
+                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
+                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
+                    },
+                    {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
+                    "mapping/daytime_360_0/00002/cube_front.jpg"},
         // A bad reference is named once and left out; every query goes on with the other references.
         BadDataCase{"localize_truncated_reference_depth", "localize {DS} --reference-width 64 --retrieval-clusters 4 --out {OUT}",
                     [](const fs::path& ds, const fs::path&) { Truncate(ds / "mapping/daytime_360_0/depth/00001.exr"); },
