@@ -65,6 +65,7 @@ class Pipeline {
   Pipeline(const std::vector<FrameTask>& tasks, const StreamOptions& o, gpu::Context& ctx)
       : tasks_(tasks), o_(o), remapper_(ctx, RemapperOptions{.plan_cache_bytes = o.plan_cache_bytes}), remaining_(tasks.size()) {
     budget_ = o.memory_budget ? o.memory_budget : DefaultMemoryBudget();
+    max_in_flight_ = o.max_frames_in_flight ? o.max_frames_in_flight : 4 * std::max<size_t>(1, o.max_frames_per_submit);
     for (size_t i = 0; i < tasks.size(); ++i) {
       remaining_[i] = tasks[i].views.size();
       progress_.views_total += tasks[i].views.size();
@@ -86,6 +87,7 @@ class Pipeline {
     stats_.frames = tasks_.size();
     stats_.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
     stats_.peak_reserved_bytes = peak_;
+    stats_.peak_frames_in_flight = peak_in_flight_;
     return stats_;
   }
 
@@ -106,17 +108,36 @@ class Pipeline {
     cv_budget_.notify_all();
   }
 
+  // ---- frames in flight: taken before a frame is decoded, given back when its last view is done
+  void EnterFlight() {
+    std::unique_lock lock(m_);
+    cv_budget_.wait(lock, [&] { return in_flight_ < max_in_flight_; });
+    peak_in_flight_ = std::max(peak_in_flight_, ++in_flight_);
+  }
+  void LeaveFlight() {
+    {
+      std::lock_guard lock(m_);
+      in_flight_--;
+    }
+    cv_budget_.notify_all();
+  }
+
   // ---- outcomes (callbacks one at a time)
   void ViewsDone(size_t task, size_t n) {
     if (n == 0) return;
-    std::lock_guard lock(report_m_);
-    progress_.views_done += n;
-    remaining_[task] -= n;
-    if (remaining_[task] == 0) {
-      progress_.frames_done++;
-      progress_.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
-      if (o_.on_progress) o_.on_progress(progress_);
+    bool frame_done = false;
+    {
+      std::lock_guard lock(report_m_);
+      progress_.views_done += n;
+      remaining_[task] -= n;
+      if (remaining_[task] == 0) {
+        frame_done = true;
+        progress_.frames_done++;
+        progress_.seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+        if (o_.on_progress) o_.on_progress(progress_);
+      }
     }
+    if (frame_done) LeaveFlight();
   }
   void FailFrame(size_t task, const std::filesystem::path& file, const std::string& reason) {
     const FrameTask& t = tasks_[task];
@@ -148,6 +169,7 @@ class Pipeline {
       progress_.frames_done++;
       return;
     }
+    EnterFlight();  // left when the frame's last view is done (ViewsDone), failed or written
     size_t reserved = 0;
     try {
       const ImageInfo info = ProbeImage(t.input);
@@ -299,6 +321,7 @@ class Pipeline {
   std::mutex m_;  // guards the queues and the budget
   std::condition_variable cv_budget_, cv_decoded_, cv_encode_;
   size_t budget_ = 0, reserved_ = 0, peak_ = 0;
+  size_t max_in_flight_ = 0, in_flight_ = 0, peak_in_flight_ = 0;
   std::atomic<size_t> next_task_{0};
   int decoders_alive_ = 0;
   std::deque<Decoded> decoded_;

@@ -10,7 +10,10 @@
 // - One decode feeds every view of its frame; frames are taken in task order.
 // - Memory: before a frame is decoded, the bytes of its decoded image and of all its views'
 //   results are reserved against `memory_budget` and given back as the GPU finishes with the input
-//   and as each view is written. A frame larger than the whole budget still runs, alone.
+//   and as each view is written. A frame larger than the whole budget still runs, alone. At most
+//   `max_frames_in_flight` frames are between their decode and their last write, so that small
+//   frames do not pile up in the queues until the byte budget stops them (thousands of them:
+//   the memory then grew with the run, docs/reliability.md "Soak").
 // - The GPU thread puts every frame that is decoded and waiting (up to `max_frames_per_submit`)
 //   into one Remapper::Run; while it waits for the device, the workers decode the next frames and
 //   encode the previous ones.
@@ -76,6 +79,7 @@ struct StreamStats {
   size_t submissions = 0;                // Remapper::Run calls
   double seconds = 0;                    // wall clock of the whole run
   size_t peak_reserved_bytes = 0;        // the most memory reserved at once (<= budget, or one frame)
+  size_t peak_frames_in_flight = 0;      // <= max_frames_in_flight
 };
 
 struct StreamOptions {
@@ -83,6 +87,9 @@ struct StreamOptions {
   int decode_threads = 0;    // 0: the number of hardware threads
   int encode_threads = 0;    // 0: the number of hardware threads
   size_t max_frames_per_submit = 8;
+  // Frames decoded and not yet all written; 0: 4 x max_frames_per_submit (one batch waiting, one
+  // on the device, one being encoded, and a spare).
+  size_t max_frames_in_flight = 0;
   // The remap plans the GPU thread's Remapper may keep for views that repeat across frames (a
   // fixed rig; RemapperOptions::plan_cache_bytes): device memory, not counted in memory_budget.
   size_t plan_cache_bytes = RemapperOptions{}.plan_cache_bytes;

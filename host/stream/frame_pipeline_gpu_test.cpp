@@ -64,12 +64,12 @@ class FramePipeline : public testing::GpuTest {
   testing::TempDir dir_;
 };
 
-TEST_F(FramePipeline, ViewsEqualThePlainRemapForAnyThreadsBatchAndBudget) {
+TEST_F(FramePipeline, ViewsEqualThePlainRemapForAnyThreadsBatchBudgetAndFramesInFlight) {
   struct Setting {
     int decode, encode;
-    size_t batch, budget;
+    size_t batch, budget, in_flight;
   };
-  const Setting settings[] = {{1, 1, 1, 0}, {3, 2, 4, 0}, {2, 3, 8, 25000}};
+  const Setting settings[] = {{1, 1, 1, 0, 0}, {3, 2, 4, 0, 0}, {2, 3, 8, 25000, 0}, {3, 1, 4, 0, 2}};
   std::vector<std::string> first;
   for (size_t k = 0; k < std::size(settings); ++k) {
     const fs::path out = dir_ / ("out" + std::to_string(k));
@@ -79,6 +79,7 @@ TEST_F(FramePipeline, ViewsEqualThePlainRemapForAnyThreadsBatchAndBudget) {
     o.encode_threads = settings[k].encode;
     o.max_frames_per_submit = settings[k].batch;
     o.memory_budget = settings[k].budget;
+    o.max_frames_in_flight = settings[k].in_flight;
     size_t written = 0, last_done = 0;
     o.on_written = [&](const ViewTask&) { written++; };
     o.on_progress = [&](const StreamProgress& p) {
@@ -98,6 +99,8 @@ TEST_F(FramePipeline, ViewsEqualThePlainRemapForAnyThreadsBatchAndBudget) {
     if (settings[k].budget) {
       EXPECT_LE(s.peak_reserved_bytes, settings[k].budget);
     }
+    EXPECT_GE(s.peak_frames_in_flight, 1u);
+    EXPECT_LE(s.peak_frames_in_flight, settings[k].in_flight ? settings[k].in_flight : 4 * settings[k].batch) << "setting " << k;
     std::vector<std::string> bytes;
     for (const fs::path& p : testing::ListFiles(out)) bytes.push_back(testing::ReadTextFile(out / p));
     EXPECT_EQ(bytes.size(), 28u);  // 21 views + 7 masks
