@@ -73,30 +73,21 @@ void ExpandRows(const ImageView& im, int y0, int y1, uint32_t* dst) {
   for (size_t i = 0; i < n; ++i, src += 3) out[i] = uint32_t(src[0]) | uint32_t(src[1]) << 8 | uint32_t(src[2]) << 16;
 }
 
-// The device copy of an input: the image's bytes, or RGBx words, written into mapped memory
-// (lavapipe, integrated GPUs) or through staging.
-void UploadInput(gpu::Context& ctx, const gpu::Buffer& buffer, const ImageView& im) {
-  if (!ExpandsToRgbx(im.channels, im.type)) {
-    gpu::UploadToBuffer(ctx, buffer, {im.data, im.byte_size()});
+// Rows [y0, y1) of an image into its device layout at `dst` (InputPixels).
+void CopyRows(const ImageView& im, int y0, int y1, const Remapper::InputPixels& dst) {
+  if (ExpandsToRgbx(im.channels, im.type)) {
+    ExpandRows(im, y0, y1, reinterpret_cast<uint32_t*>(dst.data));
     return;
   }
-  std::vector<uint32_t> staging;
-  uint32_t* dst = nullptr;
-  if (buffer.mapped()) {
-    dst = static_cast<uint32_t*>(buffer.mapped());
-  } else {
-    staging.resize(size_t(im.width) * im.height);
-    dst = staging.data();
-  }
-  // Two threads: the expansion is a pass over the whole image, as long as the copy it replaces.
-  std::thread half([&] { ExpandRows(im, 0, im.height / 2, dst); });
-  ExpandRows(im, im.height / 2, im.height, dst);
-  half.join();
-  if (buffer.mapped()) {
-    buffer.flush();
-  } else {
-    gpu::UploadToBuffer(ctx, buffer, std::as_bytes(std::span(staging)));
-  }
+  for (int y = y0; y < y1; ++y)
+    std::memcpy(dst.data + size_t(y) * dst.row_stride, im.data + size_t(y) * im.row_bytes(), im.row_bytes());
+}
+
+void RequireInputFitsOn(const gpu::Context& ctx, int width, int height, int channels, PixelType type) {
+  const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
+  gpu::RequireTexelBufferElements(ctx, InputWords(width, height, channels, type),
+                                  "input image " + ImageDesc(width, height, channels, type) + " (" +
+                                      std::to_string(bytes >> 20) + " MiB)");
 }
 
 // Where each mip level starts in the pyramid's buffer, in pixels: multiples of 4, so that every
@@ -498,26 +489,47 @@ Remapper::Remapper(Remapper&&) noexcept = default;
 Remapper& Remapper::operator=(Remapper&&) noexcept = default;
 
 void Remapper::RequireInputFits(int width, int height, int channels, PixelType type) const {
-  const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
-  gpu::RequireTexelBufferElements(impl_->ctx, InputWords(width, height, channels, type),
-                                  "input image " + ImageDesc(width, height, channels, type) + " (" +
-                                      std::to_string(bytes >> 20) + " MiB)");
+  RequireInputFitsOn(impl_->ctx, width, height, channels, type);
+}
+
+Remapper::ResidentImage Remapper::UploadWith(gpu::Context& ctx, int width, int height, int channels, PixelType type,
+                                             const std::function<void(const InputPixels&)>& write) {
+  if (width <= 0 || height <= 0 || channels < 1 || channels > 4)
+    throw std::invalid_argument("remap input " + ImageDesc(width, height, channels, type) + " is not an image");
+  RequireInputFitsOn(ctx, width, height, channels, type);
+  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(width, height, channels, type),
+                                          .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                                          .memory = gpu::MemoryUsage::DeviceLocal,
+                                          .name = "remap input " + ImageDesc(width, height, channels, type)});
+  const size_t pixel_stride = ExpandsToRgbx(channels, type) ? 4 : size_t(channels) * BytesPerChannel(type);
+  // Mapped device memory where there is such (written in place), else host memory copied over.
+  std::vector<std::byte> staging;
+  std::byte* dst = static_cast<std::byte*>(buffer.mapped());
+  if (dst == nullptr) {
+    staging.resize(buffer.size());
+    dst = staging.data();
+  }
+  write(InputPixels{dst, pixel_stride, pixel_stride * size_t(width)});
+  if (buffer.mapped()) {
+    buffer.flush();
+  } else {
+    gpu::UploadToBuffer(ctx, buffer, staging);
+  }
+  gpu::BufferView view(ctx, buffer, VK_FORMAT_R32_UINT, 4);
+  ResidentImage r;
+  r.state_ = std::make_unique<ResidentImage::State>(
+      ResidentImage::State{width, height, channels, type, std::move(buffer), std::move(view)});
+  return r;
 }
 
 Remapper::ResidentImage Remapper::Upload(const ImageView& im) {
   if (im.data == nullptr) throw std::invalid_argument("remap input " + ImageDesc(im) + " has no pixels");
-  RequireInputFits(im.width, im.height, im.channels, im.type);
-  gpu::Context& ctx = impl_->ctx;
-  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(im.width, im.height, im.channels, im.type),
-                                          .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
-                                          .memory = gpu::MemoryUsage::DeviceLocal,
-                                          .name = "remap input " + ImageDesc(im)});
-  UploadInput(ctx, buffer, im);
-  gpu::BufferView view(ctx, buffer, VK_FORMAT_R32_UINT, 4);
-  ResidentImage r;
-  r.state_ = std::make_unique<ResidentImage::State>(
-      ResidentImage::State{im.width, im.height, im.channels, im.type, std::move(buffer), std::move(view)});
-  return r;
+  return UploadWith(impl_->ctx, im.width, im.height, im.channels, im.type, [&](const InputPixels& dst) {
+    // Two threads: the copy (for 8-bit RGB, the expansion to RGBx) is a pass over the whole image.
+    std::thread half([&] { CopyRows(im, 0, im.height / 2, dst); });
+    CopyRows(im, im.height / 2, im.height, dst);
+    half.join();
+  });
 }
 
 Remapper::Plan Remapper::MakePlan(const Camera& input_camera, std::span<const RemapOutput> views) {

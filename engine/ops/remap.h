@@ -21,6 +21,7 @@
 //
 // RemapCpu is the reference implementation (double precision, one pixel at a time); Remapper
 // runs the same operation on the GPU, on batches of images and output cameras in one submission.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -125,6 +126,23 @@ class Remapper {
   // Throws as Run does for an image larger than the device can bind. The view's pixels are read
   // once, during the call (an Image converts to a view).
   ResidentImage Upload(const ImageView& image);
+
+  // Where UploadWith's caller writes an input's pixels: the device's own layout, so a decoder can
+  // write straight into what the kernel reads. 8-bit RGB is RGBx (pixel_stride 4; the fourth byte
+  // is never read), every other format tightly packed (pixel_stride = channels x bytes per
+  // channel). Rows are row_stride bytes apart.
+  struct InputPixels {
+    std::byte* data = nullptr;
+    size_t pixel_stride = 0, row_stride = 0;
+  };
+  // An input of this size and format whose pixels `write` puts in place, once, during the call:
+  // into the device buffer itself where its memory is host-visible (lavapipe, integrated GPUs),
+  // else into host memory that is then copied to the device. Saves Upload's copy (and, for 8-bit
+  // RGB, its expansion pass) when the pixels come from a decoder. Thread-safe: decode workers may
+  // call it while another thread runs a Remapper on the same context. Throws as Upload does, and
+  // what `write` throws.
+  static ResidentImage UploadWith(gpu::Context& context, int width, int height, int channels, PixelType type,
+                                  const std::function<void(const InputPixels&)>& write);
 
   // A remap plan (above) for one input camera and a rig of views. Move-only; it must be destroyed
   // before the Remapper's Context.

@@ -230,19 +230,44 @@ bool HasImageExtension(const std::filesystem::path& path) {
   return false;
 }
 
-Image ReadImage(const std::filesystem::path& path) {
-  OpenedImage opened = OpenImage(path);
+namespace {
+// The pixels of an opened image into `data` (strides as ReadImageInto's), then the checks a
+// decoder's silence does not cover.
+void ReadOpened(const std::filesystem::path& path, OpenedImage& opened, std::byte* data, size_t pixel_stride, size_t row_stride) {
   OIIO::ImageInput* in = opened.in.get();
   const ImageInfo& info = opened.info;
-  Image image(info.width, info.height, info.channels, info.type);
-  const bool ok = in->read_image(0, 0, 0, info.channels, TypeDescOf(info.type), image.data.data());
+  const bool ok = in->read_image(0, 0, 0, info.channels, TypeDescOf(info.type), data, OIIO::stride_t(pixel_stride),
+                                 OIIO::stride_t(row_stride));
   // A decoder warning (libjpeg's "premature end of data", "corrupt data") is also an error here:
   // the pixels it produced are not the file's.
   if (!ok || in->has_error()) ReadFail(path, Tidy(in->geterror(), "decoding failed"));
   const std::string format = in->format_name();
   in->close();
   if (format == "jpeg" && !JpegReachesEnd(ReadBytes(path))) ReadFail(path, "truncated JPEG (no end-of-image marker)");
+}
+}  // namespace
+
+Image ReadImage(const std::filesystem::path& path) {
+  OpenedImage opened = OpenImage(path);
+  const ImageInfo& info = opened.info;
+  Image image(info.width, info.height, info.channels, info.type);
+  ReadOpened(path, opened, image.data.data(), size_t(info.channels) * BytesPerChannel(info.type), image.row_bytes());
   return image;
+}
+
+void ReadImageInto(const std::filesystem::path& path, const ImageInfo& expected, std::byte* data, size_t pixel_stride,
+                   size_t row_stride) {
+  OpenedImage opened = OpenImage(path);
+  const ImageInfo& info = opened.info;
+  auto desc = [](const ImageInfo& i) {
+    return std::to_string(i.width) + "x" + std::to_string(i.height) + "x" + std::to_string(i.channels) + " " + PixelTypeName(i.type);
+  };
+  if (info.width != expected.width || info.height != expected.height || info.channels != expected.channels || info.type != expected.type)
+    ReadFail(path, "is " + desc(info) + " now, not the " + desc(expected) + " it was");
+  if (pixel_stride < size_t(info.channels) * BytesPerChannel(info.type) || row_stride < pixel_stride * size_t(info.width))
+    throw std::invalid_argument("ReadImageInto: strides " + std::to_string(pixel_stride) + ", " + std::to_string(row_stride) +
+                                " are too small for " + desc(info));
+  ReadOpened(path, opened, data, pixel_stride, row_stride);
 }
 
 void WriteImage(const std::filesystem::path& path, const Image& image, const WriteOptions& options) {

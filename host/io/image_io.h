@@ -53,6 +53,14 @@ struct ImageInfo {
 };
 ImageInfo ProbeImage(const std::filesystem::path& path);
 
+// ReadImage into memory the caller owns, e.g. a device buffer (Remapper::UploadWith): pixel i of
+// row y starts at data + y * row_stride + i * pixel_stride, with pixel_stride >= channels x bytes
+// per channel (bytes between a pixel's channels and the next pixel are left as they were). The
+// file must be `expected` (ProbeImage's answer); a file that changed since is an error. Throws
+// as ReadImage does.
+void ReadImageInto(const std::filesystem::path& path, const ImageInfo& expected, std::byte* data, size_t pixel_stride,
+                   size_t row_stride);
+
 // Whether a file name has one of the image extensions vircam treats as images in dataset folders
 // (.jpg .jpeg .png .exr .tif .tiff .bmp, any case).
 bool HasImageExtension(const std::filesystem::path& path);

@@ -152,6 +152,47 @@ TEST(ImageIo, JpegQualityOptionIsApplied) {
   EXPECT_THROW(WriteImage(dir / "bad.jpg", img, {.jpeg_quality = 101}), std::invalid_argument);
 }
 
+// Decoding in place with strides (8-bit RGB into RGBx, rows padded) gives ReadImage's pixels and
+// leaves the bytes between them alone; a file that is not what the probe said is an error.
+TEST(ImageIo, ReadImageIntoHonoursTheStridesAndTheProbe) {
+  TempDir dir;
+  Image u16(21, 13, 3, PixelType::U16);
+  for (size_t i = 0; i < u16.data.size(); ++i) u16.data[i] = std::byte(uint8_t(i * 29 + 3));
+  const struct {
+    std::string name;
+    Image image;
+  } files[] = {{"rgb.jpg", Smooth(37, 23, 3)}, {"rgb.png", Smooth(37, 23, 3)}, {"gray.png", Smooth(37, 23, 1)}, {"rgb16.png", u16}};
+  for (const auto& f : files) {
+    WriteImage(dir / f.name, f.image);
+    const Image want = ReadImage(dir / f.name);
+    const ImageInfo info = ProbeImage(dir / f.name);
+    const size_t px = size_t(info.channels) * BytesPerChannel(info.type), stride = px + 1 + (info.channels == 3 ? 0 : 2);
+    const size_t row = stride * size_t(info.width) + 5;
+    std::vector<std::byte> buf(row * size_t(info.height), std::byte{0xAB});
+    ReadImageInto(dir / f.name, info, buf.data(), stride, row);
+    size_t differ = 0, touched = 0;
+    for (int y = 0; y < info.height; ++y)
+      for (size_t b = 0; b < row; ++b) {
+        const size_t x = b / stride, k = b % stride;
+        const std::byte got = buf[size_t(y) * row + b];
+        if (x < size_t(info.width) && k < px) {
+          differ += got != want.data[size_t(y) * want.row_bytes() + x * px + k];
+        } else {
+          touched += got != std::byte{0xAB};
+        }
+      }
+    EXPECT_EQ(differ, 0u) << f.name;
+    EXPECT_EQ(touched, 0u) << f.name;
+  }
+  ImageInfo wrong = ProbeImage(dir / "rgb.png");
+  wrong.width += 1;
+  std::vector<std::byte> buf(size_t(wrong.width) * wrong.height * 4);
+  const std::string msg = ErrorOf([&] { ReadImageInto(dir / "rgb.png", wrong, buf.data(), 4, size_t(wrong.width) * 4); });
+  EXPECT_TRUE(StartsWith(msg, (dir / "rgb.png").string() + ": cannot read image: is 37x23x3 uint8 now, not the 38x23x3 uint8 it was")) << msg << "\n";
+  const ImageInfo right = ProbeImage(dir / "rgb.png");
+  EXPECT_THROW(ReadImageInto(dir / "rgb.png", right, buf.data(), 2, 37 * 4), std::invalid_argument);
+}
+
 TEST(ImageIo, HdrIsWithinRgbePrecision) {
   TempDir dir;
   Image img(9, 5, 3, PixelType::F32);
@@ -226,6 +267,11 @@ class JpegDamage : public ::testing::Test {
     testing::WriteTextFile(path, content);
     const std::string msg = ErrorOf([&] { ReadImage(path); });
     EXPECT_TRUE(StartsWith(msg, path.string() + ": cannot read image: ")) << msg;
+    // The same when decoding in place (the streaming pipeline's path), into RGBx.
+    const ImageInfo info = ProbeImage(path);
+    std::vector<std::byte> rgbx(size_t(info.width) * info.height * 4);
+    const std::string in_place = ErrorOf([&] { ReadImageInto(path, info, rgbx.data(), 4, size_t(info.width) * 4); });
+    EXPECT_TRUE(StartsWith(in_place, path.string() + ": cannot read image: ")) << in_place;
   }
   TempDir dir;
   std::string bytes;

@@ -49,7 +49,10 @@ std::string Reason(const std::exception& e, const std::filesystem::path& file) {
 
 struct Decoded {
   size_t task;
+  // The frame: decoded straight into its device buffer (resident), or into `image` where it is
+  // converted before the remap (ForJpeg).
   Image image;
+  std::optional<Remapper::ResidentImage> resident;
   size_t input_bytes;             // reserved for the decoded input, given back after the remap
   std::vector<size_t> view_bytes;  // reserved per view result, given back once it is written
 };
@@ -63,7 +66,7 @@ struct Encoded {
 class Pipeline {
  public:
   Pipeline(const std::vector<FrameTask>& tasks, const StreamOptions& o, gpu::Context& ctx)
-      : tasks_(tasks), o_(o), remapper_(ctx, RemapperOptions{.plan_cache_bytes = o.plan_cache_bytes}), remaining_(tasks.size()) {
+      : tasks_(tasks), o_(o), ctx_(ctx), remapper_(ctx, RemapperOptions{.plan_cache_bytes = o.plan_cache_bytes}), remaining_(tasks.size()) {
     budget_ = o.memory_budget ? o.memory_budget : DefaultMemoryBudget();
     max_in_flight_ = o.max_frames_in_flight ? o.max_frames_in_flight : 4 * std::max<size_t>(1, o.max_frames_per_submit);
     for (size_t i = 0; i < tasks.size(); ++i) {
@@ -182,7 +185,7 @@ class Pipeline {
         type = PixelType::U8;
         channels = channels == 2 ? 1 : channels == 4 ? 3 : channels;
       }
-      Decoded d{i, Image(), Bytes(info.width, info.height, info.channels, info.type), {}};
+      Decoded d{i, Image(), std::nullopt, Bytes(info.width, info.height, info.channels, info.type), {}};
       for (const ViewTask& v : t.views)
         d.view_bytes.push_back(Bytes(v.output.camera.width(), v.output.camera.height(), channels, type) +
                                (v.mask ? Bytes(v.output.camera.width(), v.output.camera.height(), 1, PixelType::U8) : 0));
@@ -190,8 +193,13 @@ class Pipeline {
       for (size_t b : d.view_bytes) total += b;
       Reserve(total);
       reserved = total;
-      d.image = ReadImage(t.input);
-      if (jpeg_only) d.image = ForJpeg(std::move(d.image));
+      if (channels == info.channels && type == info.type) {
+        // Decoded into the device's layout in place: no copy (nor RGBx expansion) on upload.
+        d.resident = Remapper::UploadWith(ctx_, info.width, info.height, info.channels, info.type,
+                                          [&](const Remapper::InputPixels& p) { ReadImageInto(t.input, info, p.data, p.pixel_stride, p.row_stride); });
+      } else {
+        d.image = ForJpeg(ReadImage(t.input));
+      }
       {
         std::lock_guard lock(m_);
         decoded_.push_back(std::move(d));
@@ -230,8 +238,10 @@ class Pipeline {
     std::vector<Remapper::Job> jobs;
     for (size_t k = 0; k < frames.size(); ++k) {
       const FrameTask& t = tasks_[frames[k].task];
-      const Image& im = frames[k].image;
-      inputs.push_back({&im, t.input_camera ? *t.input_camera : Camera::Equirect(im.width, im.height), nullptr});
+      const Decoded& d = frames[k];
+      const int w = d.resident ? d.resident->width() : d.image.width, h = d.resident ? d.resident->height() : d.image.height;
+      inputs.push_back({d.resident ? nullptr : &d.image, t.input_camera ? *t.input_camera : Camera::Equirect(w, h),
+                        d.resident ? &*d.resident : nullptr});
       for (const ViewTask& v : t.views) jobs.push_back({k, v.output, v.mask.has_value()});
     }
     std::vector<RemapResult> r = remapper_.Run(inputs, jobs);
@@ -262,6 +272,7 @@ class Pipeline {
     for (size_t k = 0; k < batch.size(); ++k) {
       Decoded& d = batch[k];
       d.image = Image();
+      d.resident.reset();
       Release(d.input_bytes);
       if (!results[k]) {
         size_t views = 0;
@@ -315,6 +326,7 @@ class Pipeline {
 
   const std::vector<FrameTask>& tasks_;
   const StreamOptions& o_;
+  gpu::Context& ctx_;
   Remapper remapper_;
   Clock::time_point start_;
 

@@ -4,8 +4,11 @@
 // The job: 360Loc's query crops — JPEG 360° frames in (4096x2048 by default), 2 crops x 4 cameras
 // (pinhole, fisheye1, fisheye2, fisheye3 presets) per frame out as JPEG (quality 95), bilinear.
 // Stages alone, each over all frames, one after the other:
-//   decode  ReadImage of each frame (OpenImageIO -> libjpeg-turbo), one thread
-//   remap   Remapper::Run of the frame's 8 crops (upload, compute, download), one submission each,
+//   decode  each frame straight into its device buffer (Remapper::UploadWith + ReadImageInto:
+//           OpenImageIO -> libjpeg-turbo writing the RGBx layout the kernel reads), one thread, as
+//           the pipeline does; beside it what that replaced: ReadImage into an Image, then
+//           Remapper::Upload of it (a copy, and the RGBx expansion)
+//   remap   Remapper::Run of the frame's 8 crops (compute, download), one submission each,
 //           with the automatic remap plans of views that repeat (--fixed-rig)
 //   encode  WriteImage of the 8 crops (JPEG q95, atomic: temp + fsync + rename), one thread
 // For each stage: wall time and this process's CPU time (all its threads: lavapipe's compute
@@ -215,23 +218,44 @@ int Run(int argc, char** argv) {
     }
   }
 
-  // Stages alone.
+  // Stages alone. The pipeline decodes each frame straight into its device buffer (in place:
+  // Remapper::UploadWith + ReadImageInto); decode into an Image and then upload it (a copy, and
+  // for 8-bit RGB the RGBx expansion) is what it did before, measured beside it.
   std::vector<Image> decoded;
   const Times decode = Measure([&] {
     for (const fs::path& p : inputs) decoded.push_back(ReadImage(p));
   });
   Remapper remapper(ctx);
+  std::vector<Remapper::ResidentImage> uploaded;
+  const Times upload = Measure([&] {
+    for (const Image& im : decoded) uploaded.push_back(remapper.Upload(im));
+  });
+  uploaded.clear();
+  decoded.clear();
+  std::vector<Remapper::ResidentImage> resident;
+  const Times decode_in_place = Measure([&] {
+    for (const fs::path& p : inputs) {
+      const ImageInfo info = ProbeImage(p);
+      resident.push_back(Remapper::UploadWith(ctx, info.width, info.height, info.channels, info.type, [&](const Remapper::InputPixels& px) {
+        ReadImageInto(p, info, px.data, px.pixel_stride, px.row_stride);
+      }));
+    }
+  });
   std::vector<std::vector<RemapResult>> remapped;
-  remapper.Run(decoded[0], Camera::Equirect(width, width / 2), views[0][0].first);  // pipelines built, untimed
+  {
+    const Remapper::Input in{nullptr, Camera::Equirect(width, width / 2), &resident[0]};
+    const Remapper::Job job{0, views[0][0].first, false};
+    remapper.Run(std::span(&in, 1), std::span(&job, 1));  // pipelines built, untimed
+  }
   const Times remap = Measure([&] {
     for (int f = 0; f < frames; ++f) {
-      const Remapper::Input in{&decoded[size_t(f)], Camera::Equirect(width, width / 2), nullptr};
+      const Remapper::Input in{nullptr, Camera::Equirect(width, width / 2), &resident[size_t(f)]};
       std::vector<Remapper::Job> jobs;
       for (const auto& v : views[size_t(f)]) jobs.push_back({0, v.first, false});
       remapped.push_back(remapper.Run(std::span(&in, 1), jobs));
     }
   });
-  decoded.clear();
+  resident.clear();
   const Times encode = Measure([&] {
     for (int f = 0; f < frames; ++f)
       for (size_t k = 0; k < views[size_t(f)].size(); ++k) WriteImage(views[size_t(f)][k].second, remapped[size_t(f)][k].image, {95});
@@ -272,10 +296,15 @@ int Run(int argc, char** argv) {
     std::printf("  %-28s %8.1f ms/frame wall  %8.1f ms/frame CPU\n", what, 1e3 * t.wall / n, 1e3 * t.cpu / n);
   };
   std::printf("stages alone (sequential, on the same frames):\n");
-  row("decode (1 thread)", decode);
+  row("decode into the device", decode_in_place);
   row("remap (8 crops, 1 submit)", remap);
   row("encode (8 JPEGs, 1 thread)", encode);
-  const double cpu_all = (decode.cpu + remap.cpu + encode.cpu) / n, cpu_codec = (decode.cpu + encode.cpu) / n;
+  std::printf("  before in-place decoding:\n");
+  row("  decode into an Image", decode);
+  row("  upload it (copy, RGBx)", upload);
+  std::printf("in-place decoding saves %.1f ms/frame wall, %.1f ms/frame CPU (decode + upload against decode into the device)\n",
+              1e3 * (decode.wall + upload.wall - decode_in_place.wall) / n, 1e3 * (decode.cpu + upload.cpu - decode_in_place.cpu) / n);
+  const double cpu_all = (decode_in_place.cpu + remap.cpu + encode.cpu) / n, cpu_codec = (decode_in_place.cpu + encode.cpu) / n;
   const double bound = cores / cpu_all, floor = cores / cpu_codec;
   const double fps = n / pipe.wall;
   const bool cpu_device = ctx.info().type == VK_PHYSICAL_DEVICE_TYPE_CPU;
@@ -290,7 +319,7 @@ int Run(int argc, char** argv) {
   std::printf("pipeline without remap plans (plan_cache_bytes 0): %.2f frames/s (%.1f ms/frame wall, %.1f ms/frame CPU); "
               "with plans / without: %.2fx\n",
               n / pipe_direct.wall, 1e3 * pipe_direct.wall / n, 1e3 * pipe_direct.cpu / n, pipe_direct.wall / pipe.wall);
-  std::printf("pipeline vs stages run one after the other: %.2fx\n", (decode.wall + remap.wall + encode.wall) / pipe.wall);
+  std::printf("pipeline vs stages run one after the other: %.2fx\n", (decode_in_place.wall + remap.wall + encode.wall) / pipe.wall);
   if (differ) {
     std::fprintf(stderr, "%d pipeline crops differ from the stage run's\n", differ);
     return 2;
