@@ -1,6 +1,7 @@
 #include "engine/gpu/buffer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <vector>
 
@@ -39,6 +40,80 @@ Buffer::Buffer(Context& context, const BufferDesc& desc)
   Check(vkBindBufferMemory(context.device(), buffer, memory_.memory(), memory_.offset()),
         "vkBindBufferMemory");
   context.SetObjectName(VK_OBJECT_TYPE_BUFFER, reinterpret_cast<uint64_t>(buffer), name_);
+}
+
+namespace {
+std::atomic<size_t> g_live_host_imports{0};
+}  // namespace
+
+Buffer::ImportCount::ImportCount(bool on) : on_(on) {
+  if (on_) g_live_host_imports++;
+}
+Buffer::ImportCount& Buffer::ImportCount::operator=(ImportCount&& o) noexcept {
+  if (this != &o) {
+    if (on_) g_live_host_imports--;
+    on_ = std::exchange(o.on_, false);
+  }
+  return *this;
+}
+Buffer::ImportCount::~ImportCount() {
+  if (on_) g_live_host_imports--;
+}
+
+size_t LiveHostImports() { return g_live_host_imports.load(); }
+
+std::optional<Buffer> Buffer::ImportHost(Context& context, void* host, VkDeviceSize size, VkBufferUsageFlags usage,
+                                         std::string name) {
+  const VkDeviceSize a = context.host_import_alignment();
+  if (a == 0 || host == nullptr || size == 0 || reinterpret_cast<uintptr_t>(host) % a != 0 || size % a != 0) return std::nullopt;
+  const uint32_t host_types = context.HostPointerMemoryTypes(host);
+  if (host_types == 0) return std::nullopt;
+
+  Buffer b;
+  b.size_ = size;
+  b.usage_ = usage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  b.memory_usage_ = MemoryUsage::DeviceLocal;
+  b.name_ = std::move(name);
+  VkExternalMemoryBufferCreateInfo external{};
+  external.sType = VK_STRUCTURE_TYPE_EXTERNAL_MEMORY_BUFFER_CREATE_INFO;
+  external.handleTypes = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
+  VkBufferCreateInfo info{};
+  info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
+  info.pNext = &external;
+  info.size = size;
+  info.usage = b.usage_;
+  info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  VkBuffer buffer = VK_NULL_HANDLE;
+  if (vkCreateBuffer(context.device(), &info, nullptr, &buffer) != VK_SUCCESS) return std::nullopt;
+  b.buffer_ = UniqueBuffer(context.device(), buffer);
+  VkMemoryRequirements requirements{};
+  vkGetBufferMemoryRequirements(context.device(), buffer, &requirements);
+  if (requirements.size > size) return std::nullopt;
+  // Coherent memory only: the caller reads the bytes after Submit with no invalidate.
+  const VkPhysicalDeviceMemoryProperties& mp = context.allocator().memory_properties();
+  std::optional<uint32_t> type;
+  for (uint32_t t = 0; t < mp.memoryTypeCount && !type; ++t)
+    if ((requirements.memoryTypeBits & host_types) >> t & 1u &&
+        mp.memoryTypes[t].propertyFlags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
+      type = t;
+  if (!type) return std::nullopt;
+  VkImportMemoryHostPointerInfoEXT import{};
+  import.sType = VK_STRUCTURE_TYPE_IMPORT_MEMORY_HOST_POINTER_INFO_EXT;
+  import.handleType = VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT;
+  import.pHostPointer = host;
+  VkMemoryAllocateInfo alloc{};
+  alloc.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
+  alloc.pNext = &import;
+  alloc.allocationSize = size;
+  alloc.memoryTypeIndex = *type;
+  VkDeviceMemory memory = VK_NULL_HANDLE;
+  if (vkAllocateMemory(context.device(), &alloc, nullptr, &memory) != VK_SUCCESS) return std::nullopt;
+  b.imported_ = UniqueDeviceMemory(context.device(), memory);
+  if (vkBindBufferMemory(context.device(), buffer, memory, 0) != VK_SUCCESS) return std::nullopt;
+  b.imported_host_ = host;
+  b.import_count_ = ImportCount(true);
+  context.SetObjectName(VK_OBJECT_TYPE_BUFFER, reinterpret_cast<uint64_t>(buffer), b.name_);
+  return b;
 }
 
 void RequireStorageRange(const Context& context, uint64_t bytes, std::string_view what) {

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,9 @@ class Buffer {
   Buffer& operator=(Buffer&& other) noexcept {
     if (this != &other) {
       buffer_.reset();
+      imported_ = std::move(other.imported_);
+      import_count_ = std::move(other.import_count_);
+      imported_host_ = other.imported_host_;
       memory_ = std::move(other.memory_);
       buffer_ = std::move(other.buffer_);
       size_ = other.size_;
@@ -47,6 +51,16 @@ class Buffer {
     return *this;
   }
 
+  // A buffer over `size` bytes of the caller's memory at `host` (VK_EXT_external_memory_host): the
+  // device reads and writes those bytes themselves, with no staging copy. Both must be multiples
+  // of context.host_import_alignment(); the memory must stay allocated until the Buffer is
+  // destroyed. nullopt where the device cannot import it (no extension, misaligned, no coherent
+  // memory type for that memory, or the driver refuses): the caller then copies, as before.
+  // mapped() is `host`. LiveHostImports() counts the imported buffers alive in the process.
+  static std::optional<Buffer> ImportHost(Context& context, void* host, VkDeviceSize size, VkBufferUsageFlags usage,
+                                          std::string name);
+  bool imported() const noexcept { return static_cast<bool>(imported_); }
+
   VkBuffer handle() const noexcept { return buffer_.get(); }
   VkDeviceSize size() const noexcept { return size_; }  // as asked for in BufferDesc
   VkBufferUsageFlags usage() const noexcept { return usage_; }
@@ -56,8 +70,8 @@ class Buffer {
 
   // The buffer's bytes in host memory, or nullptr where the memory is not host-visible. Device-
   // local buffers are mapped on unified-memory devices (lavapipe, integrated GPUs).
-  void* mapped() const noexcept { return memory_.mapped(); }
-  bool host_coherent() const noexcept { return memory_.host_coherent(); }
+  void* mapped() const noexcept { return imported_ ? imported_host_ : memory_.mapped(); }
+  bool host_coherent() const noexcept { return imported_ ? true : memory_.host_coherent(); }
   // The mapped bytes as T (size() / sizeof(T) elements). Throws std::logic_error if unmapped.
   template <class T>
   std::span<T> map_as() const {
@@ -69,21 +83,37 @@ class Buffer {
 
   // After host writes / before host reads of mapped memory: no-ops where memory is coherent.
   void flush(VkDeviceSize offset = 0, VkDeviceSize size = VK_WHOLE_SIZE) const {
-    memory_.Flush(offset, size);
+    if (!imported_) memory_.Flush(offset, size);  // imported memory is coherent (ImportHost)
   }
   void invalidate(VkDeviceSize offset = 0, VkDeviceSize size = VK_WHOLE_SIZE) const {
-    memory_.Invalidate(offset, size);
+    if (!imported_) memory_.Invalidate(offset, size);
   }
 
  private:
+  // Counts itself in LiveHostImports while it holds imported memory.
+  struct ImportCount {
+    ImportCount() = default;
+    explicit ImportCount(bool on);
+    ImportCount(ImportCount&& o) noexcept : on_(std::exchange(o.on_, false)) {}
+    ImportCount& operator=(ImportCount&& o) noexcept;
+    ~ImportCount();
+    bool on_ = false;
+  };
   // The memory outlives the VkBuffer bound to it: members are destroyed in reverse order.
   MemoryAllocation memory_;
+  UniqueDeviceMemory imported_;  // instead of memory_, for ImportHost
+  ImportCount import_count_;
+  void* imported_host_ = nullptr;
   UniqueBuffer buffer_;
   VkDeviceSize size_ = 0;
   VkBufferUsageFlags usage_ = 0;
   MemoryUsage memory_usage_ = MemoryUsage::DeviceLocal;
   std::string name_;
 };
+
+// Buffers over imported host memory (Buffer::ImportHost) alive now, in the whole process: tests
+// check that every one is released.
+size_t LiveHostImports();
 
 // A typed view of a buffer's bytes, bound as a uniform texel buffer (texelFetch on a
 // samplerBuffer) or a storage texel buffer (imageLoad / imageStore on an imageBuffer). Kernels

@@ -384,6 +384,8 @@ struct Context::State {
   VkPhysicalDeviceLimits limits{};
   DeviceFeatures features;
   PFN_vkSetDebugUtilsObjectNameEXT set_object_name = nullptr;
+  VkDeviceSize host_import_alignment = 0;  // 0: VK_EXT_external_memory_host not enabled
+  PFN_vkGetMemoryHostPointerPropertiesEXT host_pointer_properties = nullptr;
 
   std::mutex submit_mutex;  // the pool and the queue are externally synchronized objects
   CommandPool command_pool;
@@ -495,6 +497,9 @@ Context::Context(const ContextOptions& options) {
   if (HasExtension(available, "VK_KHR_portability_subset")) {
     extensions.push_back("VK_KHR_portability_subset");
   }
+  // Zero-copy outputs: the caller's memory imported as a buffer (Buffer::ImportHost).
+  const bool host_import = HasExtension(available, VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
+  if (host_import) extensions.push_back(VK_EXT_EXTERNAL_MEMORY_HOST_EXTENSION_NAME);
 
   const float priority = 1.0f;
   VkDeviceQueueCreateInfo queue_info{};
@@ -513,8 +518,33 @@ Context::Context(const ContextOptions& options) {
         "vkCreateDevice");
   s->device = s->owned_device.handle;
   vkGetDeviceQueue(s->device, s->queue_family, 0, &s->queue);
+  if (host_import) {
+    s->host_pointer_properties = reinterpret_cast<PFN_vkGetMemoryHostPointerPropertiesEXT>(
+        vkGetDeviceProcAddr(s->device, "vkGetMemoryHostPointerPropertiesEXT"));
+    VkPhysicalDeviceExternalMemoryHostPropertiesEXT host{};
+    host.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_EXTERNAL_MEMORY_HOST_PROPERTIES_EXT;
+    VkPhysicalDeviceProperties2 properties{};
+    properties.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+    properties.pNext = &host;
+    vkGetPhysicalDeviceProperties2(s->physical_device, &properties);
+    // A power of two by the spec; anything else is treated as no support.
+    const VkDeviceSize a = host.minImportedHostPointerAlignment;
+    if (s->host_pointer_properties != nullptr && a != 0 && (a & (a - 1)) == 0) s->host_import_alignment = a;
+  }
   s->Finish();
   state_ = std::move(s);
+}
+
+VkDeviceSize Context::host_import_alignment() const noexcept { return state_->host_import_alignment; }
+
+uint32_t Context::HostPointerMemoryTypes(const void* host) const {
+  if (state_->host_import_alignment == 0) return 0;
+  VkMemoryHostPointerPropertiesEXT properties{};
+  properties.sType = VK_STRUCTURE_TYPE_MEMORY_HOST_POINTER_PROPERTIES_EXT;
+  if (state_->host_pointer_properties(state_->device, VK_EXTERNAL_MEMORY_HANDLE_TYPE_HOST_ALLOCATION_BIT_EXT, host,
+                                      &properties) != VK_SUCCESS)
+    return 0;
+  return properties.memoryTypeBits;
 }
 
 Context Context::Adopt(VkInstance instance, VkPhysicalDevice physical_device, VkDevice device,

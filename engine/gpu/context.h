@@ -108,6 +108,14 @@ class Context {
   // Submits an already recorded command buffer and waits for it. Thread-safe.
   void SubmitAndWait(VkCommandBuffer command_buffer);
 
+  // Importing host memory as buffer memory (VK_EXT_external_memory_host, enabled where the device
+  // has it): the pointer and size alignment it requires (minImportedHostPointerAlignment, 4 KiB
+  // on lavapipe), or 0 where it cannot be used (no extension, or an adopted device).
+  VkDeviceSize host_import_alignment() const noexcept;
+  // The memory types host memory at `host` can be imported as (0 if none); 0 when
+  // host_import_alignment() is 0.
+  uint32_t HostPointerMemoryTypes(const void* host) const;
+
   // Names an object for validation messages and debuggers; does nothing without validation.
   void SetObjectName(VkObjectType type, uint64_t handle, std::string_view name) const;
 

@@ -42,6 +42,7 @@ class DeviceHandle {
 };
 
 using UniqueBuffer = DeviceHandle<VkBuffer, vkDestroyBuffer>;
+using UniqueDeviceMemory = DeviceHandle<VkDeviceMemory, vkFreeMemory>;
 using UniqueBufferView = DeviceHandle<VkBufferView, vkDestroyBufferView>;
 using UniqueShaderModule = DeviceHandle<VkShaderModule, vkDestroyShaderModule>;
 using UniqueDescriptorSetLayout = DeviceHandle<VkDescriptorSetLayout, vkDestroyDescriptorSetLayout>;

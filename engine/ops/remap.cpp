@@ -83,6 +83,28 @@ void CopyRows(const ImageView& im, int y0, int y1, const Remapper::InputPixels& 
     std::memcpy(dst.data + size_t(y) * dst.row_stride, im.data + size_t(y) * im.row_bytes(), im.row_bytes());
 }
 
+// A job's output memory (Job::image_into / mask_into) as the storage texel buffer the kernel
+// writes, imported (RemapperOptions::import_host_memory), or nullopt where it cannot be: the
+// kernel writes `written` bytes (whole groups of 4 pixels), which must fit the span; the import
+// covers the span's pages and the view starts at the span.
+struct ImportedTexels {
+  gpu::Buffer buffer;
+  gpu::BufferView view;
+};
+std::optional<ImportedTexels> ImportOutput(gpu::Context& ctx, std::span<std::byte> into, uint64_t written, const std::string& name) {
+  const VkDeviceSize a = ctx.host_import_alignment();
+  if (a == 0 || into.empty() || into.size() < written) return std::nullopt;
+  const uintptr_t p = reinterpret_cast<uintptr_t>(into.data());
+  const uintptr_t begin = p / a * a, end = RoundUp(uint64_t(p) + written, a);
+  const VkDeviceSize offset = p - begin;
+  if (offset % std::max<VkDeviceSize>(1, ctx.limits().minTexelBufferOffsetAlignment) != 0) return std::nullopt;
+  std::optional<gpu::Buffer> buffer =
+      gpu::Buffer::ImportHost(ctx, reinterpret_cast<void*>(begin), end - begin, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT, name);
+  if (!buffer) return std::nullopt;
+  gpu::BufferView view(ctx, *buffer, VK_FORMAT_R32_UINT, 4, offset, written);
+  return ImportedTexels{std::move(*buffer), std::move(view)};
+}
+
 void RequireInputFitsOn(const gpu::Context& ctx, int width, int height, int channels, PixelType type) {
   const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
   gpu::RequireTexelBufferElements(ctx, InputWords(width, height, channels, type),
@@ -205,6 +227,7 @@ struct Remapper::Impl {
   Impl(gpu::Context& c, const RemapperOptions& o) : ctx(c), options(o) {}
   gpu::Context& ctx;
   RemapperOptions options;
+  size_t in_place = 0;  // outputs_written_in_place
   // The kernel's specialization constants -> pipeline.
   struct Key {
     int src_model, dst_model, interp, channels, type, mask, src_fov, dst_fov, plan, mip_split;
@@ -557,6 +580,7 @@ std::vector<RemapResult> Remapper::Run(const Plan& plan, std::span<const Input> 
   return Run(inputs, jobs);
 }
 
+size_t Remapper::outputs_written_in_place() const { return impl_->in_place; }
 size_t Remapper::cached_plans() const { return impl_->plan_cache.size(); }
 size_t Remapper::cached_plan_bytes() const { return impl_->plan_cache_bytes; }
 
@@ -655,6 +679,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   std::vector<gpu::BufferView> out_views, mask_views;
   out_bufs.reserve(jobs.size()), mask_bufs.reserve(jobs.size());
   out_views.reserve(jobs.size()), mask_views.reserve(jobs.size());
+  // The outputs written in place (zero-copy), per job; the rest are copied back after the submit.
+  std::vector<std::optional<ImportedTexels>> out_imported(jobs.size()), mask_imported(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
   std::vector<gpu::DescriptorSet> sets;
   std::vector<const gpu::ComputePipeline*> pipes;
@@ -663,16 +689,23 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     const Shape& im = shapes[job.input];
     const Camera& oc = job.output.camera;
     const uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
-    out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
-                                               .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                                               .memory = gpu::MemoryUsage::DeviceLocal,
-                                               .name = "remap output " + std::to_string(j)});
-    out_views.emplace_back(ctx, out_bufs.back(), VK_FORMAT_R32_UINT, 4);
+    const bool import = impl_->options.import_host_memory;
+    if (import) out_imported[j] = ImportOutput(ctx, job.image_into, pixels * im.pixel_bytes(), "remap output " + std::to_string(j));
+    if (!out_imported[j]) {
+      out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
+                                                 .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                                                 .memory = gpu::MemoryUsage::DeviceLocal,
+                                                 .name = "remap output " + std::to_string(j)});
+      out_views.emplace_back(ctx, out_bufs.back(), VK_FORMAT_R32_UINT, 4);
+    }
     if (job.want_mask) {
-      mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                                                  .memory = gpu::MemoryUsage::DeviceLocal,
-                                                  .name = "remap mask " + std::to_string(j)});
-      mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
+      if (import) mask_imported[j] = ImportOutput(ctx, job.mask_into, pixels, "remap mask " + std::to_string(j));
+      if (!mask_imported[j]) {
+        mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                                                    .memory = gpu::MemoryUsage::DeviceLocal,
+                                                    .name = "remap mask " + std::to_string(j)});
+        mask_views.emplace_back(ctx, mask_bufs.back(), VK_FORMAT_R32_UINT, 4);
+      }
     }
     const ResidentImage::State& in = *in_states[job.input];
     const bool aa = job.output.interp == Interp::Aa, split = aa && in.pyramid->split;
@@ -683,8 +716,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     set.Bind(1, aa && !split ? in.pyramid->view : in.view);
     set.Bind(2, plan_of[j] ? plan_of[j]->view : dummy.rg32);
     set.Bind(3, split ? in.pyramid->view : dummy.r32);
-    set.Bind(4, out_views.back());
-    set.Bind(5, job.want_mask ? mask_views.back() : dummy.r32);
+    set.Bind(4, out_imported[j] ? out_imported[j]->view : out_views.back());
+    set.Bind(5, !job.want_mask ? dummy.r32 : mask_imported[j] ? mask_imported[j]->view : mask_views.back());
     sets.push_back(set);
   }
 
@@ -701,18 +734,21 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
 
   std::vector<RemapResult> results;
   results.reserve(jobs.size());
-  size_t mask_index = 0;
+  size_t out_index = 0, mask_index = 0;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Shape& im = shapes[jobs[j].input];
     const Camera& oc = jobs[j].output.camera;
     RemapResult r;
-    if (!jobs[j].image_into.empty()) {
-      gpu::DownloadFromBuffer(ctx, out_bufs[j], jobs[j].image_into);
+    impl_->in_place += size_t(out_imported[j].has_value()) + size_t(mask_imported[j].has_value());
+    if (out_imported[j]) {
+      // Written in place by the kernel.
+    } else if (!jobs[j].image_into.empty()) {
+      gpu::DownloadFromBuffer(ctx, out_bufs[out_index++], jobs[j].image_into);
     } else {
       r.image = Image(oc.width(), oc.height(), im.channels, im.type);
-      gpu::DownloadFromBuffer(ctx, out_bufs[j], r.image.data);
+      gpu::DownloadFromBuffer(ctx, out_bufs[out_index++], r.image.data);
     }
-    if (jobs[j].want_mask) {
+    if (jobs[j].want_mask && !mask_imported[j]) {
       if (!jobs[j].mask_into.empty()) {
         gpu::DownloadFromBuffer(ctx, mask_bufs[mask_index++], jobs[j].mask_into);
       } else {

@@ -92,6 +92,13 @@ struct RemapperOptions {
   // is 4/3 of 2^27 words, over lavapipe's 2^27) keeps level 0 in the input's own buffer and levels
   // 1.. in a second one; the outputs are the same bytes. Tests set it small.
   uint64_t max_pyramid_texels = 0;
+  // Zero-copy outputs: a job's image_into / mask_into memory is imported as the buffer the kernel
+  // writes (VK_EXT_external_memory_host), so nothing is copied back, where the device can import
+  // it: the extension is there (lavapipe, NVIDIA, AMD, Intel), and the kernel's output (whole
+  // groups of 4 pixels) fits the span and starts at a texel-buffer offset the device allows
+  // within its page. Elsewhere the output is copied into the span as before; the bytes are the
+  // same either way. false: always copy (to compare the two).
+  bool import_host_memory = true;
 };
 
 // GPU remap on a vircam::gpu::Context. Pipelines are built on first use per (input model, output
@@ -179,7 +186,7 @@ class Remapper {
     // Optional: memory to download the output image (and mask) into, instead of a new Image in
     // the result, which is then empty; e.g. one slice of a caller's batch array. Its size must be
     // exactly the output's bytes (width * height * input channels * bytes per channel; the mask's
-    // width * height).
+    // width * height). Where it can, the kernel writes it directly (import_host_memory above).
     std::span<std::byte> image_into = {};
     std::span<std::byte> mask_into = {};
     // Optional: view `plan_view` of this plan is the output (`output` is then not read); the
@@ -200,6 +207,10 @@ class Remapper {
   // Every input through every view of the plan, in one submission: result i * plan.views() + k
   // is input i seen by view k.
   std::vector<RemapResult> Run(const Plan& plan, std::span<const Input> inputs, bool want_mask = true);
+
+  // Outputs (images and masks) the kernel wrote straight into a job's image_into / mask_into so
+  // far (RemapperOptions::import_host_memory); the others were copied there.
+  size_t outputs_written_in_place() const;
 
   // Automatic plans held now (RemapperOptions::plan_cache_bytes), and their bytes.
   size_t cached_plans() const;

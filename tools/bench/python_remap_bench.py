@@ -4,7 +4,9 @@ The batch: N random 8-bit RGB equirects (W x H) x K rotations to one output came
 submission per call, masks on. C++: vircam_bench_batch (Remapper::Run with Images in, new Images
 out). Python: vircam.remap(batch NxHxWx3, camera, rotate=Kx3) into new NumPy arrays. Both on the
 default device. The calls alternate one by one, so the machine's other load falls on both alike; the medians
-and their ratios are printed. "Python out=" writes into arrays reused across calls.
+and their ratios are printed. "Python out=" writes into arrays reused across calls; "Python copied" is
+the same with import_host_memory=False (the outputs copied out of device memory instead of written in
+place by the kernel).
 
     /usr/bin/python3 tools/bench/python_remap_bench.py --cpp build/tools/bench/vircam_bench_batch [--quick]
 (PYTHONPATH=build/tools/python.) --quick: a small batch, 2 calls (the ctest smoke run).
@@ -41,6 +43,8 @@ def main():
     ypr = np.array([[90.0 * k, 10, 0] for k in range(a.views)])
     remapper = vircam.Remapper()
     remapper.run(batch, to, rotate=ypr)  # warm-up: pipelines built
+    copying = vircam.Remapper(remapper.gpu, import_host_memory=False)
+    copying.run(batch, to, rotate=ypr)
     print(f"batch: {a.inputs} x {a.width}x{a.height} RGB8 -> {a.views} views of {vircam.Camera(to).describe()}; "
           f"device {remapper.gpu.name}")
 
@@ -52,7 +56,8 @@ def main():
                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     assert cpp.stdout.readline().strip() == "ready"
     image, mask = remapper.run(batch, to, rotate=ypr)
-    times = {"C++ API": [], "Python": [], "Python out=": []}
+    image2, mask2 = copying.run(batch, to, rotate=ypr)
+    times = {"C++ API": [], "Python": [], "Python out=": [], "Python copied": []}
     for _ in range(a.calls):
         cpp.stdin.write("run\n")
         cpp.stdin.flush()
@@ -64,9 +69,17 @@ def main():
         t0 = time.perf_counter()
         remapper.run(batch, to, rotate=ypr, out=image, mask_out=mask)
         times["Python out="].append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        copying.run(batch, to, rotate=ypr, out=image2, mask_out=mask2)
+        times["Python copied"].append((time.perf_counter() - t0) * 1e3)
     cpp.stdin.close()
     cpp.wait()
     assert image.shape[:2] == (a.inputs, a.views) and mask.shape[:2] == (a.inputs, a.views)
+    assert np.array_equal(image, image2) and np.array_equal(mask, mask2), "in place and copied outputs differ"
+    # run() calls: the warm-up, the first out= arrays, then two per round; an image and a mask per view each
+    outputs = 2 * (2 + 2 * a.calls) * a.inputs * a.views
+    print(f"outputs written in place: {remapper.outputs_written_in_place} of {outputs} "
+          f"(the copying Remapper: {copying.outputs_written_in_place})")
     mpix = a.inputs * a.views * image.shape[2] * image.shape[3] / 1e6
     base = statistics.median(times["C++ API"])
     print(f"{len(times['C++ API'])} calls each, median per call:")

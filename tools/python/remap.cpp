@@ -307,21 +307,27 @@ void BindRemap(py::module_& m) {
 
   py::class_<PyRemapper>(m, "Remapper", R"doc(The GPU remap on one Gpu, with its pipelines cached across calls.
 
-Remapper(gpu=None, *, plan_cache_mb=256): gpu None makes a vircam.Gpu() of its own. vircam.remap
+Remapper(gpu=None, *, plan_cache_mb=256, import_host_memory=True): gpu None makes a vircam.Gpu()
+of its own. With import_host_memory the kernel writes the output arrays itself where the device
+can import their memory (VK_EXT_external_memory_host; NumPy's large arrays qualify), instead of a
+copy after the remap; False always copies (the bytes are the same). vircam.remap
 uses one shared Remapper on the default Gpu; make your own to choose the device or to upload
 inputs once. A view (cameras and rotation) that a Remapper sees again gets a remap plan of its
 own (make_plan): at its second sighting once the Remapper has compiled the plan kernels for that
 pair of camera models, else once 32 Mpixel of the view were seen; kept while plan_cache_mb allows
 (least recently used dropped; 0: never).)doc")
-      .def(py::init([](py::object gpu, double plan_cache_mb) {
+      .def(py::init([](py::object gpu, double plan_cache_mb, bool import_host_memory) {
              if (gpu.is_none()) gpu = py::module_::import("vircam").attr("Gpu")();
              if (!py::isinstance<Gpu>(gpu)) throw py::type_error("gpu must be a vircam.Gpu");
              if (!(plan_cache_mb >= 0)) throw py::value_error("plan_cache_mb must be >= 0");
              RemapperOptions options;
              options.plan_cache_bytes = size_t(plan_cache_mb * double(1 << 20));
+             options.import_host_memory = import_host_memory;
              return std::make_unique<PyRemapper>(gpu, options);
            }),
-           "gpu"_a = py::none(), py::kw_only(), "plan_cache_mb"_a = 256.0)
+           "gpu"_a = py::none(), py::kw_only(), "plan_cache_mb"_a = 256.0, "import_host_memory"_a = true)
+      .def_property_readonly("outputs_written_in_place", [](const PyRemapper& r) { return r.remapper.outputs_written_in_place(); },
+                             "Output images and masks the kernel wrote straight into their arrays so far (import_host_memory).")
       .def_property_readonly("cached_plans", [](const PyRemapper& r) { return r.remapper.cached_plans(); },
                              "Automatic plans held now (views seen twice; at most plan_cache_mb of them).")
       .def_property_readonly("cached_plan_bytes", [](const PyRemapper& r) { return r.remapper.cached_plan_bytes(); })
