@@ -367,6 +367,15 @@ void Truncate(const fs::path& f) {
   testing::WriteTextFile(f, bytes.substr(0, bytes.size() / 2));
 }
 
+// The dataset's pinhole camera file says fx: -5.
+void MakePinholeImpossible(const fs::path& ds) {
+  std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
+  const size_t at = yaml.find("fx: ");
+  ASSERT_NE(at, std::string::npos);
+  yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
+  testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
+}
+
 class BadDataCli : public ::testing::TestWithParam<BadDataCase> {};
 
 TEST_P(BadDataCli, TheBadItemIsNamedTheOthersFinishExitOne) {
@@ -406,33 +415,20 @@ INSTANTIATE_TEST_SUITE_P(
                     {"{DS}/mapping/daytime_360_0/image/00001.jpg: cannot read image: ", "CRC error"},
                     "mapping/daytime_360_0/00002/cube_front.jpg"},
         BadDataCase{"crop_impossible_camera", "crop {DS} --sample 2 --cameras pinhole --ext png --out {OUT}",
-                    [](const fs::path& ds, const fs::path&) {
-                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
-                      const size_t at = yaml.find("fx: ");
-                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
-                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
-                    },
+                    [](const fs::path& ds, const fs::path&) { MakePinholeImpossible(ds); },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     ""},  // the dataset's only crop camera
         // The same beside a good camera file ("wide", pinhole's original): wide's crops are written.
         BadDataCase{"crop_impossible_camera_beside_a_good_one", "crop {DS} --sample 2 --cameras pinhole,wide --ext png --out {OUT}",
                     [](const fs::path& ds, const fs::path&) {
-                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
-                      testing::WriteTextFile(ds / "camera_config/wide.yaml", yaml);
-                      const size_t at = yaml.find("fx: ");
-                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
-                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
+                      fs::copy_file(ds / "camera_config/pinhole.yaml", ds / "camera_config/wide.yaml");
+                      MakePinholeImpossible(ds);
                     },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     "query_wide/daytime_wide_1/image/00000_1.png"},
         // vc2's views of a bad camera file are named once and not made; the cube faces are.
         BadDataCase{"vc2_impossible_camera", "vc2 {DS} --face-size 16 --faces 5 --cameras pinhole --yaws 2 --out {OUT}",
-                    [](const fs::path& ds, const fs::path&) {
-                      std::string yaml = testing::ReadTextFile(ds / "camera_config/pinhole.yaml");
-                      const size_t at = yaml.find("fx: ");
-                      yaml.replace(at, yaml.find('\n', at) - at, "fx: -5");
-                      testing::WriteTextFile(ds / "camera_config/pinhole.yaml", yaml);
-                    },
+                    [](const fs::path& ds, const fs::path&) { MakePinholeImpossible(ds); },
                     {"{DS}/camera_config/pinhole.yaml: pinhole camera: focal length must be positive (fx=-5"},
                     "mapping/daytime_360_0/00002/cube_front.jpg"},
         // A bad reference is named once and left out; every query goes on with the other references.
