@@ -236,17 +236,31 @@ class Pipeline {
   std::vector<RemapResult> RunOnDevice(std::span<Decoded> frames) {
     std::vector<Remapper::Input> inputs;
     std::vector<Remapper::Job> jobs;
+    // The results' images first, as the jobs' image_into / mask_into: where the device can import
+    // their memory the kernel writes them in place, with no copy back (RemapperOptions).
+    std::vector<RemapResult> results;
     for (size_t k = 0; k < frames.size(); ++k) {
       const FrameTask& t = tasks_[frames[k].task];
       const Decoded& d = frames[k];
       const int w = d.resident ? d.resident->width() : d.image.width, h = d.resident ? d.resident->height() : d.image.height;
+      const int channels = d.resident ? d.resident->channels() : d.image.channels;
+      const PixelType type = d.resident ? d.resident->type() : d.image.type;
       inputs.push_back({d.resident ? nullptr : &d.image, t.input_camera ? *t.input_camera : Camera::Equirect(w, h),
                         d.resident ? &*d.resident : nullptr});
-      for (const ViewTask& v : t.views) jobs.push_back({k, v.output, v.mask.has_value()});
+      for (const ViewTask& v : t.views) {
+        const Camera& oc = v.output.camera;
+        RemapResult& r = results.emplace_back();
+        r.image = Image(oc.width(), oc.height(), channels, type);
+        if (v.mask) r.mask = Image(oc.width(), oc.height(), 1, PixelType::U8);
+        Remapper::Job job{k, v.output, v.mask.has_value()};
+        job.image_into = r.image.data;
+        if (v.mask) job.mask_into = r.mask.data;
+        jobs.push_back(job);
+      }
     }
-    std::vector<RemapResult> r = remapper_.Run(inputs, jobs);
+    remapper_.Run(inputs, jobs);
     stats_.submissions++;  // only the GPU thread writes it
-    return r;
+    return results;
   }
 
   void Remap(std::vector<Decoded>& batch) {
