@@ -43,11 +43,11 @@ Buffer::Buffer(Context& context, const BufferDesc& desc)
 }
 
 namespace {
-std::atomic<size_t> g_live_host_imports{0};
+std::atomic<size_t> g_live_host_imports{0}, g_host_imports_made{0};
 }  // namespace
 
 Buffer::ImportCount::ImportCount(bool on) : on_(on) {
-  if (on_) g_live_host_imports++;
+  if (on_) g_live_host_imports++, g_host_imports_made++;
 }
 Buffer::ImportCount& Buffer::ImportCount::operator=(ImportCount&& o) noexcept {
   if (this != &o) {
@@ -61,6 +61,7 @@ Buffer::ImportCount::~ImportCount() {
 }
 
 size_t LiveHostImports() { return g_live_host_imports.load(); }
+size_t HostImportsMade() { return g_host_imports_made.load(); }
 
 std::optional<Buffer> Buffer::ImportHost(Context& context, void* host, VkDeviceSize size, VkBufferUsageFlags usage,
                                          std::string name) {
@@ -221,6 +222,22 @@ OutputTexels MakeOutputTexels(Context& context, uint64_t words, const std::strin
   t.buffer = Buffer(context, {.size = words * 4, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                               .memory = MemoryUsage::DeviceLocal, .name = name});
   t.view = BufferView(context, t.buffer, VK_FORMAT_R32_UINT, 4);
+  return t;
+}
+
+std::optional<OutputTexels> ImportOutputTexels(Context& context, std::span<std::byte> into, uint64_t words, const std::string& name) {
+  const VkDeviceSize a = context.host_import_alignment();
+  if (a == 0 || into.empty() || into.size() < words * 4) return std::nullopt;
+  const uintptr_t p = reinterpret_cast<uintptr_t>(into.data());
+  const uintptr_t begin = p / a * a, end = AlignUp(uint64_t(p) + words * 4, a);
+  const VkDeviceSize offset = p - begin;
+  if (offset % std::max<VkDeviceSize>(1, context.limits().minTexelBufferOffsetAlignment) != 0) return std::nullopt;
+  std::optional<Buffer> buffer =
+      Buffer::ImportHost(context, reinterpret_cast<void*>(begin), end - begin, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT, name);
+  if (!buffer) return std::nullopt;
+  OutputTexels t;
+  t.buffer = std::move(*buffer);
+  t.view = BufferView(context, t.buffer, VK_FORMAT_R32_UINT, 4, offset, words * 4);
   return t;
 }
 

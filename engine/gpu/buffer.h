@@ -114,6 +114,8 @@ class Buffer {
 // Buffers over imported host memory (Buffer::ImportHost) alive now, in the whole process: tests
 // check that every one is released.
 size_t LiveHostImports();
+// Buffers over imported host memory made so far in the process (tests: the path was taken).
+size_t HostImportsMade();
 
 // A typed view of a buffer's bytes, bound as a uniform texel buffer (texelFetch on a
 // samplerBuffer) or a storage texel buffer (imageLoad / imageStore on an imageBuffer). Kernels
@@ -144,6 +146,12 @@ struct OutputTexels {
   BufferView view;
 };
 OutputTexels MakeOutputTexels(Context& context, uint64_t words, const std::string& name);
+// The same output written straight into the caller's memory: `into`'s pages imported
+// (Buffer::ImportHost) and viewed from `into`'s first byte for `words` words, so the kernel writes
+// those bytes itself and nothing is downloaded. nullopt where that cannot be (no import support,
+// `into` shorter than words * 4 bytes, or starting at an offset in its page that is not a multiple
+// of minTexelBufferOffsetAlignment): the caller then uses MakeOutputTexels and downloads.
+std::optional<OutputTexels> ImportOutputTexels(Context& context, std::span<std::byte> into, uint64_t words, const std::string& name);
 
 // Throws std::runtime_error("<what> needs N texels of a texel buffer, more than this device's
 // maxTexelBufferElements (M)") when `texels` cannot be viewed as one texel buffer.

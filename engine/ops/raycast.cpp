@@ -307,6 +307,16 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
   // Per job: depth, triangle id, then optional barycentrics and normals.
   struct Out {
     gpu::OutputTexels depth, id, bary, normal;
+    bool depth_in_place = false, id_in_place = false, bary_in_place = false, normal_in_place = false;
+  };
+  // An output into the caller's memory where the device can import it (written in place, not
+  // downloaded), else a device buffer.
+  auto output = [&](std::span<std::byte> into, uint64_t words, const std::string& name, bool& in_place) {
+    if (std::optional<gpu::OutputTexels> t = gpu::ImportOutputTexels(ctx, into, words, name)) {
+      in_place = true;
+      return std::move(*t);
+    }
+    return gpu::MakeOutputTexels(ctx, words, name);
   };
   std::vector<Out> outs(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
@@ -316,10 +326,11 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     const uint64_t px = uint64_t(cam.width()) * cam.height();
     Out& out = outs[j];
     const std::string n = std::to_string(j);
-    out.depth = gpu::MakeOutputTexels(ctx, px, "raycast depth " + n);
-    out.id = gpu::MakeOutputTexels(ctx, px, "raycast triangle " + n);
-    if (o.want_barycentrics) out.bary = gpu::MakeOutputTexels(ctx, 2 * px, "raycast barycentrics " + n);
-    if (o.want_normals) out.normal = gpu::MakeOutputTexels(ctx, 3 * px, "raycast normals " + n);
+    const RaycastInto& into = jobs[j].into;
+    out.depth = output(into.depth, px, "raycast depth " + n, out.depth_in_place);
+    out.id = output(into.triangle, px, "raycast triangle " + n, out.id_in_place);
+    if (o.want_barycentrics) out.bary = output(into.barycentrics, 2 * px, "raycast barycentrics " + n, out.bary_in_place);
+    if (o.want_normals) out.normal = output(into.normals, 3 * px, "raycast normals " + n, out.normal_in_place);
     const gpu::ComputePipeline& pipe = impl_->Pipeline({cam.model_id(), int(cam.fov_limit_deg().has_value()), int(o.kind),
                                                         int(o.want_barycentrics), int(o.want_normals), bvh_spec});
     gpu::DescriptorSet set = arena.Allocate(pipe);
@@ -349,16 +360,17 @@ std::vector<RaycastResult> Raycaster::Run(const Scene& scene, std::span<const Ra
     if (o.want_normals && into.normals.empty()) r.normals = Image(cam.width(), cam.height(), 3, PixelType::F32);
     const std::span<std::byte> tri = into.triangle.empty() ? std::as_writable_bytes(std::span(r.triangle)) : into.triangle;
     const std::span<std::byte> mask = into.mask.empty() ? std::span<std::byte>(r.mask.data) : into.mask;
-    gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, into.depth.empty() ? std::span<std::byte>(r.depth.data) : into.depth);
-    gpu::DownloadFromBuffer(ctx, outs[j].id.buffer, tri);
+    if (!outs[j].depth_in_place)
+      gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, into.depth.empty() ? std::span<std::byte>(r.depth.data) : into.depth);
+    if (!outs[j].id_in_place) gpu::DownloadFromBuffer(ctx, outs[j].id.buffer, tri);
     for (size_t i = 0; i < px; ++i) {
       uint32_t id;
       std::memcpy(&id, tri.data() + 4 * i, 4);  // caller memory need not be 4-byte aligned
       mask[i] = std::byte(id == kNoHit ? 0 : 255);
     }
-    if (o.want_barycentrics)
+    if (o.want_barycentrics && !outs[j].bary_in_place)
       gpu::DownloadFromBuffer(ctx, outs[j].bary.buffer, into.barycentrics.empty() ? std::span<std::byte>(r.barycentrics.data) : into.barycentrics);
-    if (o.want_normals)
+    if (o.want_normals && !outs[j].normal_in_place)
       gpu::DownloadFromBuffer(ctx, outs[j].normal.buffer, into.normals.empty() ? std::span<std::byte>(r.normals.data) : into.normals);
     results.push_back(std::move(r));
   }

@@ -2,6 +2,9 @@
 #include "engine/ops/raycast.h"
 
 #include <gtest/gtest.h>
+#include "engine/gpu/context.h"
+#include "engine/gpu/buffer.h"
+#include <cstdlib>
 
 #include <algorithm>
 #include <cmath>
@@ -288,6 +291,56 @@ TEST_F(Raycast, IntoCallerMemoryEqualsTheResultArrays) {
   for (RaycastJob& j : jobs) j.into = {};
   jobs[1].into.normals = std::span(normal).subspan(1, px * 12);
   EXPECT_THROW(rc().Run(scene, jobs, {}), std::invalid_argument);  // normals not asked for
+}
+
+// The same at 16-byte offsets of page-aligned memory, where the device can import it
+// (VK_EXT_external_memory_host): the kernel writes the caller's bytes itself, the same bytes, and
+// nothing around them; no imported buffer outlives the call.
+TEST_F(Raycast, IntoImportedCallerMemoryIsWrittenInPlace) {
+  if (ctx().host_import_alignment() == 0) GTEST_SKIP() << ctx().info().name << " cannot import host memory";
+  const Bvh bvh = BuildBvh(MakeBox({-2, -1, -3}, {3, 1.5f, 2}, 2));
+  const auto scene = rc().Upload(bvh);
+  const Camera cam = Camera::Equirect(36, 18);
+  const size_t px = 36 * 18, page = 4096;
+  const RaycastOptions o{.want_barycentrics = true, .want_normals = true};
+  std::vector<RaycastJob> jobs = {{cam, CamFromWorld(RotationFromYawPitchRoll(30, 5, 0), {0.5, 0.2, -0.4})},
+                                  {cam, CamFromWorld(RotationFromYawPitchRoll(-70, 20, 5), {-1, 0, 1})}};
+  const auto own = rc().Run(scene, jobs, o);
+  const size_t bytes = 16 * page;
+  std::unique_ptr<std::byte, decltype(&std::free)> block(static_cast<std::byte*>(std::aligned_alloc(page, bytes)), &std::free);
+  std::memset(block.get(), 0xCD, bytes);
+  size_t at = 32;
+  auto take = [&](size_t n) {
+    const std::span<std::byte> s(block.get() + at, n);
+    at += (n + 16 + 15) / 16 * 16;  // 16 bytes or more left untouched between the outputs
+    return s;
+  };
+  std::vector<std::byte> mask(2 * px);
+  for (size_t j = 0; j < 2; ++j)
+    jobs[j].into = {take(px * 4), std::span(mask).subspan(j * px, px), take(px * 4), take(px * 8), take(px * 12)};
+  ASSERT_LE(at, bytes);
+  const size_t made = gpu::HostImportsMade();
+  const auto into = rc().Run(scene, jobs, o);
+  EXPECT_EQ(gpu::HostImportsMade() - made, 8u);  // depth, triangle, barycentrics, normals of 2 jobs
+  EXPECT_EQ(gpu::LiveHostImports(), 0u);
+  for (size_t j = 0; j < 2; ++j) {
+    const RaycastInto& in = jobs[j].into;
+    EXPECT_EQ(0, std::memcmp(in.depth.data(), own[j].depth.data.data(), px * 4));
+    EXPECT_EQ(0, std::memcmp(in.triangle.data(), own[j].triangle.data(), px * 4));
+    EXPECT_EQ(0, std::memcmp(in.barycentrics.data(), own[j].barycentrics.data.data(), px * 8));
+    EXPECT_EQ(0, std::memcmp(in.normals.data(), own[j].normals.data.data(), px * 12));
+    EXPECT_EQ(0, std::memcmp(in.mask.data(), own[j].mask.data.data(), px));
+  }
+  // Everything but the outputs is still 0xCD.
+  size_t touched = 0;
+  for (size_t i = 0; i < bytes; ++i) {
+    bool inside = false;
+    for (const RaycastJob& j : jobs)
+      for (std::span<std::byte> s : {j.into.depth, j.into.triangle, j.into.barycentrics, j.into.normals})
+        inside = inside || (block.get() + i >= s.data() && block.get() + i < s.data() + s.size());
+    if (!inside) touched += block.get()[i] != std::byte{0xCD};
+  }
+  EXPECT_EQ(touched, 0u);
 }
 
 }  // namespace

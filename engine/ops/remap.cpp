@@ -83,28 +83,6 @@ void CopyRows(const ImageView& im, int y0, int y1, const Remapper::InputPixels& 
     std::memcpy(dst.data + size_t(y) * dst.row_stride, im.data + size_t(y) * im.row_bytes(), im.row_bytes());
 }
 
-// A job's output memory (Job::image_into / mask_into) as the storage texel buffer the kernel
-// writes, imported (RemapperOptions::import_host_memory), or nullopt where it cannot be: the
-// kernel writes `written` bytes (whole groups of 4 pixels), which must fit the span; the import
-// covers the span's pages and the view starts at the span.
-struct ImportedTexels {
-  gpu::Buffer buffer;
-  gpu::BufferView view;
-};
-std::optional<ImportedTexels> ImportOutput(gpu::Context& ctx, std::span<std::byte> into, uint64_t written, const std::string& name) {
-  const VkDeviceSize a = ctx.host_import_alignment();
-  if (a == 0 || into.empty() || into.size() < written) return std::nullopt;
-  const uintptr_t p = reinterpret_cast<uintptr_t>(into.data());
-  const uintptr_t begin = p / a * a, end = RoundUp(uint64_t(p) + written, a);
-  const VkDeviceSize offset = p - begin;
-  if (offset % std::max<VkDeviceSize>(1, ctx.limits().minTexelBufferOffsetAlignment) != 0) return std::nullopt;
-  std::optional<gpu::Buffer> buffer =
-      gpu::Buffer::ImportHost(ctx, reinterpret_cast<void*>(begin), end - begin, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT, name);
-  if (!buffer) return std::nullopt;
-  gpu::BufferView view(ctx, *buffer, VK_FORMAT_R32_UINT, 4, offset, written);
-  return ImportedTexels{std::move(*buffer), std::move(view)};
-}
-
 void RequireInputFitsOn(const gpu::Context& ctx, int width, int height, int channels, PixelType type) {
   const uint64_t bytes = uint64_t(width) * uint64_t(height) * uint64_t(channels) * BytesPerChannel(type);
   gpu::RequireTexelBufferElements(ctx, InputWords(width, height, channels, type),
@@ -680,7 +658,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
   out_bufs.reserve(jobs.size()), mask_bufs.reserve(jobs.size());
   out_views.reserve(jobs.size()), mask_views.reserve(jobs.size());
   // The outputs written in place (zero-copy), per job; the rest are copied back after the submit.
-  std::vector<std::optional<ImportedTexels>> out_imported(jobs.size()), mask_imported(jobs.size());
+  std::vector<std::optional<gpu::OutputTexels>> out_imported(jobs.size()), mask_imported(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
   std::vector<gpu::DescriptorSet> sets;
   std::vector<const gpu::ComputePipeline*> pipes;
@@ -690,7 +668,8 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
     const Camera& oc = job.output.camera;
     const uint64_t pixels = RoundUp(uint64_t(oc.width()) * oc.height(), kPixelsPerInvocation);
     const bool import = impl_->options.import_host_memory;
-    if (import) out_imported[j] = ImportOutput(ctx, job.image_into, pixels * im.pixel_bytes(), "remap output " + std::to_string(j));
+    // The kernel writes whole groups of 4 pixels: imported only where they fit the span.
+    if (import) out_imported[j] = gpu::ImportOutputTexels(ctx, job.image_into, pixels * im.pixel_bytes() / 4, "remap output " + std::to_string(j));
     if (!out_imported[j]) {
       out_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels * im.pixel_bytes(),
                                                  .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
@@ -699,7 +678,7 @@ std::vector<RemapResult> Remapper::Run(std::span<const Input> inputs, std::span<
       out_views.emplace_back(ctx, out_bufs.back(), VK_FORMAT_R32_UINT, 4);
     }
     if (job.want_mask) {
-      if (import) mask_imported[j] = ImportOutput(ctx, job.mask_into, pixels, "remap mask " + std::to_string(j));
+      if (import) mask_imported[j] = gpu::ImportOutputTexels(ctx, job.mask_into, pixels / 4, "remap mask " + std::to_string(j));
       if (!mask_imported[j]) {
         mask_bufs.emplace_back(ctx, gpu::BufferDesc{.size = pixels, .usage = VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                                                     .memory = gpu::MemoryUsage::DeviceLocal,
