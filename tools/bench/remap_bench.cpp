@@ -695,6 +695,12 @@ int Run(const Options& o) {
                     double(plan.bytes()) / 1e6, same ? "the same bytes" : "DIFFERENT");
       notes.push_back(line);
     }
+    // Into one output buffer reused across calls, as OpenCV's dst is: where the device can import
+    // it, the kernel writes it in place (RemapperOptions::import_host_memory).
+    std::vector<std::byte> into(size_t(fixed.camera.width()) * fixed.camera.height() * size_t(input.channels) * BytesPerChannel(input.type));
+    Remapper::Job into_job{0, fixed, false};
+    into_job.image_into = into;
+    into_job.plan = &plan;
     const std::vector<Timing> tb = TimeInterleaved(o, {
         [&](int) { cv::remap(input_mat, dst, map16, map16_frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
         [&](int) { cv::remap(input_mat, dst, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT); },
@@ -702,12 +708,14 @@ int Run(const Options& o) {
         [&](int) { vircam_run(fixed, false, true); },
         [&](int) { remapper.Run(plan, {&vin, 1}, false); },
         [&](int) { remapper.Run(plan, {&vin_resident, 1}, false); },
+        [&](int) { remapper.Run({&vin_resident, 1}, {&into_job, 1}); },
     }, &others_b);
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_16SC2", tb[0], tb[2], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, OpenCV CV_32FC2", tb[1], tb[2], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, resident input", tb[0], tb[3], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, plan, CV_16SC2", tb[0], tb[4], pixels, others_b});
     rows.push_back({"(b) " + oc.name + ", fixed, plan+resident, 16SC2", tb[0], tb[5], pixels, others_b});
+    rows.push_back({"(b) " + oc.name + ", plan+resident+into, 16SC2", tb[0], tb[6], pixels, others_b});
   }
 
   PrintTable(rows);
