@@ -219,6 +219,32 @@ TEST(MeshIo, OffCountsAreCheckedAgainstTheFile) {
     ExpectReadError(dir / name, std::string(name) + ": cannot read mesh: the OFF header");
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/off_face_line_without_its_count):
+// a face line that does not start with its vertex count crashed assimp inside ReadFile. The lines
+// are checked first, as assimp reads them: each one named with its line number. A file with
+// vertex colours and a face colour, a quad, and the counts on the header's line still read.
+TEST(MeshIo, OffLinesAreCheckedBeforeAssimpReadsThem) {
+  TempDir dir;
+  WriteTextFile(dir / "coff.off", "COFF 4 2 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 255\n0 1 0 9 9 9 255\n"
+                                  "4 0 1 2 3 200 10 10\n3 0 2 1\n");
+  EXPECT_EQ(ReadMesh(dir / "coff.off").triangle_count(), 3u);
+  const struct {
+    const char* name;
+    std::string text, error;
+  } bad[] = {
+      {"fuzz.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 0 0 0\nv 1 0 0\nv 0 1 0\nttle_endian 1.00 1 7\n",
+       "OFF line 6: face 0 must start with its vertex count, 1 to 9 (\"v\")"},
+      {"zero.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1 2\n", "OFF line 6: face 0 must start with its vertex count"},
+      {"index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "OFF line 6: face 0: \"3\" is not a vertex index below 3"},
+      {"few.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "OFF line 6: face 0 has fewer than its 3 vertex indices"},
+      {"vertex.off", "OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n1 2 3\n", "OFF line 4: vertex 1 needs 3 numbers"},
+  };
+  for (const auto& b : bad) {
+    WriteTextFile(dir / b.name, b.text);
+    ExpectReadError(dir / b.name, std::string(b.name) + ": cannot read mesh: " + b.error);
+  }
+}
+
 TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
   Mesh m = Tetra();
   m.triangles.push_back({0, 0, 1});  // repeated index

@@ -128,6 +128,31 @@ void CheckExrHeaders(const std::filesystem::path& path, uint64_t file_size) {
   }
 }
 
+// libpng allocates each chunk's data as its length field claims before reading it (1.95 GB for
+// a tEXt chunk in a 296-byte file, found by tests/fuzz/image_fuzz.cpp), so the chunks are walked
+// first: 8-byte signature, then chunks of [length][type][data][CRC], each length at most 2^31 - 1
+// (the PNG specification) and within the file; the walk stops at IEND. CRCs are left to libpng.
+void CheckPngChunks(const std::filesystem::path& path, uint64_t file_size) {
+  static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  std::ifstream f(path, std::ios::binary);
+  uint8_t start[8] = {};
+  if (!f.read(reinterpret_cast<char*>(start), 8) || !std::equal(start, start + 8, kSignature)) return;  // not PNG
+  for (uint64_t at = 8; at + 12 <= file_size;) {
+    uint8_t h[8] = {};
+    f.seekg(std::streamoff(at));
+    if (!f.read(reinterpret_cast<char*>(h), 8)) return;
+    const uint64_t length = uint64_t(h[0]) << 24 | uint64_t(h[1]) << 16 | uint64_t(h[2]) << 8 | h[3];
+    std::string type(reinterpret_cast<const char*>(h + 4), 4);
+    for (char& c : type)
+      if (!std::isalpha(static_cast<unsigned char>(c))) c = '?';
+    if (length > 0x7FFFFFFFu || length > file_size - at - 12)
+      ReadFail(path, "PNG chunk " + type + " at byte " + std::to_string(at) + " claims " + std::to_string(length) +
+                         " bytes, more than the " + std::to_string(file_size - at - 12) + " the file has after it");
+    if (type == "IEND") return;
+    at += 12 + length;
+  }
+}
+
 std::vector<uint8_t> ReadBytes(const std::filesystem::path& path) {
   std::ifstream f(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -179,6 +204,7 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
   const uint64_t file_size = std::filesystem::file_size(path, ec);
   if (file_size == 0) ReadFail(path, "file is empty");
   CheckExrHeaders(path, file_size);
+  CheckPngChunks(path, file_size);
 
   // Keep alpha as stored: by default OIIO premultiplies PNG/TIFF colour by alpha on read.
   OIIO::ImageSpec config;

@@ -583,5 +583,24 @@ TEST(ImageIo, ExrAttributeLargerThanTheFileIsRefused) {
   }
 }
 
+// Found by tests/fuzz/image_fuzz.cpp: a PNG whose second tEXt chunk claims 1 952 776 287 bytes in
+// a 296-byte file (libpng allocated them). The chunks are walked before libpng reads them. A whole
+// PNG still reads; one cut inside its image data is refused by the same walk.
+TEST(ImageIo, PngChunkLongerThanTheFileIsRefused) {
+  TempDir dir;
+  ASSERT_TRUE(CopyRegression("png_text_chunk_claims_1.95GB", dir / "bad.png"));
+  const std::string msg = ErrorOf([&] { ProbeImage(dir / "bad.png"); });
+  EXPECT_NE(msg.find("bad.png: cannot read image: PNG chunk tEXt at byte 148 claims 1952776287 bytes, more than the 135 the file "
+                     "has after it"),
+            std::string::npos)
+      << msg;
+  WriteImage(dir / "ok.png", Smooth(40, 30, 3));
+  EXPECT_EQ(ReadImage(dir / "ok.png").width, 40);
+  const std::string whole = testing::ReadTextFile(dir / "ok.png");
+  testing::WriteTextFile(dir / "cut.png", whole.substr(0, whole.size() - 40));
+  const std::string cut = ErrorOf([&] { ReadImage(dir / "cut.png"); });
+  EXPECT_NE(cut.find("cut.png: cannot read image: PNG chunk IDAT at byte "), std::string::npos) << cut;
+}
+
 }  // namespace
 }  // namespace vircam
