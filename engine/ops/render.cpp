@@ -607,15 +607,26 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   const gpu::UniformBlocks params = gpu::UploadUniformBlocks(ctx, std::span<const GpuRenderParams>(blocks), "render params");
   struct Out {
     gpu::OutputTexels rgba, depth;
+    bool depth_in_place = false;
   };
   std::vector<Out> outs(jobs.size());
+  // The depth maps are allocated first and written in place where the device can import their
+  // memory (gpu::ImportOutputTexels): no download.
+  std::vector<Image> depth(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
   std::vector<gpu::PixelJob> dispatches;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
     const uint64_t px = uint64_t(cam.width()) * cam.height();
     outs[j].rgba = gpu::MakeOutputTexels(ctx, px, "render rgba " + std::to_string(j));
-    outs[j].depth = gpu::MakeOutputTexels(ctx, px, "render depth " + std::to_string(j));
+    if (o.want_depth) {
+      depth[j] = Image(cam.width(), cam.height(), 1, PixelType::F32);
+      if (auto t = gpu::ImportOutputTexels(ctx, depth[j].data, px, "render depth " + std::to_string(j))) {
+        outs[j].depth = std::move(*t);
+        outs[j].depth_in_place = true;
+      }
+    }
+    if (!outs[j].depth_in_place) outs[j].depth = gpu::MakeOutputTexels(ctx, px, "render depth " + std::to_string(j));
     const gpu::ComputePipeline& pipe = impl_->Pipeline(cam.model_id(), cam.fov_limit_deg().has_value(), st.bvh);
     gpu::DescriptorSet set = arena.Allocate(pipe);
     set.Bind(0, params.buffer, params.offset(j), sizeof(GpuRenderParams));
@@ -632,8 +643,18 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Camera& cam = jobs[j].camera;
     const size_t px = size_t(cam.width()) * cam.height();
-    std::vector<uint32_t> rgba(px);
-    gpu::DownloadFromBuffer(ctx, outs[j].rgba.buffer, std::as_writable_bytes(std::span(rgba)));
+    // The packed RGBA words, read where they are when the buffer is mapped (lavapipe, integrated
+    // GPUs), else downloaded.
+    std::vector<uint32_t> downloaded;
+    const uint32_t* rgba = nullptr;
+    if (outs[j].rgba.buffer.mapped() != nullptr) {
+      outs[j].rgba.buffer.invalidate();
+      rgba = static_cast<const uint32_t*>(outs[j].rgba.buffer.mapped());
+    } else {
+      downloaded.resize(px);
+      gpu::DownloadFromBuffer(ctx, outs[j].rgba.buffer, std::as_writable_bytes(std::span(downloaded)));
+      rgba = downloaded.data();
+    }
     RenderResult r;
     r.rgb = Image(cam.width(), cam.height(), 3, PixelType::U8);
     r.mask = Image(cam.width(), cam.height(), 1, PixelType::U8);
@@ -644,8 +665,8 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
       mask[i] = uint8_t(rgba[i] >> 24);
     }
     if (o.want_depth) {
-      r.depth = Image(cam.width(), cam.height(), 1, PixelType::F32);
-      gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, r.depth.data);
+      r.depth = std::move(depth[j]);
+      if (!outs[j].depth_in_place) gpu::DownloadFromBuffer(ctx, outs[j].depth.buffer, r.depth.data);
     }
     results.push_back(std::move(r));
   }

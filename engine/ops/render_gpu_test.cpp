@@ -2,6 +2,9 @@
 // facts RenderCpu's tests check (engine/ops/render_test.cpp): RGB and depth from the same rays.
 #include <gtest/gtest.h>
 
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/context.h"
+
 #include <cmath>
 
 #include "engine/core/rotation.h"
@@ -161,7 +164,13 @@ TEST_F(RenderGpu, DepthIsTheRaycastersAndColourEdgesAreDepthEdges) {
   const Raycaster::Scene rs = raycaster.Upload(bvh);
   std::vector<RaycastJob> rjobs;
   for (const RenderJob& j : jobs) rjobs.push_back({j.camera, j.cam_from_world});
+  const size_t imports = gpu::HostImportsMade();
   const std::vector<RenderResult> r = renderer.Run(data, jobs, testing::UnlitOptions());
+  // Where the device can import host memory, the depth maps are written in place (no download).
+  if (ctx().host_import_alignment() != 0) {
+    EXPECT_EQ(gpu::HostImportsMade() - imports, jobs.size());
+  }
+  EXPECT_EQ(gpu::LiveHostImports(), 0u);
   const std::vector<RaycastResult> d = raycaster.Run(rs, rjobs);
   for (size_t j = 0; j < jobs.size(); ++j) {
     ASSERT_EQ(r[j].depth.data, d[j].depth.data) << "job " << j;
