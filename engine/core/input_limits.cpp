@@ -30,6 +30,9 @@ InputLimits CurrentInputLimits() {
 
 std::string ImageSizeRefusal(int width, int height, const InputLimits& limits) {
   if (width <= 0 || height <= 0) return {};  // no pixels: the reader's own error says so
+  if (width > kMaxImageSide || height > kMaxImageSide)
+    return "claims " + std::to_string(width) + " x " + std::to_string(height) + " pixels, a side over the limit of " +
+           std::to_string(kMaxImageSide);
   // Both sides are below 2^31, so the product fits in 64 bits.
   const uint64_t pixels = uint64_t(width) * uint64_t(height);
   if (pixels <= limits.max_image_pixels) return {};

@@ -7,11 +7,16 @@
 //   VIRCAM_MAX_IMAGE_PIXELS     width x height of one image or texture   default 2^28 (16384 x 16384)
 //   VIRCAM_MAX_DATA_URI_BYTES   length of one glTF data: URI              default 2^28 (256 MiB)
 // (a positive integer; read at each use, so the CLI, the Python module and an embedding
-// application all honour them).
+// application all honour them). Neither side of an image may exceed kMaxImageSide either:
+// OpenImageIO reads in chunks of 256 scanlines, so a 4.4-million-pixel-wide BMP of 6 rows made it
+// allocate 3.4 GB (found by tests/fuzz/image_fuzz.cpp); at 2^18 a chunk of 16-byte pixels is 1 GiB
+// at most.
 #include <cstdint>
 #include <string>
 
 namespace vircam {
+
+inline constexpr int kMaxImageSide = 1 << 18;  // 262144 pixels
 
 struct InputLimits {
   uint64_t max_image_pixels = uint64_t(1) << 28;

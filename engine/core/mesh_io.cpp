@@ -289,8 +289,11 @@ void AddAssimpNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& 
   for (unsigned c = 0; c < node->mNumChildren; ++c) AddAssimpNode(scene, node->mChildren[c], world_from_node, out, path);
 }
 
-// Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line (found by
-// tests/fuzz/mesh_fuzz.cpp), so the header is checked first. Real headers are a few hundred bytes.
+// Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line, and
+// writes past its vertex array for a header that declares the vertex element twice (valgrind:
+// invalid write inside Importer::ReadFile; both found by tests/fuzz/mesh_fuzz.cpp), so the header
+// is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), and each
+// element named once.
 void CheckPlyHeader(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(64 << 10, '\0');
@@ -299,6 +302,15 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   const size_t end = head.find("end_header");
   if (head.rfind("ply", 0) != 0 || end == std::string::npos || end == 0 || (head[end - 1] != '\n' && head[end - 1] != '\r'))
     Fail(path, "cannot read mesh: not a PLY header (\"ply\" ... an \"end_header\" line in the first 64 KiB)");
+  std::istringstream lines(head.substr(0, end));
+  std::vector<std::string> elements;
+  for (std::string line, word, name; std::getline(lines, line);) {
+    std::istringstream words(line);
+    if (!(words >> word) || word != "element" || !(words >> name)) continue;
+    if (std::find(elements.begin(), elements.end(), name) != elements.end())
+      Fail(path, "cannot read mesh: the PLY header declares the element \"" + name + "\" twice");
+    elements.push_back(name);
+  }
 }
 
 // Debian 12's assimp (5.2) allocates the vertex and face counts an OFF header claims before it
@@ -403,6 +415,46 @@ void CheckOffHeader(const std::filesystem::path& path) {
   }
 }
 
+// Debian 12's assimp (5.2) corrupts its heap on an OBJ face whose relative (negative) index
+// reaches before the first vertex (`f -4 -1 -2 -3` after one `v`, found by tests/fuzz/mesh_fuzz.cpp:
+// an ASan allocator check failed in assimp's delete). So the indices of every face, line and point
+// (f, l, p: v[/vt[/vn]]) are checked first, as OBJ defines them: nonzero integers, positive ones
+// counted from the first v / vt / vn of the file, negative ones back from the last one defined
+// before the line; each must name one that exists.
+void CheckObjIndices(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, token;
+  int64_t count[3] = {0, 0, 0};  // v, vt, vn defined so far
+  static const char* const kKind[3] = {"vertex", "texture coordinate", "normal"};
+  for (size_t number = 1; std::getline(in, line); ++number) {
+    if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    if (!(words >> token)) continue;
+    if (token == "v" || token == "vt" || token == "vn") {
+      ++count[token == "v" ? 0 : token == "vt" ? 1 : 2];
+      continue;
+    }
+    if (token != "f" && token != "l" && token != "p") continue;
+    const std::string keyword = token;
+    while (words >> token) {
+      size_t start = 0;
+      for (int part = 0; part < 3 && start <= token.size(); ++part) {
+        const size_t slash = token.find('/', start);
+        const std::string index = token.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+        start = slash == std::string::npos ? token.size() + 1 : slash + 1;
+        if (index.empty() && part > 0) continue;  // "1//3": no texture coordinate
+        int64_t i = 0;
+        const auto [end, ec] = std::from_chars(index.data(), index.data() + index.size(), i);
+        const bool ok = ec == std::errc() && end == index.data() + index.size() && i != 0 &&
+                        (i > 0 ? i <= count[part] : -i <= count[part]);
+        if (!ok)
+          Fail(path, "cannot read mesh: OBJ line " + std::to_string(number) + ": " + keyword + " index \"" + index +
+                         "\" names no " + kKind[part] + " (" + std::to_string(count[part]) + " defined before the line)");
+      }
+    }
+  }
+}
+
 void CheckAssimpFaces(const std::filesystem::path& path, const aiScene* scene) {
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* am = scene->mMeshes[m];
@@ -424,6 +476,7 @@ void CheckAssimpFaces(const std::filesystem::path& path, const aiScene* scene) {
 Mesh ReadAssimp(const std::filesystem::path& path) {
   if (Lower(path.extension().string()) == ".ply") CheckPlyHeader(path);
   if (Lower(path.extension().string()) == ".off") CheckOffHeader(path);
+  if (Lower(path.extension().string()) == ".obj") CheckObjIndices(path);
   Assimp::Importer importer;
   // Only triangulation: ValidateMesh gives vircam's own errors, and aiProcess_JoinIdenticalVertices
   // silently drops NaN vertices (remapping the faces that used them). PLY keeps its indexed

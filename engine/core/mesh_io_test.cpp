@@ -245,6 +245,39 @@ TEST(MeshIo, OffLinesAreCheckedBeforeAssimpReadsThem) {
   }
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_vertex_element_twice): assimp
+// wrote past its vertex array for a PLY header that declares the vertex element twice.
+TEST(MeshIo, PlyElementDeclaredTwiceIsAnError) {
+  TempDir dir;
+  WriteTextFile(dir / "twice.ply",
+                "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nelement vertex 4\nproperty float x\nproperty float y\n"
+                "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n");
+  ExpectReadError(dir / "twice.ply", "twice.ply: cannot read mesh: the PLY header declares the element \"vertex\" twice");
+}
+
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/obj_relative_index_before_the_first_vertex):
+// `f -4 -1 -2 -3` after one vertex corrupted assimp's heap. OBJ indices are checked first: relative
+// ones, slashes and texture coordinates / normals that exist still read.
+TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
+  TempDir dir;
+  WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf -3/1/1 -2//1 -1/-1/-1\nf 1 2 3\n");
+  EXPECT_EQ(ReadMesh(dir / "ok.obj").triangle_count(), 2u);
+  const struct {
+    const char* name;
+    std::string text, error;
+  } bad[] = {
+      {"fuzz.obj", "# tet\nv 0 0 0\nf -4 -1 -2 -3\n", "OBJ line 3: f index \"-4\" names no vertex (1 defined before the line)"},
+      {"zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "OBJ line 4: f index \"0\" names no vertex (3 defined before the line)"},
+      {"ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", "OBJ line 3: f index \"3\" names no vertex (2 defined before the line)"},
+      {"uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n", "OBJ line 4: f index \"1\" names no texture coordinate (0 defined"},
+      {"junk.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 x\n", "OBJ line 4: l index \"x\" names no vertex"},
+  };
+  for (const auto& b : bad) {
+    WriteTextFile(dir / b.name, b.text);
+    ExpectReadError(dir / b.name, std::string(b.name) + ": cannot read mesh: " + b.error);
+  }
+}
+
 TEST(Mesh, ValidateCountsDegenerateAndRejectsBadIndices) {
   Mesh m = Tetra();
   m.triangles.push_back({0, 0, 1});  // repeated index

@@ -583,6 +583,17 @@ TEST(ImageIo, ExrAttributeLargerThanTheFileIsRefused) {
   }
 }
 
+// Found by tests/fuzz/image_fuzz.cpp: a BMP 4 456 456 pixels wide and 6 high (under the pixel
+// limit) made OpenImageIO allocate 3.4 GB for a chunk of 256 of its scanlines. Sides are bounded.
+TEST(ImageIo, ImageSideOverTheLimitIsRefused) {
+  TempDir dir;
+  ASSERT_TRUE(CopyRegression("bmp_4456456_pixels_wide", dir / "wide.bmp"));
+  const std::string msg = ErrorOf([&] { ProbeImage(dir / "wide.bmp"); });
+  EXPECT_NE(msg.find("wide.bmp: cannot read image: the header claims 4456456 x 6 pixels, a side over the limit of 262144"),
+            std::string::npos)
+      << msg;
+}
+
 // Found by tests/fuzz/image_fuzz.cpp: a PNG whose second tEXt chunk claims 1 952 776 287 bytes in
 // a 296-byte file (libpng allocated them). The chunks are walked before libpng reads them. A whole
 // PNG still reads; one cut inside its image data is refused by the same walk.
