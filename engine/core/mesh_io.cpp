@@ -316,11 +316,12 @@ void CheckPlyHeader(const std::filesystem::path& path) {
 // Debian 12's assimp (5.2) allocates the vertex and face counts an OFF header claims before it
 // reads them (45 GB for a 41-byte file found by tests/fuzz/mesh_fuzz.cpp), and crashes on a face
 // line that does not start with its vertex count (a SEGV inside Importer::ReadFile, found the
-// same way). So the file is checked first, as assimp reads it, line by line ('#' starts a comment,
-// blank lines are skipped): the header [ST][C][N][4][n]OFF (with n, then the dimension), the
-// counts "vertices faces [edges]" (on the header's line or the next), then one line per vertex
-// with at least 3 numbers and one per face: its vertex count n (1..9: assimp drops larger faces)
-// and n vertex indices, each below the vertex count. Colours after them are allowed.
+// same way). So the file is checked first, in one pass, as assimp reads it, line by line ('#'
+// starts a comment, blank lines are skipped): the header [ST][C][N][4][n]OFF (with n, then the
+// dimension), the counts "vertices faces [edges]" (on the header's line or the next), then one
+// line per vertex with at least 3 numbers and one per face: its vertex count n (1..9: assimp drops
+// larger faces) and n vertex indices, each below the vertex count. Colours after them are allowed.
+// Counts the file cannot hold end in "the file ends after ...": nothing is allocated per count.
 void CheckOffHeader(const std::filesystem::path& path) {
   const auto integer = [](const std::string& t, uint64_t& v) {
     const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
@@ -331,61 +332,43 @@ void CheckOffHeader(const std::filesystem::path& path) {
     std::strtod(t.c_str(), &end);
     return !t.empty() && end == t.c_str() + t.size();
   };
-  // The file's whitespace-separated tokens (comments left out), in one pass: the header and the
-  // counts, then how many tokens follow them, to check the counts before the lines.
-  uint64_t vertices = 0, faces = 0, after_counts = 0;
-  size_t counts_line = 0;  // the line (1-based) that holds the face count
-  {
-    std::ifstream in(path, std::ios::binary);
-    std::string line, token;
-    int state = 0;  // 0: expect the header or the first count, 1: the dimension, 2: vertices, 3: faces, 4: past them
-    bool first = true;
-    while (std::getline(in, line)) {
-      ++counts_line;
-      if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
-      std::istringstream words(line);
-      while (words >> token) {
-        if (state == 4) {
-          ++after_counts;
-          continue;
-        }
-        if (first && token.size() >= 3 && token.compare(token.size() - 3, 3, "OFF") == 0) {
-          first = false;
-          if (token.find('n') != std::string::npos) state = 1;
-          continue;
-        }
-        first = false;
-        if (state == 1) {
-          state = 0;
-          continue;
-        }
-        uint64_t& v = state == 0 || state == 2 ? vertices : faces;
-        if (!integer(token, v))
-          Fail(path, std::string("cannot read mesh: the OFF header has no ") + (state == 3 ? "face" : "vertex") + " count");
-        state = state == 3 ? 4 : 3;
-      }
-      if (state == 4) break;  // the rest of the counts' line (edges) is not a vertex
-    }
-    if (state != 4) Fail(path, std::string("cannot read mesh: the OFF header has no ") + (state == 3 ? "face" : "vertex") + " count");
-    while (std::getline(in, line)) {
-      if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
-      std::istringstream words(line);
-      while (words >> token) ++after_counts;
-    }
-  }
-  if (vertices > after_counts || faces > after_counts || 3 * vertices + faces > after_counts)
-    Fail(path, "cannot read mesh: the OFF header claims " + std::to_string(vertices) + " vertices and " +
-                   std::to_string(faces) + " faces, more than the file's " + std::to_string(after_counts) + " numbers can hold");
-  // Then the lines after the counts' line: one per vertex, one per face.
   std::ifstream in(path, std::ios::binary);
   std::string line, token;
-  size_t number_of_line = 0;
-  while (number_of_line < counts_line && std::getline(in, line)) ++number_of_line;
+  size_t line_number = 0;
+  const auto strip_comment = [&] {
+    ++line_number;
+    if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+  };
+  // The header and the counts, token by token.
+  uint64_t vertices = 0, faces = 0;
+  int state = 0;  // 0: expect the header or the first count, 1: the dimension, 2: vertices, 3: faces, 4: past them
+  bool first = true;
+  while (state != 4 && std::getline(in, line)) {
+    strip_comment();
+    std::istringstream words(line);
+    while (state != 4 && words >> token) {  // the rest of the counts' line (edges) is not a vertex
+      if (first && token.size() >= 3 && token.compare(token.size() - 3, 3, "OFF") == 0) {
+        first = false;
+        if (token.find('n') != std::string::npos) state = 1;
+        continue;
+      }
+      first = false;
+      if (state == 1) {
+        state = 0;
+        continue;
+      }
+      uint64_t& v = state == 0 || state == 2 ? vertices : faces;
+      if (!integer(token, v))
+        Fail(path, std::string("cannot read mesh: the OFF header has no ") + (state == 3 ? "face" : "vertex") + " count");
+      state = state == 3 ? 4 : 3;
+    }
+  }
+  if (state != 4) Fail(path, std::string("cannot read mesh: the OFF header has no ") + (state == 3 ? "face" : "vertex") + " count");
+  // Then the lines after the counts' line: one per vertex, one per face.
   std::vector<std::string> t;
   auto next_line = [&]() {
     while (std::getline(in, line)) {
-      ++number_of_line;
-      if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+      strip_comment();
       std::istringstream words(line);
       t.clear();
       while (t.size() < 16 && words >> token) t.push_back(token);
@@ -394,16 +377,18 @@ void CheckOffHeader(const std::filesystem::path& path) {
     return false;
   };
   auto fail = [&](const std::string& why) {
-    Fail(path, "cannot read mesh: OFF line " + std::to_string(number_of_line) + ": " + why);
+    Fail(path, "cannot read mesh: OFF line " + std::to_string(line_number) + ": " + why);
+  };
+  auto ends_after = [&](uint64_t done, uint64_t count, const char* what) {
+    Fail(path, "cannot read mesh: the OFF header claims " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
+                   " faces, but the file ends after " + std::to_string(done) + " of its " + std::to_string(count) + " " + what);
   };
   for (uint64_t v = 0; v < vertices; ++v) {
-    if (!next_line()) Fail(path, "cannot read mesh: the OFF file ends after " + std::to_string(v) + " of its " +
-                                     std::to_string(vertices) + " vertices");
+    if (!next_line()) ends_after(v, vertices, "vertices");
     if (t.size() < 3 || !number(t[0]) || !number(t[1]) || !number(t[2])) fail("vertex " + std::to_string(v) + " needs 3 numbers");
   }
   for (uint64_t f = 0; f < faces; ++f) {
-    if (!next_line())
-      Fail(path, "cannot read mesh: the OFF file ends after " + std::to_string(f) + " of its " + std::to_string(faces) + " faces");
+    if (!next_line()) ends_after(f, faces, "faces");
     uint64_t n = 0;
     if (!integer(t[0], n) || n < 1 || n > 9) fail("face " + std::to_string(f) + " must start with its vertex count, 1 to 9 (\"" + t[0] + "\")");
     if (t.size() < 1 + n) fail("face " + std::to_string(f) + " has fewer than its " + std::to_string(n) + " vertex indices");

@@ -215,8 +215,11 @@ TEST(MeshIo, OffCountsAreCheckedAgainstTheFile) {
   WriteTextFile(dir / "huge.off", "OFF\n3 1999999990 0\n1 0 0\n0 1 0\n3 0 1 7\n");
   WriteTextFile(dir / "short.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n3 0 2 1\n");
   WriteTextFile(dir / "empty.off", "OFF\n");
-  for (const char* name : {"huge.off", "short.off", "empty.off"})
-    ExpectReadError(dir / name, std::string(name) + ": cannot read mesh: the OFF header");
+  ExpectReadError(dir / "huge.off", "huge.off: cannot read mesh: the OFF header claims 3 vertices and 1999999990 faces, "
+                                    "but the file ends after 0 of its 1999999990 faces");
+  ExpectReadError(dir / "short.off", "short.off: cannot read mesh: the OFF header claims 4 vertices and 4 faces, "
+                                     "but the file ends after 0 of its 4 faces");
+  ExpectReadError(dir / "empty.off", "empty.off: cannot read mesh: the OFF header has no vertex count");
 }
 
 // Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/off_face_line_without_its_count):

@@ -493,12 +493,16 @@ void Remapper::RequireInputFits(int width, int height, int channels, PixelType t
   RequireInputFitsOn(impl_->ctx, width, height, channels, type);
 }
 
+size_t Remapper::InputBytes(int width, int height, int channels, PixelType type) {
+  return 4 * InputWords(width, height, channels, type);
+}
+
 Remapper::ResidentImage Remapper::UploadWith(gpu::Context& ctx, int width, int height, int channels, PixelType type,
                                              const std::function<void(const InputPixels&)>& write) {
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4)
     throw std::invalid_argument("remap input " + ImageDesc(width, height, channels, type) + " is not an image");
   RequireInputFitsOn(ctx, width, height, channels, type);
-  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = 4 * InputWords(width, height, channels, type),
+  gpu::Buffer buffer(ctx, gpu::BufferDesc{.size = InputBytes(width, height, channels, type),
                                           .usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                                           .memory = gpu::MemoryUsage::DeviceLocal,
                                           .name = "remap input " + ImageDesc(width, height, channels, type)});

@@ -150,6 +150,9 @@ class Remapper {
   // what `write` throws.
   static ResidentImage UploadWith(gpu::Context& context, int width, int height, int channels, PixelType type,
                                   const std::function<void(const InputPixels&)>& write);
+  // The bytes an input of this size and format takes on the device (8-bit RGB as RGBx, rows
+  // padded to whole words): what a caller budgeting memory for resident inputs reserves.
+  static size_t InputBytes(int width, int height, int channels, PixelType type);
 
   // A remap plan (above) for one input camera and a rig of views. Move-only; it must be destroyed
   // before the Remapper's Context.

@@ -381,6 +381,22 @@ TEST(ImageIo, PixelLimitIsInclusiveAndRaisable) {
   EXPECT_NE(bad->find("VIRCAM_MAX_IMAGE_PIXELS='lots' is not a positive integer"), std::string::npos) << *bad;
 }
 
+TEST(ImageIo, SideLimitIsInclusiveAndRaisable) {
+  TempDir dir;
+  WriteImage(dir / "8x4.png", Noise(8, 4, 3, PixelType::U8));
+  auto with_side = [&](const char* limit) {
+    return testing::ErrorUnderMemoryLimit(size_t(1) << 30, [&] {
+      ::setenv("VIRCAM_MAX_IMAGE_SIDE", limit, 1);
+      ReadImage(dir / "8x4.png");
+    });
+  };
+  EXPECT_EQ(with_side("8"), std::nullopt);  // the wider side at the limit is allowed
+  const std::optional<std::string> over = with_side("7");
+  ASSERT_TRUE(over.has_value());
+  EXPECT_NE(over->find("claims 8 x 4 pixels, a side over the limit of 7 (VIRCAM_MAX_IMAGE_SIDE raises it)"), std::string::npos)
+      << *over;
+}
+
 // --- Write errors lose nothing ----------------------------------------------------------------
 
 TEST(ImageIo, WriteErrorsLeaveNoFile) {
@@ -589,7 +605,7 @@ TEST(ImageIo, ImageSideOverTheLimitIsRefused) {
   TempDir dir;
   ASSERT_TRUE(CopyRegression("bmp_4456456_pixels_wide", dir / "wide.bmp"));
   const std::string msg = ErrorOf([&] { ProbeImage(dir / "wide.bmp"); });
-  EXPECT_NE(msg.find("wide.bmp: cannot read image: the header claims 4456456 x 6 pixels, a side over the limit of 262144"),
+  EXPECT_NE(msg.find("wide.bmp: cannot read image: the header claims 4456456 x 6 pixels, a side over the limit of 262144 (VIRCAM_MAX_IMAGE_SIDE raises it)"),
             std::string::npos)
       << msg;
 }

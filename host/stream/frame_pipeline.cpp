@@ -185,7 +185,9 @@ class Pipeline {
         type = PixelType::U8;
         channels = channels == 2 ? 1 : channels == 4 ? 3 : channels;
       }
-      Decoded d{i, Image(), std::nullopt, Bytes(info.width, info.height, info.channels, info.type), {}};
+      // The input is reserved at its size on the device (8-bit RGB is RGBx there), which is also at
+      // least what the host decode below holds.
+      Decoded d{i, Image(), std::nullopt, Remapper::InputBytes(info.width, info.height, info.channels, info.type), {}};
       for (const ViewTask& v : t.views)
         d.view_bytes.push_back(Bytes(v.output.camera.width(), v.output.camera.height(), channels, type) +
                                (v.mask ? Bytes(v.output.camera.width(), v.output.camera.height(), 1, PixelType::U8) : 0));

@@ -119,8 +119,9 @@ TEST_F(FramePipeline, AFrameLargerThanTheBudgetRunsAlone) {
   o.memory_budget = 1;  // less than any frame
   const StreamStats s = RunFramePipeline(tasks, o, ctx());
   EXPECT_EQ(s.views_written, 9u);
-  // One frame at a time: its input (64x32x3) and its views (two 24x18x3, one 20x20x3 + mask).
-  EXPECT_EQ(s.peak_reserved_bytes, size_t(64 * 32 * 3 + 2 * 24 * 18 * 3 + 20 * 20 * 4));
+  // One frame at a time: its input (64x32 RGB8, RGBx on the device: 4 bytes a pixel) and its
+  // views (two 24x18x3, one 20x20x3 + mask).
+  EXPECT_EQ(s.peak_reserved_bytes, size_t(64 * 32 * 4 + 2 * 24 * 18 * 3 + 20 * 20 * 4));
   EXPECT_EQ(s.submissions, 3u);
   ExpectEqualsPlainRemap(tasks);
 }
