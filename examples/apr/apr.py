@@ -2,7 +2,8 @@
 
     python3 examples/apr/apr.py SCENE --out RUN --train refs|vc2|precomputed [--steps 600] [--seed 0]
 
-trains a PoseNet-style regressor (a torchvision backbone, from scratch unless --weights FILE) on
+trains a PoseNet-style regressor (a torchvision backbone, from scratch unless --weights FILE; or,
+with --model mstransformer, an MS-Transformer-style one) on
 the scene's 360-degree references: (a) `refs` alone, (b) `vc2` with virtual pinhole / fisheye views
 cut from them on the fly by vircam, (c) `precomputed` the same views written to JPEG first. Then it
 predicts a pose for every query image of every query sequence, writes hloc results
@@ -83,6 +84,69 @@ class PoseNet(nn.Module):
         return self.center(h), self.rotation(h)
 
 
+class MSTransformer(nn.Module):
+    """MS-Transformer-style (Shavit, Ferens & Keller, ICCV 2021), for one scene: two feature maps of
+    a ResNet, each read as a sequence of tokens (a 1x1 projection plus a learned position embedding)
+    by its own transformer encoder with a learned output token prepended; the finer map's token
+    regresses the orientation and the coarser map's the position, each through its own MLP, as
+    there. Their multi-scene part (one token per scene and a scene classifier) is left out: a run
+    here trains on one scene."""
+
+    def __init__(self, backbone="resnet18", size=32, d=64, layers=2, heads=4, weights=None):
+        super().__init__()
+        if not backbone.startswith("resnet"):
+            raise ValueError(f"--model mstransformer takes a ResNet backbone, not {backbone}")
+        net = getattr(torchvision.models, backbone)(weights=None)
+        if weights:
+            state = torch.load(weights, map_location="cpu")
+            missing, unexpected = net.load_state_dict(state, strict=False)
+            print(f"{weights}: loaded, {len(missing)} missing and {len(unexpected)} unexpected keys", file=sys.stderr)
+        self.fine = nn.Sequential(net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2)  # 1/8
+        self.coarse = net.layer3  # 1/16
+        with torch.no_grad():  # the maps' shapes at this input size
+            f = self.fine(torch.zeros(1, 3, size, size))
+            c = self.coarse(f)
+        self.size = size
+
+        def branch(features, out):
+            return nn.ModuleDict({
+                "proj": nn.Conv2d(features.shape[1], d, 1),
+                "encoder": nn.TransformerEncoder(nn.TransformerEncoderLayer(d, heads, 2 * d, dropout=0.1, batch_first=True), layers),
+                "head": nn.Sequential(nn.Linear(d, 2 * d), nn.GELU(), nn.Linear(2 * d, out)),
+            })
+        self.position = branch(c, 3)
+        self.orientation = branch(f, 4)
+        self.position_embed = nn.Parameter(0.02 * torch.randn(1, c.shape[2] * c.shape[3], d))
+        self.orientation_embed = nn.Parameter(0.02 * torch.randn(1, f.shape[2] * f.shape[3], d))
+        self.position_token = nn.Parameter(torch.zeros(1, 1, d))
+        self.orientation_token = nn.Parameter(torch.zeros(1, 1, d))
+
+    @staticmethod
+    def _read(b, features, embed, token):
+        z = b["proj"](features).flatten(2).transpose(1, 2) + embed  # (N, tokens, d)
+        z = torch.cat([token.expand(len(z), -1, -1), z], 1)
+        return b["head"](b["encoder"](z)[:, 0])
+
+    def forward(self, x):
+        if x.shape[-1] != self.size or x.shape[-2] != self.size:
+            raise ValueError(f"the model was built for {self.size} x {self.size} inputs, not {x.shape[-2]} x {x.shape[-1]}")
+        f = self.fine(x)
+        c = self.coarse(f)
+        return (self._read(self.position, c, self.position_embed, self.position_token),
+                self._read(self.orientation, f, self.orientation_embed, self.orientation_token))
+
+
+MODELS = ("posenet", "mstransformer")
+
+
+def make_model(name, backbone, size, weights=None):
+    if name == "posenet":
+        return PoseNet(backbone, weights=weights)
+    if name == "mstransformer":
+        return MSTransformer(backbone, size=size, weights=weights)
+    raise ValueError(f"unknown model {name!r} (one of {', '.join(MODELS)})")
+
+
 class LearnedWeightingLoss(nn.Module):
     """Kendall & Cipolla (CVPR 2017): L = Lt e^-st + st + Lq e^-sq + sq, st and sq learned; L1
     distances, the quaternion normalised. Both start at 0, not their paper's st = 0, sq = -3: the
@@ -153,7 +217,7 @@ class TrainingSet:
 def train(frames, args, log=print):
     torch.manual_seed(args.seed)
     gen = torch.Generator().manual_seed(args.seed)
-    model = PoseNet(args.backbone, weights=args.weights)
+    model = make_model(args.model, args.backbone, args.size, weights=args.weights)
     loss_fn = LearnedWeightingLoss()
     opt = torch.optim.Adam(list(model.parameters()) + list(loss_fn.parameters()), lr=args.lr, weight_decay=1e-5)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, args.steps))
@@ -265,6 +329,8 @@ def main_parser():
     p.add_argument("scene", help="a 360Loc scene folder (vircam synth writes one)")
     p.add_argument("--out", required=True, help="run folder: model.pt, results/, report/, run.json")
     p.add_argument("--train", choices=("refs", "vc2", "precomputed"), default="vc2")
+    p.add_argument("--model", choices=MODELS, default="posenet",
+                   help="posenet (a backbone and PoseNet's head) or mstransformer (two transformer heads on a ResNet's feature maps)")
     p.add_argument("--backbone", choices=BACKBONES, default="resnet18")
     p.add_argument("--weights", help="a local state dict for the backbone (default: from scratch)")
     p.add_argument("--size", type=int, default=64, help="network input, pixels (square)")

@@ -19,7 +19,9 @@ from vc2_test import world_from_cam  # noqa: E402
 torch.set_num_threads(1)
 
 
-def test_a_few_training_steps_lower_the_loss(tmp_path):
+# The transformer heads learn more slowly from scratch (measured: 3.22 -> 2.50 in 20 steps).
+@pytest.mark.parametrize("model,steps", [("posenet", 20), ("mstransformer", 40)])
+def test_a_few_training_steps_lower_the_loss(tmp_path, model, steps):
     rng = np.random.default_rng(0)
     seq = tmp_path / "mapping" / "daytime_360_0"
     (seq / "image").mkdir(parents=True)
@@ -30,16 +32,27 @@ def test_a_few_training_steps_lower_the_loss(tmp_path):
         poses[f"{i}.png"] = world_from_cam(i).tolist()
     (seq / "camera_pose.json").write_text(json.dumps(poses))
     frames = Frames(tmp_path, pano_width=128)
-    args = apr.main_parser().parse_args([str(tmp_path), "--out", str(tmp_path / "run"), "--train", "refs", "--steps", "20",
-                                         "--batch", "8", "--size", "32", "--backbone", "resnet18", "--lr", "1e-3"])
-    model, norm, history = apr.train(frames, args, log=lambda s: None)
+    args = apr.main_parser().parse_args([str(tmp_path), "--out", str(tmp_path / "run"), "--train", "refs", "--steps", str(steps),
+                                         "--batch", "8", "--size", "32", "--backbone", "resnet18", "--lr", "1e-3",
+                                         "--model", model])
+    net, norm, history = apr.train(frames, args, log=lambda s: None)
     # fixed batches, before and after: the loss of the same images and labels, in eval mode
     fixed = apr.TrainingSet(frames, "refs", 32, 8, seed=1)
     torch.manual_seed(args.seed)  # the initial weights train() started from
-    before = apr.batch_loss(apr.PoseNet("resnet18"), norm, fixed, args.seed)
-    after = apr.batch_loss(model, norm, fixed, args.seed)
-    print(f"fixed-batch loss before {before:.3f}, after 20 steps {after:.3f}")
-    assert after < 0.75 * before, (before, after, history)  # measured: 4.31 -> 2.29
+    before = apr.batch_loss(apr.make_model(model, "resnet18", 32), norm, fixed, args.seed)
+    after = apr.batch_loss(net, norm, fixed, args.seed)
+    print(f"{model}: fixed-batch loss before {before:.3f}, after {steps} steps {after:.3f}")
+    assert after < 0.75 * before, (before, after, history)  # measured: posenet 4.31 -> 2.29
+
+
+def test_mstransformer_refuses_what_it_was_not_built_for():
+    with pytest.raises(ValueError, match="takes a ResNet backbone, not squeezenet1_1"):
+        apr.make_model("mstransformer", "squeezenet1_1", 32)
+    net = apr.make_model("mstransformer", "resnet18", 32)
+    center, q = net.eval()(torch.zeros(2, 3, 32, 32))
+    assert center.shape == (2, 3) and q.shape == (2, 4)
+    with pytest.raises(ValueError, match="built for 32 x 32 inputs, not 48 x 48"):
+        net(torch.zeros(1, 3, 48, 48))
 
 
 def test_results_files_are_what_vircam_eval_reads(tmp_path):
