@@ -143,25 +143,30 @@ void CheckRange(const Buffer& buffer, VkDeviceSize offset, size_t bytes, const c
 
 void UploadToBuffer(Context& context, const Buffer& dst, std::span<const std::byte> src,
                     VkDeviceSize dst_offset, TransferPath path) {
-  CheckRange(dst, dst_offset, src.size(), "upload");
-  if (src.empty()) return;
+  UploadToBufferWith(context, dst, src.size(), [&](std::byte* to) { std::memcpy(to, src.data(), src.size()); }, dst_offset, path);
+}
+
+void UploadToBufferWith(Context& context, const Buffer& dst, VkDeviceSize size, const std::function<void(std::byte*)>& write,
+                        VkDeviceSize dst_offset, TransferPath path) {
+  CheckRange(dst, dst_offset, size, "upload");
+  if (size == 0) return;
   if (path == TransferPath::Auto && dst.mapped() != nullptr) {
-    std::memcpy(static_cast<std::byte*>(dst.mapped()) + dst_offset, src.data(), src.size());
-    dst.flush(dst_offset, src.size());  // a later vkQueueSubmit makes host writes visible
+    write(static_cast<std::byte*>(dst.mapped()) + dst_offset);
+    dst.flush(dst_offset, size);  // a later vkQueueSubmit makes host writes visible
     return;
   }
-  Buffer staging(context, {.size = src.size(),
+  Buffer staging(context, {.size = size,
                            .usage = VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                            .memory = MemoryUsage::Upload,
                            .name = "upload staging for " + dst.name()});
-  std::memcpy(staging.mapped(), src.data(), src.size());
+  write(static_cast<std::byte*>(staging.mapped()));
   staging.flush();
   context.Submit([&](VkCommandBuffer cmd) {
     // Earlier work on dst (kernels reading or writing it) comes before this copy overwrites it.
     PipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
                     VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
                     VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
-    const VkBufferCopy region{0, dst_offset, src.size()};
+    const VkBufferCopy region{0, dst_offset, size};
     vkCmdCopyBuffer(cmd, staging.handle(), dst.handle(), 1, &region);
     // Barriers order commands across submissions on one queue, so later kernels see the copy.
     PipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -172,6 +173,13 @@ enum class TransferPath { Auto, Staging };
 // std::out_of_range if it does not fit.
 void UploadToBuffer(Context& context, const Buffer& dst, std::span<const std::byte> src,
                     VkDeviceSize dst_offset = 0, TransferPath path = TransferPath::Auto);
+
+// As UploadToBuffer, but `write` puts the `size` bytes in place itself, once, during the call:
+// into dst's mapped memory where Auto finds it host-visible, else into a host-visible staging
+// buffer (pinned memory the device copies from), so the bytes are written once either way — a
+// decoder writes straight into what the copy reads, with no host vector between them.
+void UploadToBufferWith(Context& context, const Buffer& dst, VkDeviceSize size, const std::function<void(std::byte*)>& write,
+                        VkDeviceSize dst_offset = 0, TransferPath path = TransferPath::Auto);
 
 // Copies dst.size() bytes from `src` at `src_offset` into `dst`, after all submitted work has
 // finished (Context::Submit waits). Throws std::out_of_range if the range is outside `src`.

@@ -499,6 +499,11 @@ size_t Remapper::InputBytes(int width, int height, int channels, PixelType type)
 
 Remapper::ResidentImage Remapper::UploadWith(gpu::Context& ctx, int width, int height, int channels, PixelType type,
                                              const std::function<void(const InputPixels&)>& write) {
+  return UploadWith(ctx, width, height, channels, type, write, gpu::TransferPath::Auto);
+}
+
+Remapper::ResidentImage Remapper::UploadWith(gpu::Context& ctx, int width, int height, int channels, PixelType type,
+                                             const std::function<void(const InputPixels&)>& write, gpu::TransferPath path) {
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4)
     throw std::invalid_argument("remap input " + ImageDesc(width, height, channels, type) + " is not an image");
   RequireInputFitsOn(ctx, width, height, channels, type);
@@ -507,19 +512,10 @@ Remapper::ResidentImage Remapper::UploadWith(gpu::Context& ctx, int width, int h
                                           .memory = gpu::MemoryUsage::DeviceLocal,
                                           .name = "remap input " + ImageDesc(width, height, channels, type)});
   const size_t pixel_stride = ExpandsToRgbx(channels, type) ? 4 : size_t(channels) * BytesPerChannel(type);
-  // Mapped device memory where there is such (written in place), else host memory copied over.
-  std::vector<std::byte> staging;
-  std::byte* dst = static_cast<std::byte*>(buffer.mapped());
-  if (dst == nullptr) {
-    staging.resize(buffer.size());
-    dst = staging.data();
-  }
-  write(InputPixels{dst, pixel_stride, pixel_stride * size_t(width)});
-  if (buffer.mapped()) {
-    buffer.flush();
-  } else {
-    gpu::UploadToBuffer(ctx, buffer, staging);
-  }
+  // Mapped device memory where there is such (written in place), else pinned staging.
+  gpu::UploadToBufferWith(ctx, buffer, buffer.size(), [&](std::byte* dst) {
+    write(InputPixels{dst, pixel_stride, pixel_stride * size_t(width)});
+  }, 0, path);
   gpu::BufferView view(ctx, buffer, VK_FORMAT_R32_UINT, 4);
   ResidentImage r;
   r.state_ = std::make_unique<ResidentImage::State>(

@@ -36,6 +36,7 @@ namespace vircam {
 
 namespace gpu {
 class Context;
+enum class TransferPath;  // engine/gpu/buffer.h
 }
 
 enum class Interp { Nearest = 0, Bilinear = 1, Bicubic = 2, Aa = 3, Lanczos3 = 4 };
@@ -144,12 +145,16 @@ class Remapper {
   };
   // An input of this size and format whose pixels `write` puts in place, once, during the call:
   // into the device buffer itself where its memory is host-visible (lavapipe, integrated GPUs),
-  // else into host memory that is then copied to the device. Saves Upload's copy (and, for 8-bit
-  // RGB, its expansion pass) when the pixels come from a decoder. Thread-safe: decode workers may
-  // call it while another thread runs a Remapper on the same context. Throws as Upload does, and
-  // what `write` throws.
+  // else into a pinned (host-visible) staging buffer that the device then copies from
+  // (gpu::UploadToBufferWith); `path` Staging forces that route on a host-visible device, to test
+  // it there. Saves Upload's copy (and, for 8-bit RGB, its expansion pass) when the pixels come
+  // from a decoder. Thread-safe: decode workers may call it while another thread runs a Remapper
+  // on the same context, so their copies overlap that thread's kernels. Throws as Upload does,
+  // and what `write` throws.
   static ResidentImage UploadWith(gpu::Context& context, int width, int height, int channels, PixelType type,
                                   const std::function<void(const InputPixels&)>& write);
+  static ResidentImage UploadWith(gpu::Context& context, int width, int height, int channels, PixelType type,
+                                  const std::function<void(const InputPixels&)>& write, gpu::TransferPath path);
   // The bytes an input of this size and format takes on the device (8-bit RGB as RGBx, rows
   // padded to whole words): what a caller budgeting memory for resident inputs reserves.
   static size_t InputBytes(int width, int height, int channels, PixelType type);

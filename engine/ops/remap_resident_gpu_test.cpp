@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "engine/gpu/buffer.h"
 #include "engine/ops/remap.h"
 #include "engine/ops/remap_test_util.h"
 #include "tests/support/gpu_fixture.h"
@@ -39,6 +40,9 @@ TEST_F(RemapResidentGpu, UploadWithGivesUploadsBytesForEveryFormat) {
   Camera pano(96, 48, EquirectModel{});
   const RemapOutput out{Camera(40, 30, PinholeModel{20, 20, 20, 15}), RotationFromYawPitchRoll(30, 10, 0)};
   const RemapOutput aa{Camera(24, 18, PinholeModel{6, 6, 12, 9}), RotationFromYawPitchRoll(-60, 5, 0), Interp::Aa};
+  // Auto writes lavapipe's mapped device memory; Staging the pinned staging buffer a device
+  // without host-visible memory is given.
+  for (gpu::TransferPath path : {gpu::TransferPath::Auto, gpu::TransferPath::Staging})
   for (PixelType type : {PixelType::U8, PixelType::U16, PixelType::F32})
     for (int c = 1; c <= 4; ++c) {
       const Image img = testing::RenderAnalytic(pano, c, type);
@@ -54,7 +58,7 @@ TEST_F(RemapResidentGpu, UploadWithGivesUploadsBytesForEveryFormat) {
                 std::memcpy(dst, img.data.data() + size_t(y) * img.row_bytes() + size_t(x) * px, px);
                 for (size_t k = px; k < p.pixel_stride; ++k) dst[k] = std::byte{0xFF};
               }
-          });
+          }, path);
       EXPECT_EQ(stride, c == 3 && type == PixelType::U8 ? 4u : size_t(c) * BytesPerChannel(type)) << c << " " << PixelTypeName(type);
       EXPECT_EQ(row, stride * size_t(img.width));
       for (const RemapOutput& o : {out, aa}) {
@@ -63,7 +67,8 @@ TEST_F(RemapResidentGpu, UploadWithGivesUploadsBytesForEveryFormat) {
         Remapper::Job job{0, o};
         auto a = remapper.Run({&by_upload, 1}, {&job, 1});
         auto b = remapper.Run({&by_write, 1}, {&job, 1});
-        EXPECT_EQ(a[0].image.data, b[0].image.data) << c << " " << PixelTypeName(type) << " " << InterpName(o.interp);
+        EXPECT_EQ(a[0].image.data, b[0].image.data) << c << " " << PixelTypeName(type) << " " << InterpName(o.interp)
+                                                     << (path == gpu::TransferPath::Staging ? " staged" : "");
         EXPECT_EQ(a[0].mask.data, b[0].mask.data);
       }
     }

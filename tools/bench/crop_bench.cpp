@@ -7,7 +7,8 @@
 //   decode  each frame straight into its device buffer (Remapper::UploadWith + ReadImageInto:
 //           OpenImageIO -> libjpeg-turbo writing the RGBx layout the kernel reads), one thread, as
 //           the pipeline does; beside it what that replaced: ReadImage into an Image, then
-//           Remapper::Upload of it (a copy, and the RGBx expansion)
+//           Remapper::Upload of it (a copy, and the RGBx expansion); and what a device whose
+//           memory is not host-visible gets: decode into pinned staging, then a device copy
 //   remap   Remapper::Run of the frame's 8 crops (compute, download), one submission each,
 //           with the automatic remap plans of views that repeat (--fixed-rig)
 //   encode  WriteImage of the 8 crops (JPEG q95, atomic: temp + fsync + rename), one thread
@@ -54,6 +55,7 @@
 
 #include "engine/core/camera_file.h"
 #include "engine/core/rotation.h"
+#include "engine/gpu/buffer.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/remap.h"
 #include "host/views/crop.h"
@@ -241,6 +243,17 @@ int Run(int argc, char** argv) {
       }));
     }
   });
+  // What a device whose memory is not host-visible (a discrete GPU) gets: the decoder writes into
+  // a pinned staging buffer, then the device copies it (on lavapipe that copy is the driver's
+  // memcpy, so this is an upper bound of its host side).
+  const Times decode_staged = Measure([&] {
+    for (const fs::path& p : inputs) {
+      const ImageInfo info = ProbeImage(p);
+      Remapper::UploadWith(ctx, info.width, info.height, info.channels, info.type, [&](const Remapper::InputPixels& px) {
+        ReadImageInto(p, info, px.data, px.pixel_stride, px.row_stride);
+      }, gpu::TransferPath::Staging);
+    }
+  });
   std::vector<std::vector<RemapResult>> remapped;
   {
     const Remapper::Input in{nullptr, Camera::Equirect(width, width / 2), &resident[0]};
@@ -302,6 +315,8 @@ int Run(int argc, char** argv) {
   std::printf("  before in-place decoding:\n");
   row("  decode into an Image", decode);
   row("  upload it (copy, RGBx)", upload);
+  std::printf("  a device without host-visible memory:\n");
+  row("  decode via pinned staging", decode_staged);
   std::printf("in-place decoding saves %.1f ms/frame wall, %.1f ms/frame CPU (decode + upload against decode into the device)\n",
               1e3 * (decode.wall + upload.wall - decode_in_place.wall) / n, 1e3 * (decode.cpu + upload.cpu - decode_in_place.cpu) / n);
   const double cpu_all = (decode_in_place.cpu + remap.cpu + encode.cpu) / n, cpu_codec = (decode_in_place.cpu + encode.cpu) / n;
