@@ -140,13 +140,23 @@ LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& o, const Traj
   for (size_t k = 0; k < mapping.poses.size(); ++k) rig.frame_times_s.push_back(double(k) * step / o.lidar_speed_mps);
   const Eigen::Isometry3d camera_from_lidar = rig.lidar_from_camera.inverse();
   const double last = rig.frame_times_s.back();
-  const size_t scans = size_t(std::floor(last / period + 1e-9)) + 1;
+  // Scans until one starts at or after the last frame, so that every frame lies between two scan
+  // starts: a ground-truth pipeline interpolates each frame's pose between them, and a last frame
+  // after the last scan was left 0.45 m off (docs/ground_truth.md).
+  const size_t scans = size_t(std::ceil(last / period - 1e-9)) + 1;
+  const size_t n = mapping.poses.size();
   size_t k = 0;
   for (size_t j = 0; j < scans; ++j) {
     const double t = double(j) * period;
-    while (k + 2 < mapping.poses.size() && t > rig.frame_times_s[k + 1]) ++k;
+    while (k + 2 < n && t > rig.frame_times_s[k + 1]) ++k;
     Eigen::Isometry3d world_from_camera = mapping.poses[k].pose.world_from_cam();
-    if (k + 1 < mapping.poses.size()) {
+    if (!scene.route_open && n > 1 && t > last) {
+      // Past the last frame on a closed route: walking on towards frame 0, as the loop goes.
+      const double f = std::min((t - last) * o.lidar_speed_mps / step, 1.0);
+      world_from_camera = InterpolatePose(mapping.poses[n - 1].pose.world_from_cam(), mapping.poses[0].pose.world_from_cam(), f);
+      const Vec2f p = loop.At(s0 + o.lidar_speed_mps * t).first;
+      world_from_camera.translation() = Eigen::Vector3d(p.x(), scene.eye_height, p.y());
+    } else if (k + 1 < n) {
       const double f = std::clamp((t - rig.frame_times_s[k]) / (rig.frame_times_s[k + 1] - rig.frame_times_s[k]), 0.0, 1.0);
       world_from_camera = InterpolatePose(world_from_camera, mapping.poses[k + 1].pose.world_from_cam(), f);
       // On the route: at a frame's time exactly the frame's own position (the same arithmetic).

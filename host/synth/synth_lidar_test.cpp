@@ -42,5 +42,32 @@ TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
               0.1 * o.lidar_speed_mps, 0.1 * o.lidar_speed_mps * 0.05);
 }
 
+// Frames 0.96 s apart against scans every 0.1 s: the last frame (at 3.84 s) falls between scan
+// starts, so the scans go on to 3.9 s, and on the closed route the rig walks on from the last frame
+// towards frame 0 for that last scan. Before, they stopped at 3.8 s and a pipeline interpolating
+// the last frame's pose had no scan after it.
+TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
+  const SynthScene scene = MakeSynthScene("hall", 0);
+  ASSERT_FALSE(scene.route_open);
+  SynthOptions o;
+  o.frames = 5;
+  o.out = "unused";
+  double length = 0;
+  for (size_t i = 0; i < scene.route.size(); ++i)
+    length += (scene.route[(i + 1) % scene.route.size()] - scene.route[i]).cast<double>().norm();
+  o.lidar_speed_mps = length / o.frames / 0.96;
+  const SynthPlan plan = PlanTrajectories(scene, o);
+  const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
+  ASSERT_NEAR(rig.frame_times_s.back(), 3.84, 1e-9);
+  ASSERT_EQ(rig.world_from_lidar.size(), 40u);  // starts 0, 0.1, ..., 3.9 s
+  const Eigen::Vector3d last_frame = plan.mapping.poses.back().pose.world_from_cam().translation();
+  const Eigen::Vector3d last_scan = (rig.world_from_lidar.back() * rig.lidar_from_camera).translation();
+  // 0.06 s on at walking speed, along the route (a corner could only shorten the straight line).
+  const double walked = (last_scan - last_frame).norm();
+  EXPECT_GT(walked, 0.5 * 0.06 * o.lidar_speed_mps);
+  EXPECT_LE(walked, 0.06 * o.lidar_speed_mps + 1e-6);
+  EXPECT_NEAR(last_scan.y(), last_frame.y(), 1e-9);  // at eye height
+}
+
 }  // namespace
 }  // namespace vircam::synth

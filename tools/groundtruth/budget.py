@@ -159,6 +159,9 @@ def cmd_reconstruct(a):
         out = {}
         for name in exact:
             x = frames[name] / period
+            if x < 0 or x > len(est) - 1 + 1e-9:  # no scan after it (or before): nothing to interpolate
+                sys.exit(f"{seq_dir.name}/{name}: its time {frames[name]:.3f} s is outside the scans' "
+                         f"0 .. {(len(est) - 1) * period:.3f} s; the lidar must cover every frame")
             j = min(int(math.floor(x)), len(est) - 1)
             s = x - j
             w_lidar = est[j] if j + 1 >= len(est) else slerp_pose(est[j], est[j + 1], s)
