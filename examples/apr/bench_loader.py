@@ -3,8 +3,9 @@ in one run (docs/apr.md).
 
     python3 examples/apr/bench_loader.py SCENE [--batches 20] [--size 64] [--frames-per-batch 8]
 
-On the fly: vc2.VC2Views.batch (the references decoded once and kept in memory, each batch one
-remap submission per camera), with the antialiased filter (the default) and bilinear. From JPEG:
+On the fly: vc2.VC2Views.batch (the references decoded once and kept on the device, each batch one
+remap submission per camera), with the antialiased filter (the default) and bilinear; and the same
+with the references uploaded with every submission (VC2Views(resident=False)). From JPEG:
 the same batches (the bilinear ones) written by vc2.precompute, then read
 back by vc2.PrecomputedViews (vircam.read_image, OpenImageIO) and by torchvision.io's JPEG decoder;
 both give the same float tensors a training step takes.
@@ -47,10 +48,11 @@ def main(argv=None):
     print(f"{len(frames)} references decoded and kept at {args.pano_width} x {args.pano_width // 2} "
           f"in {time.perf_counter() - t:.2f} s")
     fly = {}
-    for interp in ("aa", "bilinear"):  # aa (the default) also builds each upload's mip pyramid
-        views = VC2Views(frames, size=args.size, frames_per_batch=args.frames_per_batch, interp=interp)
-        views.batch(0)
-        fly[interp], n = rate(views.batch, args.batches)
+    for resident in (False, True):  # the references uploaded with each submission, or once
+        for interp in ("aa", "bilinear"):  # aa (the default) also builds each upload's mip pyramid
+            views = VC2Views(frames, size=args.size, frames_per_batch=args.frames_per_batch, interp=interp, resident=resident)
+            views.batch(0)
+            fly[interp, resident], n = rate(views.batch, args.batches)
     with tempfile.TemporaryDirectory() as tmp:
         precompute(views, tmp, args.batches + 1)
         pre = PrecomputedViews(tmp)
@@ -69,9 +71,11 @@ def main(argv=None):
           f"device {frames.remapper.gpu}")
     print("| loader | views/s | vs on the fly |")
     print("|---|---|---|")
-    base = fly["aa"]
-    print(f"| VC2 on the fly, vircam remap --interp aa | {base:.0f} | 1.00 |")
-    print(f"| VC2 on the fly, vircam remap --interp bilinear | {fly['bilinear']:.0f} | {fly['bilinear'] / base:.2f} |")
+    base = fly["aa", True]
+    for resident in (True, False):
+        where = "references on the device (the default)" if resident else "references uploaded with every submission"
+        for interp in ("aa", "bilinear"):
+            print(f"| VC2 on the fly, {where}, --interp {interp} | {fly[interp, resident]:.0f} | {fly[interp, resident] / base:.2f} |")
     print(f"| JPEG files, vircam.read_image (OpenImageIO) | {oiio:.0f} | {oiio / base:.2f} |")
     print(f"| JPEG files, torchvision.io.read_image | {tv:.0f} | {tv / base:.2f} |")
     print(f"(JPEG quality 95, {size_kb:.1f} KiB a view)")

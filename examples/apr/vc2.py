@@ -80,6 +80,9 @@ class Frames:
         if not panos:
             raise ValueError(f"{scene_root}: no mapping images with poses")
         self.panos = np.ascontiguousarray(np.stack(panos))  # (F, H, W, 3)
+        # On the device once: each batch's views are cut from these, and the "aa" filter's mip
+        # pyramid of each is built once, not once per batch and camera.
+        self.resident = [self.remapper.upload(p) for p in self.panos]
         self.poses = np.stack(self.poses)  # (F, 4, 4) cam_from_world
         self.centers = np.array([-p[:3, :3].T @ p[:3, 3] for p in self.poses])
 
@@ -113,7 +116,7 @@ class VC2Views:
     """
 
     def __init__(self, frames, size=64, cameras=VC2_CAMERAS, frames_per_batch=8, views_per_camera=1,
-                 yaw_deg=(-180, 180), pitch_deg=(-10, 10), roll_deg=(-5, 5), interp="aa", seed=0):
+                 yaw_deg=(-180, 180), pitch_deg=(-10, 10), roll_deg=(-5, 5), interp="aa", seed=0, resident=True):
         self.frames = frames
         self.size = size
         self.camera_names = list(cameras)
@@ -123,6 +126,7 @@ class VC2Views:
         self.ranges = (yaw_deg, pitch_deg, roll_deg)
         self.interp = interp
         self.seed = seed
+        self.resident = resident  # False: upload the batch's references with every submission (the same bytes)
 
     def plan(self, step):
         """(frame indices, per camera the c_from_v stack) of batch `step`: a pure function of (seed, step)."""
@@ -133,7 +137,7 @@ class VC2Views:
 
     def batch(self, step):
         idx, rots = self.plan(step)
-        panos = self.frames.panos[idx]
+        panos = [self.frames.resident[i] for i in idx] if self.resident else self.frames.panos[idx]
         images, poses, names, frame = [], [], [], []
         for cam, name, c_from_v in zip(self.cameras, self.camera_names, rots):
             # (B, K, S, S, 3): all frames x orientations of this camera in one submission

@@ -123,21 +123,46 @@ py::array OutputArray(const py::object& given, const char* what, const py::dtype
 // The `image` argument of run(): arrays (one image or a batch) or a ResidentImage of this Remapper.
 struct InputArg {
   std::optional<ImageArg> arg;
-  const PyResident* resident = nullptr;
+  std::vector<const PyResident*> residents;  // one, or a list as a batch
   int width = 0, height = 0, channels = 0, n = 1;
   PixelType type = PixelType::U8;
   bool has_channels = true, batch = false;
 };
 
+std::string Desc(const Remapper::ResidentImage& r) {
+  return std::to_string(r.width()) + "x" + std::to_string(r.height()) + "x" + std::to_string(r.channels()) + " " +
+         std::string(PixelTypeName(r.type()));
+}
+
 InputArg ParseInput(const py::handle& image, const py::object& self_obj) {
   InputArg in;
-  if (py::isinstance<PyResident>(image)) {
-    in.resident = &image.cast<const PyResident&>();
-    if (!in.resident->remapper_owner.is(self_obj))
-      throw py::value_error("image was uploaded by another vircam.Remapper");
-    const Remapper::ResidentImage& r = in.resident->image;
+  const bool list = py::isinstance<py::list>(image) || py::isinstance<py::tuple>(image);
+  if (py::isinstance<PyResident>(image) || list) {
+    // A list of ResidentImages is a batch, as an NxHxWxC array is: uploaded once, remapped often
+    // (the pyramids of "aa" are built once too).
+    if (list) {
+      for (const py::handle& item : image) {
+        if (!py::isinstance<PyResident>(item))
+          throw py::type_error("image: a list must hold vircam.ResidentImage (Remapper.upload), got " +
+                               std::string(py::str(py::type::of(item).attr("__name__"))));
+        in.residents.push_back(&item.cast<const PyResident&>());
+      }
+      if (in.residents.empty()) throw py::value_error("image: an empty list");
+      in.batch = true;
+      in.n = int(in.residents.size());
+    } else {
+      in.residents.push_back(&image.cast<const PyResident&>());
+    }
+    const Remapper::ResidentImage& r = in.residents[0]->image;
     in.width = r.width(), in.height = r.height(), in.channels = r.channels(), in.type = r.type();
-    in.has_channels = in.resident->has_channels;
+    in.has_channels = in.residents[0]->has_channels;
+    for (const PyResident* p : in.residents) {
+      if (!p->remapper_owner.is(self_obj)) throw py::value_error("image was uploaded by another vircam.Remapper");
+      if (p->image.width() != in.width || p->image.height() != in.height || p->image.channels() != in.channels ||
+          p->image.type() != in.type || p->has_channels != in.has_channels)
+        throw py::value_error("image: the ResidentImages of a batch must have one size and format (" + Desc(r) + " and " +
+                              Desc(p->image) + ")");
+    }
   } else {
     in.arg = ParseImages(image, "image");
     in.width = in.arg->width, in.height = in.arg->height, in.channels = in.arg->channels, in.type = in.arg->type;
@@ -189,8 +214,8 @@ py::tuple RunViews(PyRemapper& self, const InputArg& in, const Camera& src, cons
     std::vector<Remapper::Input> inputs;
     uploaded.reserve(size_t(in.n));
     for (int i = 0; i < in.n; ++i) {
-      if (in.resident == nullptr) uploaded.push_back(self.remapper.Upload(in.arg->view(i)));
-      inputs.push_back({nullptr, src, in.resident ? &in.resident->image : &uploaded.back()});
+      if (in.residents.empty()) uploaded.push_back(self.remapper.Upload(in.arg->view(i)));
+      inputs.push_back({nullptr, src, in.residents.empty() ? &uploaded.back() : &in.residents[size_t(i)]->image});
     }
     self.remapper.Run(inputs, jobs);
   }
@@ -260,7 +285,8 @@ The command line's `vircam remap` (docs/cli.md), on NumPy arrays, without files:
 
   image      HxW, HxWxC (C = 1..4) or a batch NxHxWxC; dtype uint8, uint16 or float32 (any other
              dtype is a TypeError: nothing is converted silently). Read in place when C-contiguous.
-             Or a vircam.ResidentImage (Remapper.upload), already on the device.
+             Or a vircam.ResidentImage (Remapper.upload), already on the device, or a list of
+             them of one size and format (a batch).
   to         output camera: a vircam.Camera, a preset name (vircam.camera_presets()), a camera
              file (yaml / json, docs/cameras.md), "equirect" (the from_ camera's size) or
              "equirect:WxH".

@@ -122,6 +122,31 @@ def test_layouts_masks_and_resident_inputs(cameras):
         vircam.remap(resident, cam)
 
 
+def test_a_list_of_resident_images_is_a_batch(cameras):
+    cam, _ = cameras["fish"]
+    batch = random_image((3, 48, 96, 3), np.uint8, seed=4)
+    rot = [(0, 0, 0), (120, 5, 0)]
+    remapper = vircam.Remapper()
+    for interp in ("bilinear", "aa"):  # aa: each resident's pyramid, built once, gives the same bytes
+        ref, ref_mask = remapper.run(batch, cam, rotate=rot, interp=interp)
+        residents = [remapper.upload(im) for im in batch]
+        for _ in range(2):
+            out, mask = remapper.run(residents, cam, rotate=rot, interp=interp)
+            assert out.shape == ref.shape == (3, 2, 40, 48, 3)
+            np.testing.assert_array_equal(out, ref)
+            np.testing.assert_array_equal(mask, ref_mask)
+        one, _ = remapper.run(residents[2:], cam, rotate=rot, interp=interp)  # a list of one is a batch of one
+        np.testing.assert_array_equal(one, ref[2:])
+    with pytest.raises(ValueError, match="one size and format"):
+        remapper.run([residents[0], remapper.upload(batch[0, :, :, :1])], cam)
+    with pytest.raises(TypeError, match="must hold vircam.ResidentImage"):
+        remapper.run([residents[0], batch[1]], cam)
+    with pytest.raises(ValueError, match="empty list"):
+        remapper.run([], cam)
+    with pytest.raises(ValueError, match="another vircam.Remapper"):
+        vircam.Remapper().run(residents, cam)
+
+
 def test_help_says_what_the_cli_docs_say():
     doc = vircam.remap.__doc__
     for words in ("input_from_output", "invert_rotation", "bicubic", "255 where the input camera sees",
