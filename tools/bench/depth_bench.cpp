@@ -8,7 +8,9 @@
 // poses (random yaw). Embree: rtcIntersect16 on 4 x 4 pixel tiles with
 // RTC_INTERSECT_CONTEXT_FLAG_COHERENT and mask = 0xFFFFFFFF (Debian builds Embree with ray masks:
 // a mask of 0 misses everything), rows of tiles split between 2 std::threads. vircam: one
-// Raycaster::Run for all poses (one submission), the scene uploaded before timing.
+// Raycaster::Run for all poses (one submission), the scene uploaded before timing; and the same Run
+// with its outputs written into caller memory (RaycastJob::into, imported where the device can:
+// no download), to measure what the import removes.
 // --variant DIR (repeatable) also times DIR/raycast.spv, a kernel variant compiled with
 // glslangValidator, in the same run (each side in turn within every repetition), and checks it too:
 // kernel changes compare within one process. Beside the wall time it prints this process's CPU
@@ -24,7 +26,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <random>
+#include <span>
 #include <string>
 #include <thread>
 #include <ctime>
@@ -33,6 +37,7 @@
 #include "engine/core/bvh.h"
 #include "engine/core/mesh.h"
 #include "engine/core/rotation.h"
+#include "engine/gpu/buffer.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/raycast.h"
 
@@ -270,6 +275,23 @@ int main(int argc, char** argv) {
   }
   if (env_dir) setenv("VIRCAM_SHADER_DIR", saved_dir.c_str(), 1);
   else unsetenv("VIRCAM_SHADER_DIR");
+  // vircam again, its depth, mask and triangle ids written straight into caller memory (page-
+  // aligned, reused across repetitions, as a caller's arrays would be): imported where the device
+  // has VK_EXT_external_memory_host, so nothing is downloaded. Against the plain Run, which
+  // downloads into new arrays, it measures what the import removes.
+  const size_t pixels = size_t(c.width) * c.height;
+  std::vector<std::unique_ptr<std::byte, decltype(&std::free)>> caller_memory;
+  auto caller_span = [&](size_t bytes) {
+    const size_t rounded = (bytes + 4095) / 4096 * 4096;
+    caller_memory.emplace_back(static_cast<std::byte*>(std::aligned_alloc(4096, rounded)), &std::free);
+    std::memset(caller_memory.back().get(), 0, rounded);
+    return std::span<std::byte>(caller_memory.back().get(), bytes);
+  };
+  std::vector<RaycastJob> into_jobs = jobs;
+  for (RaycastJob& j : into_jobs) j.into = {caller_span(pixels * 4), caller_span(pixels), caller_span(pixels * 4), {}, {}};
+  rc.Run(scene, into_jobs);  // warm-up
+  const size_t imports_before = gpu::HostImportsMade();
+  double best_into = INFINITY, best_into_cpu = INFINITY;
   // Best of reps; all sides run in turn within each repetition so a change in the machine's load
   // hits them alike.
   const size_t sides = 2 + variant_rc.size();  // Embree, vircam, variants
@@ -290,7 +312,16 @@ int main(int argc, char** argv) {
       best[k] = std::min(best[k], Seconds(a, Clock::now()));
       best_cpu[k] = std::min(best_cpu[k], CpuSeconds() - ca);
     }
+    const auto a = Clock::now();
+    const double ca = CpuSeconds();
+    rc.Run(scene, into_jobs);
+    best_into = std::min(best_into, Seconds(a, Clock::now()));
+    best_into_cpu = std::min(best_into_cpu, CpuSeconds() - ca);
   }
+  const size_t imports = gpu::HostImportsMade() - imports_before;
+  size_t into_differ = 0;  // the in-place depth against the plain Run's, byte for byte
+  for (int p = 0; p < c.poses; ++p)
+    if (std::memcmp(into_jobs[size_t(p)].into.depth.data(), vres[1][size_t(p)].depth.data.data(), pixels * 4) != 0) ++into_differ;
   const double embree_best = best[0], vircam_best = best[1];
   const double mrays = double(c.width) * c.height * c.poses / 1e6;
 
@@ -326,6 +357,9 @@ int main(int argc, char** argv) {
   std::printf("%-34s %12.2f %12.2f\n", "Mrays/s", mrays / embree_best, mrays / vircam_best);
   std::printf("%-34s %25.3fx\n", "vircam / Embree (Mrays/s)", embree_best / vircam_best);
   std::printf("%-34s %25.3fx\n", "vircam / Embree (cpu time)", best_cpu[0] / best_cpu[1]);
+  std::printf("%-34s %12s %12.3f   (cpu %.3f s; %zu of %zu outputs imported, %d of %d depth maps differ from Run's)\n",
+              "trace s, outputs in caller memory", "", best_into, best_into_cpu, imports, size_t(3 * c.poses * c.reps),
+              int(into_differ), c.poses);
   for (size_t k = 2; k < sides; ++k) {
     const Agreement& g = agree[k];
     std::printf("variant %s: trace %.3f s (cpu %.3f s), %.2f Mrays/s, %.3fx Embree (cpu %.3fx), %.3fx the built-in "
