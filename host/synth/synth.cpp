@@ -141,9 +141,11 @@ LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& o, const Traj
   const Eigen::Isometry3d camera_from_lidar = rig.lidar_from_camera.inverse();
   const double last = rig.frame_times_s.back();
   // Scans until one starts at or after the last frame, so that every frame lies between two scan
-  // starts: a ground-truth pipeline interpolates each frame's pose between them, and a last frame
-  // after the last scan was left 0.45 m off (docs/ground_truth.md).
-  const size_t scans = size_t(std::ceil(last / period - 1e-9)) + 1;
+  // starts (a ground-truth pipeline interpolates each frame's pose between them: a last frame
+  // after the last scan was left 0.45 m off), and one more, because a scan is deskewed with the
+  // step to the next one: without it the scan after the last frame, taken turning, registered
+  // 0.36 m / 1.6 degrees off (docs/ground_truth.md).
+  const size_t scans = size_t(std::ceil(last / period - 1e-9)) + 2;
   const size_t n = mapping.poses.size();
   size_t k = 0;
   for (size_t j = 0; j < scans; ++j) {

@@ -27,7 +27,7 @@ TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
   const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
   ASSERT_EQ(rig.frame_times_s.size(), 5u);
   EXPECT_NEAR(rig.frame_times_s[4], 4.0, 1e-12);
-  ASSERT_EQ(rig.world_from_lidar.size(), 41u);
+  ASSERT_EQ(rig.world_from_lidar.size(), 42u);  // 0 .. 4.0 s, and one after the last frame
   for (size_t k = 0; k < 5; ++k) {
     const Eigen::Isometry3d camera = rig.world_from_lidar[10 * k] * rig.lidar_from_camera;
     const Eigen::Isometry3d expect = plan.mapping.poses[k].pose.world_from_cam();
@@ -43,9 +43,10 @@ TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
 }
 
 // Frames 0.96 s apart against scans every 0.1 s: the last frame (at 3.84 s) falls between scan
-// starts, so the scans go on to 3.9 s, and on the closed route the rig walks on from the last frame
-// towards frame 0 for that last scan. Before, they stopped at 3.8 s and a pipeline interpolating
-// the last frame's pose had no scan after it.
+// starts, so the scans go on to 3.9 s and one more (4.0 s, so that the 3.9 s scan has a next one
+// to deskew it with), and on the closed route the rig walks on from the last frame towards frame 0
+// for them. Before, they stopped at 3.8 s and a pipeline interpolating the last frame's pose had
+// no scan after it.
 TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
   const SynthScene scene = MakeSynthScene("hall", 0);
   ASSERT_FALSE(scene.route_open);
@@ -59,14 +60,16 @@ TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
   const SynthPlan plan = PlanTrajectories(scene, o);
   const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
   ASSERT_NEAR(rig.frame_times_s.back(), 3.84, 1e-9);
-  ASSERT_EQ(rig.world_from_lidar.size(), 40u);  // starts 0, 0.1, ..., 3.9 s
+  ASSERT_EQ(rig.world_from_lidar.size(), 41u);  // starts 0, 0.1, ..., 3.9, 4.0 s
   const Eigen::Vector3d last_frame = plan.mapping.poses.back().pose.world_from_cam().translation();
-  const Eigen::Vector3d last_scan = (rig.world_from_lidar.back() * rig.lidar_from_camera).translation();
-  // 0.06 s on at walking speed, along the route (a corner could only shorten the straight line).
-  const double walked = (last_scan - last_frame).norm();
-  EXPECT_GT(walked, 0.5 * 0.06 * o.lidar_speed_mps);
-  EXPECT_LE(walked, 0.06 * o.lidar_speed_mps + 1e-6);
-  EXPECT_NEAR(last_scan.y(), last_frame.y(), 1e-9);  // at eye height
+  for (const auto& [scan, after] : {std::pair{39, 0.06}, std::pair{40, 0.16}}) {
+    const Eigen::Vector3d p = (rig.world_from_lidar[size_t(scan)] * rig.lidar_from_camera).translation();
+    // `after` s on at walking speed, along the route (a corner could only shorten the straight line).
+    const double walked = (p - last_frame).norm();
+    EXPECT_GT(walked, 0.5 * after * o.lidar_speed_mps) << "scan " << scan;
+    EXPECT_LE(walked, after * o.lidar_speed_mps + 1e-6) << "scan " << scan;
+    EXPECT_NEAR(p.y(), last_frame.y(), 1e-9);  // at eye height
+  }
 }
 
 }  // namespace
