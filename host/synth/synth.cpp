@@ -143,8 +143,9 @@ LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& o, const Traj
   // Scans until one starts at or after the last frame, so that every frame lies between two scan
   // starts (a ground-truth pipeline interpolates each frame's pose between them: a last frame
   // after the last scan was left 0.45 m off), and one more, because a scan is deskewed with the
-  // step to the next one: without it the scan after the last frame, taken turning, registered
-  // 0.36 m / 1.6 degrees off (docs/ground_truth.md).
+  // step to the next one. The rig stands at the last frame for them: the last scan of a run has
+  // no next one, and one taken while the rig walked on and turned registered 0.65 m / 7.7 degrees
+  // off (docs/ground_truth.md).
   const size_t scans = size_t(std::ceil(last / period - 1e-9)) + 2;
   const size_t n = mapping.poses.size();
   size_t k = 0;
@@ -152,13 +153,7 @@ LidarRig PlanLidarRig(const SynthScene& scene, const SynthOptions& o, const Traj
     const double t = double(j) * period;
     while (k + 2 < n && t > rig.frame_times_s[k + 1]) ++k;
     Eigen::Isometry3d world_from_camera = mapping.poses[k].pose.world_from_cam();
-    if (!scene.route_open && n > 1 && t > last) {
-      // Past the last frame on a closed route: walking on towards frame 0, as the loop goes.
-      const double f = std::min((t - last) * o.lidar_speed_mps / step, 1.0);
-      world_from_camera = InterpolatePose(mapping.poses[n - 1].pose.world_from_cam(), mapping.poses[0].pose.world_from_cam(), f);
-      const Vec2f p = loop.At(s0 + o.lidar_speed_mps * t).first;
-      world_from_camera.translation() = Eigen::Vector3d(p.x(), scene.eye_height, p.y());
-    } else if (k + 1 < n) {
+    if (k + 1 < n) {  // past the last frame f is 1: the rig stands there
       const double f = std::clamp((t - rig.frame_times_s[k]) / (rig.frame_times_s[k + 1] - rig.frame_times_s[k]), 0.0, 1.0);
       world_from_camera = InterpolatePose(world_from_camera, mapping.poses[k + 1].pose.world_from_cam(), f);
       // On the route: at a frame's time exactly the frame's own position (the same arithmetic).

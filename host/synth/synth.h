@@ -105,9 +105,9 @@ Camera ScaledPreset(const std::string& name, double scale);
 // height) and turns from one frame's orientation to the next's (a slerp, engine/core/lidar.h
 // InterpolatePose), and
 // scans start every scan period from time 0 until one starts at or after the last frame's time,
-// and one more (on a closed route the rig walks on towards frame 0 for them; on an open one it
-// stands at the route's end): every frame lies between two scan starts, and every scan up to the
-// one after the last frame has a next scan to deskew it with. So the rig's camera is at the mapping poses exactly at the frame times, and
+// and one more, the rig standing at the last frame for them: every frame lies between two scan
+// starts, and every scan is deskewed right (with the step to the next; the last, standing, with
+// the step before it). So the rig's camera is at the mapping poses exactly at the frame times, and
 // world_from_lidar = world_from_camera(t) * lidar_from_camera^-1.
 struct LidarRig {
   Eigen::Isometry3d lidar_from_camera = Eigen::Isometry3d::Identity();

@@ -44,12 +44,10 @@ TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
 
 // Frames 0.96 s apart against scans every 0.1 s: the last frame (at 3.84 s) falls between scan
 // starts, so the scans go on to 3.9 s and one more (4.0 s, so that the 3.9 s scan has a next one
-// to deskew it with), and on the closed route the rig walks on from the last frame towards frame 0
-// for them. Before, they stopped at 3.8 s and a pipeline interpolating the last frame's pose had
-// no scan after it.
+// to deskew it with), the rig standing at the last frame for them. Before, they stopped at 3.8 s
+// and a pipeline interpolating the last frame's pose had no scan after it.
 TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
   const SynthScene scene = MakeSynthScene("hall", 0);
-  ASSERT_FALSE(scene.route_open);
   SynthOptions o;
   o.frames = 5;
   o.out = "unused";
@@ -61,15 +59,14 @@ TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
   const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
   ASSERT_NEAR(rig.frame_times_s.back(), 3.84, 1e-9);
   ASSERT_EQ(rig.world_from_lidar.size(), 41u);  // starts 0, 0.1, ..., 3.9, 4.0 s
-  const Eigen::Vector3d last_frame = plan.mapping.poses.back().pose.world_from_cam().translation();
-  for (const auto& [scan, after] : {std::pair{39, 0.06}, std::pair{40, 0.16}}) {
-    const Eigen::Vector3d p = (rig.world_from_lidar[size_t(scan)] * rig.lidar_from_camera).translation();
-    // `after` s on at walking speed, along the route (a corner could only shorten the straight line).
-    const double walked = (p - last_frame).norm();
-    EXPECT_GT(walked, 0.5 * after * o.lidar_speed_mps) << "scan " << scan;
-    EXPECT_LE(walked, after * o.lidar_speed_mps + 1e-6) << "scan " << scan;
-    EXPECT_NEAR(p.y(), last_frame.y(), 1e-9);  // at eye height
+  const Eigen::Isometry3d last_frame = plan.mapping.poses.back().pose.world_from_cam();
+  for (size_t scan : {39, 40}) {
+    const Eigen::Isometry3d camera = rig.world_from_lidar[scan] * rig.lidar_from_camera;
+    EXPECT_LT((camera.matrix() - last_frame.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "scan " << scan;
   }
+  // The scan before the last frame is on the way to it, 0.04 s of walking short.
+  const Eigen::Vector3d before = (rig.world_from_lidar[38] * rig.lidar_from_camera).translation();
+  EXPECT_NEAR((before - last_frame.translation()).norm(), 0.04 * o.lidar_speed_mps, 0.04 * o.lidar_speed_mps * 0.3);
 }
 
 }  // namespace
