@@ -357,8 +357,9 @@ int main(int argc, char** argv) {
   std::printf("%-34s %12.2f %12.2f\n", "Mrays/s", mrays / embree_best, mrays / vircam_best);
   std::printf("%-34s %25.3fx\n", "vircam / Embree (Mrays/s)", embree_best / vircam_best);
   std::printf("%-34s %25.3fx\n", "vircam / Embree (cpu time)", best_cpu[0] / best_cpu[1]);
-  std::printf("%-34s %12s %12.3f   (cpu %.3f s; %zu of %zu outputs imported, %d of %d depth maps differ from Run's)\n",
-              "trace s, outputs in caller memory", "", best_into, best_into_cpu, imports, size_t(3 * c.poses * c.reps),
+  // The kernel writes depth and triangle ids; the mask is made from the ids on the host.
+  std::printf("%-34s %12s %12.3f   (cpu %.3f s; %zu of %zu kernel outputs imported, %d of %d depth maps differ from Run's)\n",
+              "trace s, outputs in caller memory", "", best_into, best_into_cpu, imports, size_t(2 * c.poses * c.reps),
               int(into_differ), c.poses);
   for (size_t k = 2; k < sides; ++k) {
     const Agreement& g = agree[k];
