@@ -9,7 +9,8 @@
 # Sizes (environment): SCENE (atrium), FRAMES (16), WIDTH (512), QUERIES (4 per sequence),
 # SPEED (the rig's walking speed, 6 m/s: a scan every 0.6 m), VOXEL (TSDF, 0.05 m), REG_VOXEL
 # (registration, 0.2 m), SEED (0),
-# EXTRINSIC_DEG (0.5), EXTRINSIC_M (0.02). The defaults take about 10 minutes on 2 cores.
+# EXTRINSIC_DEG (0.5), EXTRINSIC_M (0.02). The defaults took 342 s on 2 cores at load average 7
+# (FRAMES=48 QUERIES=12: 301 s; docs/ground_truth.md).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 VIRCAM=${VIRCAM:-$ROOT/build/tools/vircam}
