@@ -136,7 +136,9 @@ std::string Desc(const Remapper::ResidentImage& r) {
 
 InputArg ParseInput(const py::handle& image, const py::object& self_obj) {
   InputArg in;
-  const bool list = py::isinstance<py::list>(image) || py::isinstance<py::tuple>(image);
+  // A list whose first item is a ResidentImage; any other list is for ParseImages to refuse.
+  const bool list = (py::isinstance<py::list>(image) || py::isinstance<py::tuple>(image)) && py::len(image) > 0 &&
+                    py::isinstance<PyResident>(image[py::int_(0)]);
   if (py::isinstance<PyResident>(image) || list) {
     // A list of ResidentImages is a batch, as an NxHxWxC array is: uploaded once, remapped often
     // (the pyramids of "aa" are built once too).
@@ -147,7 +149,6 @@ InputArg ParseInput(const py::handle& image, const py::object& self_obj) {
                                std::string(py::str(py::type::of(item).attr("__name__"))));
         in.residents.push_back(&item.cast<const PyResident&>());
       }
-      if (in.residents.empty()) throw py::value_error("image: an empty list");
       in.batch = true;
       in.n = int(in.residents.size());
     } else {

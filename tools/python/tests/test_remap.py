@@ -141,7 +141,7 @@ def test_a_list_of_resident_images_is_a_batch(cameras):
         remapper.run([residents[0], remapper.upload(batch[0, :, :, :1])], cam)
     with pytest.raises(TypeError, match="must hold vircam.ResidentImage"):
         remapper.run([residents[0], batch[1]], cam)
-    with pytest.raises(ValueError, match="empty list"):
+    with pytest.raises(TypeError, match="must be a NumPy array"):  # nor a list of ResidentImages
         remapper.run([], cam)
     with pytest.raises(ValueError, match="another vircam.Remapper"):
         vircam.Remapper().run(residents, cam)
