@@ -11,20 +11,34 @@
 namespace vircam::synth {
 namespace {
 
+// The hall with 5 mapping frames, the rig walking so that frames are `frame_step_s` apart.
+struct HallRig {
+  SynthOptions options;
+  SynthPlan plan;
+  LidarRig rig;
+};
+HallRig MakeHallRig(double frame_step_s) {
+  const SynthScene scene = MakeSynthScene("hall", 0);
+  HallRig h;
+  h.options.frames = 5;
+  h.options.out = "unused";
+  double length = 0;
+  for (size_t i = 0; i < scene.route.size(); ++i)
+    length += (scene.route[(i + 1) % scene.route.size()] - scene.route[i]).cast<double>().norm();
+  h.options.lidar_speed_mps = length / h.options.frames / frame_step_s;
+  h.plan = PlanTrajectories(scene, h.options);
+  h.rig = PlanLidarRig(scene, h.options, h.plan.mapping, 0.1);
+  return h;
+}
+
 // At a walking speed that puts the frames exactly 1 s apart, scan 10k starts at frame k: there,
 // world_from_lidar * lidar_from_camera is the mapping pose (1e-9); the lidar's centre is 0.15 m
 // above the camera's (world +y); and the scans cover the route from frame 0 to the last frame.
 TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
-  const SynthScene scene = MakeSynthScene("hall", 0);
-  SynthOptions o;
-  o.frames = 5;
-  o.out = "unused";
-  double length = 0;
-  for (size_t i = 0; i < scene.route.size(); ++i)
-    length += (scene.route[(i + 1) % scene.route.size()] - scene.route[i]).cast<double>().norm();
-  o.lidar_speed_mps = length / o.frames;  // one frame step per second
-  const SynthPlan plan = PlanTrajectories(scene, o);
-  const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
+  const HallRig h = MakeHallRig(1.0);  // one frame step per second
+  const SynthOptions& o = h.options;
+  const SynthPlan& plan = h.plan;
+  const LidarRig& rig = h.rig;
   ASSERT_EQ(rig.frame_times_s.size(), 5u);
   EXPECT_NEAR(rig.frame_times_s[4], 4.0, 1e-12);
   ASSERT_EQ(rig.world_from_lidar.size(), 42u);  // 0 .. 4.0 s, and one after the last frame
@@ -47,16 +61,10 @@ TEST(SynthLidarRig, CameraPassesThroughTheMappingPoses) {
 // to deskew it with), the rig standing at the last frame for them. Before, they stopped at 3.8 s
 // and a pipeline interpolating the last frame's pose had no scan after it.
 TEST(SynthLidarRig, EveryFrameLiesBetweenTwoScanStarts) {
-  const SynthScene scene = MakeSynthScene("hall", 0);
-  SynthOptions o;
-  o.frames = 5;
-  o.out = "unused";
-  double length = 0;
-  for (size_t i = 0; i < scene.route.size(); ++i)
-    length += (scene.route[(i + 1) % scene.route.size()] - scene.route[i]).cast<double>().norm();
-  o.lidar_speed_mps = length / o.frames / 0.96;
-  const SynthPlan plan = PlanTrajectories(scene, o);
-  const LidarRig rig = PlanLidarRig(scene, o, plan.mapping, 0.1);
+  const HallRig h = MakeHallRig(0.96);
+  const SynthOptions& o = h.options;
+  const SynthPlan& plan = h.plan;
+  const LidarRig& rig = h.rig;
   ASSERT_NEAR(rig.frame_times_s.back(), 3.84, 1e-9);
   ASSERT_EQ(rig.world_from_lidar.size(), 41u);  // starts 0, 0.1, ..., 3.9, 4.0 s
   const Eigen::Isometry3d last_frame = plan.mapping.poses.back().pose.world_from_cam();
