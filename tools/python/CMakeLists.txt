@@ -33,7 +33,7 @@ if(VIRCAM_BUILD_TESTS)
   endif()
   file(GLOB _py_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py
        ${PROJECT_SOURCE_DIR}/examples/*_test.py ${PROJECT_SOURCE_DIR}/examples/test_*.py
-       ${PROJECT_SOURCE_DIR}/examples/*/*_test.py)
+       ${PROJECT_SOURCE_DIR}/examples/*/*_test.py ${PROJECT_SOURCE_DIR}/tools/groundtruth/*_test.py)
   foreach(_test IN LISTS _py_tests)
     get_filename_component(_name ${_test} NAME_WE)
     add_test(NAME python.${_name}
