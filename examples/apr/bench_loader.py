@@ -24,6 +24,22 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from vc2 import Frames, PrecomputedViews, VC2Views, precompute  # noqa: E402
 
 
+class TimedRemapper:
+    """The loader's Remapper, counting the seconds spent in run(): the remap's share of a batch."""
+
+    def __init__(self, remapper):
+        self.remapper, self.seconds = remapper, 0.0
+
+    def run(self, *args, **kwargs):
+        t = time.perf_counter()
+        out = self.remapper.run(*args, **kwargs)
+        self.seconds += time.perf_counter() - t
+        return out
+
+    def __getattr__(self, name):
+        return getattr(self.remapper, name)
+
+
 def rate(fn, batches):
     views = 0
     t = time.perf_counter()
@@ -47,12 +63,17 @@ def main(argv=None):
     frames = Frames(args.scene, pano_width=args.pano_width, gpu_device=args.device)
     print(f"{len(frames)} references decoded and kept at {args.pano_width} x {args.pano_width // 2} "
           f"in {time.perf_counter() - t:.2f} s")
-    fly = {}
+    fly, remap_share = {}, {}
+    timed = TimedRemapper(frames.remapper)
+    frames.remapper = timed
     for resident in (False, True):  # the references uploaded with each submission, or once
         for interp in ("aa", "bilinear"):  # aa (the default) also builds each upload's mip pyramid
             views = VC2Views(frames, size=args.size, frames_per_batch=args.frames_per_batch, interp=interp, resident=resident)
             views.batch(0)
+            timed.seconds = 0.0
+            t = time.perf_counter()
             fly[interp, resident], n = rate(views.batch, args.batches)
+            remap_share[interp, resident] = (timed.seconds / args.batches, (time.perf_counter() - t) / args.batches)
     with tempfile.TemporaryDirectory() as tmp:
         precompute(views, tmp, args.batches + 1)
         pre = PrecomputedViews(tmp)
@@ -79,6 +100,9 @@ def main(argv=None):
     print(f"| JPEG files, vircam.read_image (OpenImageIO) | {oiio:.0f} | {oiio / base:.2f} |")
     print(f"| JPEG files, torchvision.io.read_image | {tv:.0f} | {tv / base:.2f} |")
     print(f"(JPEG quality 95, {size_kb:.1f} KiB a view)")
+    for (interp, resident), (remap_s, batch_s) in sorted(remap_share.items()):
+        print(f"on the fly, {interp}, resident {resident}: {1e3 * remap_s:.1f} of {1e3 * batch_s:.1f} ms a batch in "
+              f"Remapper.run ({len(views.cameras)} submissions)")
     return 0
 
 

@@ -25,7 +25,19 @@ def fmt(values, digits):
     return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
 
 
-def table(runs, scene, modes, seeds):
+def mean_centre_guess(scene_root):
+    """Median distance (m) of the query centres from the references' mean centre: the error of a
+    regressor that predicts that one place for every query, the table's yardstick."""
+    sc = apr.vircam.open_loc360_scene(str(scene_root))
+    refs = [p.center_in_world for s in sc.find("mapping") if s.camera_pose_json is not None
+            for p in apr.vircam.read_poses(s.camera_pose_json, "360loc-json").values()]
+    mean = np.mean(refs, 0)
+    queries = [p.center_in_world for s in apr.query_sequences(scene_root)
+               for p in apr.vircam.read_poses(s.camera_pose_json, "360loc-json").values()]
+    return float(np.median([np.linalg.norm(q - mean) for q in queries]))
+
+
+def table(runs, scene, modes, seeds, guess=None):
     """Markdown: per query camera (all queries, day + night), median t (m) / R (deg), mean ± sample
     standard deviation over the seeds, one column per training set."""
     lines = [f"### {scene} (seeds {', '.join(map(str, seeds))})", "",
@@ -45,6 +57,8 @@ def table(runs, scene, modes, seeds):
         cells.append(fmt([x["median_translation_m"] for x in g], 2) + " / " + fmt([x["median_rotation_deg"] for x in g], 1))
         per_seed.append(" ".join(f"{x['median_translation_m']:.2f}" for x in g))
     lines.append("| references (training set) | " + " | ".join(cells) + " | " + " / ".join(per_seed) + " |")
+    if guess is not None:
+        lines += ["", f"(The references' mean centre for every query: a median of {guess:.2f} m.)"]
     return "\n".join(lines)
 
 
@@ -68,7 +82,7 @@ def main(argv=None):
                 runs[(name, m, seed)] = json.loads((out / "run.json").read_text())
                 r = runs[(name, m, seed)]
                 print(f"{name} {m} seed {seed}: {r['train_seconds']} s, loss {r['loss_first']:.2f} -> {r['loss_last']:.2f}", flush=True)
-    text = "\n\n".join(table(runs, Path(s).name, modes, seeds) for s in args.scenes)
+    text = "\n\n".join(table(runs, Path(s).name, modes, seeds, mean_centre_guess(s)) for s in args.scenes)
     tmp = Path(args.out) / f".table.md.tmp.{os.getpid()}"
     tmp.write_text(text + "\n")
     os.replace(tmp, Path(args.out) / "table.md")
