@@ -60,8 +60,9 @@ export LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LS
 # CPU seconds (user + sys) used so far by this shell's finished children, from bash's `times`
 # (run in this shell: a $(...) subshell would count only its own children).
 children_cpu() {
-  times >"$BUILD/fuzz/times"
-  awk 'NR == 2 { t = 0; for (i = 1; i <= 2; i++) { split($i, a, /m|s/); t += a[1] * 60 + a[2] } printf "%.1f", t }' "$BUILD/fuzz/times"
+  # One file per run ($$), so that two runs of different harnesses can share build-fuzz.
+  times >"$BUILD/fuzz/times.$$"
+  awk 'NR == 2 { t = 0; for (i = 1; i <= 2; i++) { split($i, a, /m|s/); t += a[1] * 60 + a[2] } printf "%.1f", t }' "$BUILD/fuzz/times.$$"
 }
 failed=0
 printf '%-12s %10s %8s %8s %8s %8s %s\n' harness execs cov ft cpu_s crashes note
