@@ -521,6 +521,7 @@ uint64_t Renderer::SceneData::device_bytes() const { return state_ ? state_->byt
 
 struct Renderer::Impl {
   gpu::Context& ctx;
+  RendererOptions options;
   std::map<std::vector<uint32_t>, gpu::ComputePipeline> pipelines;
 
   const gpu::ComputePipeline& Pipeline(int model, bool fov, const BvhScene& bvh) {
@@ -543,7 +544,8 @@ struct Renderer::Impl {
   }
 };
 
-Renderer::Renderer(gpu::Context& context) : impl_(std::make_unique<Impl>(Impl{context, {}})) {}
+Renderer::Renderer(gpu::Context& context, const RendererOptions& options)
+    : impl_(std::make_unique<Impl>(Impl{context, options, {}})) {}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
@@ -611,7 +613,8 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
   };
   std::vector<Out> outs(jobs.size());
   // The depth maps are allocated first and written in place where the device can import their
-  // memory (gpu::ImportOutputTexels): no download.
+  // memory (gpu::ImportOutputTexels, RendererOptions::import_host_memory): no download.
+  const bool in_place = impl_->options.import_host_memory;
   std::vector<Image> depth(jobs.size());
   gpu::DescriptorArena arena(ctx, uint32_t(std::max<size_t>(jobs.size(), 1)));
   std::vector<gpu::PixelJob> dispatches;
@@ -619,8 +622,8 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
     const Camera& cam = jobs[j].camera;
     const uint64_t px = uint64_t(cam.width()) * cam.height();
     outs[j].rgba = gpu::MakeOutputTexels(ctx, px, "render rgba " + std::to_string(j));
-    if (o.want_depth) {
-      depth[j] = Image(cam.width(), cam.height(), 1, PixelType::F32);
+    if (o.want_depth) depth[j] = Image(cam.width(), cam.height(), 1, PixelType::F32);
+    if (o.want_depth && in_place) {
       if (auto t = gpu::ImportOutputTexels(ctx, depth[j].data, px, "render depth " + std::to_string(j))) {
         outs[j].depth = std::move(*t);
         outs[j].depth_in_place = true;
@@ -647,7 +650,7 @@ std::vector<RenderResult> Renderer::Run(const SceneData& scene, std::span<const 
     // GPUs), else downloaded.
     std::vector<uint32_t> downloaded;
     const uint32_t* rgba = nullptr;
-    if (outs[j].rgba.buffer.mapped() != nullptr) {
+    if (in_place && outs[j].rgba.buffer.mapped() != nullptr) {
       outs[j].rgba.buffer.invalidate();
       rgba = static_cast<const uint32_t*>(outs[j].rgba.buffer.mapped());
     } else {

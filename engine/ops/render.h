@@ -93,10 +93,19 @@ struct RenderResult {
 // `bvh` must be BuildBvh(scene.mesh).
 RenderResult RenderCpu(const Scene& scene, const Bvh& bvh, const RenderJob& job, const RenderOptions& options = {});
 
+struct RendererOptions {
+  // Zero-copy outputs: each depth map is allocated first and its memory imported as the buffer the
+  // kernel writes (VK_EXT_external_memory_host, where the device can import it), and the packed
+  // RGBA words are read where they lie when their buffer is mapped (lavapipe, integrated GPUs).
+  // Elsewhere both are downloaded; the bytes are the same either way. false: always download
+  // (to compare the two: vircam_bench_depth's render rows).
+  bool import_host_memory = true;
+};
+
 // GPU rendering on a vircam::gpu::Context. Not thread-safe: one Renderer per thread.
 class Renderer {
  public:
-  explicit Renderer(gpu::Context& context);
+  explicit Renderer(gpu::Context& context, const RendererOptions& options = {});
   ~Renderer();
   Renderer(Renderer&&) noexcept;
   Renderer& operator=(Renderer&&) noexcept;

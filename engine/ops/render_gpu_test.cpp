@@ -188,6 +188,36 @@ TEST_F(RenderGpu, DepthIsTheRaycastersAndColourEdgesAreDepthEdges) {
   }
 }
 
+// RendererOptions::import_host_memory = false downloads every output instead of writing the depth
+// in place and reading the RGBA where it lies: the same bytes, and no import made.
+TEST_F(RenderGpu, DownloadedOutputsEqualTheInPlaceOnes) {
+  const Scene s = TestRoom();
+  const Bvh bvh = BuildBvh(s.mesh);
+  const std::vector<RenderJob> jobs = {
+      {Camera::Equirect(96, 48), Eigen::Isometry3d(RotationFromYawPitchRoll(10, 0, 0).transpose())},
+      {Camera(64, 48, DoubleSphereModel{25, 25, 32, 24, -0.2, 0.6}), Eigen::Isometry3d(RotationFromYawPitchRoll(-30, 8, 0).transpose())}};
+  Renderer in_place(ctx());
+  Renderer copied(ctx(), {.import_host_memory = false});
+  const Renderer::SceneData a = in_place.Upload(s, bvh);
+  const Renderer::SceneData b = copied.Upload(s, bvh);
+  const size_t imports = gpu::HostImportsMade();
+  const std::vector<RenderResult> rc = copied.Run(b, jobs);
+  EXPECT_EQ(gpu::HostImportsMade(), imports);
+  const std::vector<RenderResult> ri = in_place.Run(a, jobs);
+  if (ctx().host_import_alignment() != 0) {
+    EXPECT_EQ(gpu::HostImportsMade() - imports, jobs.size());
+  }
+  EXPECT_EQ(gpu::LiveHostImports(), 0u);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    EXPECT_EQ(rc[j].rgb.data, ri[j].rgb.data) << "job " << j;
+    EXPECT_EQ(rc[j].mask.data, ri[j].mask.data) << "job " << j;
+    EXPECT_EQ(rc[j].depth.data, ri[j].depth.data) << "job " << j;
+    size_t hits = 0;
+    for (size_t i = 0; i < ri[j].mask.data.size(); ++i) hits += ri[j].mask.data[i] != std::byte{0};
+    EXPECT_GT(hits, ri[j].mask.data.size() / 2) << "job " << j;  // the room is around the camera
+  }
+}
+
 // The analytic light scenes of render_test.cpp on the GPU: a soft shadow (a 16 x 16-sample area
 // light behind a half-plane occluder) and a spot cone on one floor, the same as RenderCpu's.
 TEST_F(RenderGpu, SpotAndAreaLightsMatchTheCpuReference) {

@@ -10,7 +10,8 @@
 // a mask of 0 misses everything), rows of tiles split between 2 std::threads. vircam: one
 // Raycaster::Run for all poses (one submission), the scene uploaded before timing; and the same Run
 // with its outputs written into caller memory (RaycastJob::into, imported where the device can:
-// no download), to measure what the import removes.
+// no download), to measure what the import removes; and the renderer (shaded RGB + depth of the
+// same mesh) with its outputs written in place against downloaded (RendererOptions).
 // --variant DIR (repeatable) also times DIR/raycast.spv, a kernel variant compiled with
 // glslangValidator, in the same run (each side in turn within every repetition), and checks it too:
 // kernel changes compare within one process. Beside the wall time it prints this process's CPU
@@ -40,6 +41,7 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/context.h"
 #include "engine/ops/raycast.h"
+#include "engine/ops/render.h"
 
 using namespace vircam;
 using Clock = std::chrono::steady_clock;
@@ -325,6 +327,42 @@ int main(int argc, char** argv) {
   const double embree_best = best[0], vircam_best = best[1];
   const double mrays = double(c.width) * c.height * c.poses / 1e6;
 
+  // ---- the renderer's outputs, written in place against downloaded ----
+  // The same mesh shaded (one grey material, ambient + a sun casting shadow rays) by two
+  // Renderers in turn, from the same poses: RendererOptions::import_host_memory on (depth written
+  // into its Image, RGBA words read where they lie when mapped) and off (both downloaded).
+  Scene shaded;
+  shaded.mesh = mesh;
+  shaded.triangle_material.assign(mesh.triangle_count(), 0);
+  shaded.materials = {Material{.name = "grey", .base_color = Eigen::Vector4f(0.6f, 0.6f, 0.6f, 1.f)}};
+  Light sun;
+  sun.direction = Eigen::Vector3f(0.3f, 1.f, 0.2f).normalized();
+  shaded.lights = {sun};
+  Renderer render_in_place(ctx), render_copied(ctx, {.import_host_memory = false});
+  const Renderer::SceneData shaded_in_place = render_in_place.Upload(shaded, bvh);
+  const Renderer::SceneData shaded_copied = render_copied.Upload(shaded, bvh);
+  std::vector<RenderJob> render_jobs;
+  for (const RaycastJob& j : jobs) render_jobs.push_back({j.camera, j.cam_from_world});
+  render_in_place.Run(shaded_in_place, std::span(render_jobs.data(), 1));  // warm-up: pipelines
+  render_copied.Run(shaded_copied, std::span(render_jobs.data(), 1));
+  const size_t render_imports_before = gpu::HostImportsMade();
+  double render_best[2] = {INFINITY, INFINITY}, render_best_cpu[2] = {INFINITY, INFINITY};
+  std::vector<RenderResult> render_out[2];
+  for (int r = 0; r < c.reps; ++r)
+    for (int k = 0; k < 2; ++k) {
+      const auto a = Clock::now();
+      const double ca = CpuSeconds();
+      render_out[k] = k == 0 ? render_copied.Run(shaded_copied, render_jobs) : render_in_place.Run(shaded_in_place, render_jobs);
+      render_best[k] = std::min(render_best[k], Seconds(a, Clock::now()));
+      render_best_cpu[k] = std::min(render_best_cpu[k], CpuSeconds() - ca);
+    }
+  const size_t render_imports = gpu::HostImportsMade() - render_imports_before;
+  int render_differ = 0;  // views whose RGB, mask or depth differ between the two
+  for (size_t p = 0; p < render_jobs.size(); ++p)
+    render_differ += render_out[0][p].rgb.data != render_out[1][p].rgb.data ||
+                     render_out[0][p].mask.data != render_out[1][p].mask.data ||
+                     render_out[0][p].depth.data != render_out[1][p].depth.data;
+
   // Check: the same hits, the same depth (the built-in kernel and every variant).
   struct Agreement {
     size_t disagree = 0, hits = 0, far = 0;
@@ -361,6 +399,10 @@ int main(int argc, char** argv) {
   std::printf("%-34s %12s %12.3f   (cpu %.3f s; %zu of %zu kernel outputs imported, %d of %d depth maps differ from Run's)\n",
               "trace s, outputs in caller memory", "", best_into, best_into_cpu, imports, size_t(2 * c.poses * c.reps),
               int(into_differ), c.poses);
+  std::printf("%-34s %12s %12.3f   (cpu %.3f s)\n", "render s, outputs downloaded", "", render_best[0], render_best_cpu[0]);
+  std::printf("%-34s %12s %12.3f   (cpu %.3f s; %zu of %zu depth maps imported, %d of %d views differ from the downloaded)\n",
+              "render s, outputs in place", "", render_best[1], render_best_cpu[1], render_imports,
+              size_t(c.poses * c.reps), render_differ, c.poses);
   for (size_t k = 2; k < sides; ++k) {
     const Agreement& g = agree[k];
     std::printf("variant %s: trace %.3f s (cpu %.3f s), %.2f Mrays/s, %.3fx Embree (cpu %.3fx), %.3fx the built-in "
@@ -374,9 +416,11 @@ int main(int argc, char** argv) {
   std::printf("load average %s at the end\n", LoadAvg().c_str());
   rtcReleaseScene(escene);
   rtcReleaseDevice(dev);
-  const bool ok = double(disagree) <= 1e-4 * total && double(far) <= 1e-4 * double(hits) && hits > total / 2;
+  const bool ok = double(disagree) <= 1e-4 * total && double(far) <= 1e-4 * double(hits) && hits > total / 2 &&
+                  render_differ == 0;
   if (!ok) {
-    std::printf("-> FAILED: vircam and Embree disagree\n");
+    std::printf(render_differ ? "-> FAILED: the renderer's in-place and downloaded outputs differ\n"
+                              : "-> FAILED: vircam and Embree disagree\n");
     return 2;
   }
   std::printf("-> ok\n");
