@@ -289,11 +289,44 @@ void AddAssimpNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& 
   for (unsigned c = 0; c < node->mNumChildren; ++c) AddAssimpNode(scene, node->mChildren[c], world_from_node, out, path);
 }
 
+// An ASCII PLY body holds numbers only. Debian 12's assimp (5.2) leaks the mesh it was filling
+// when a value after the first vertex does not parse ("-", "1e": found by tests/fuzz/mesh_fuzz.cpp),
+// so every whitespace-separated token after the end_header line must be a whole number as
+// std::from_chars reads it (no leading '+', which assimp does not read either); the error names its
+// line. One streaming pass, nothing allocated per token.
+void CheckPlyAsciiBody(const std::filesystem::path& path, std::ifstream& in, size_t line_number) {
+  std::string token, chunk(1 << 20, '\0');
+  const auto check = [&] {
+    double v = 0;
+    const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), v);
+    if (end != token.data() + token.size() || (ec != std::errc() && ec != std::errc::result_out_of_range))
+      Fail(path, "cannot read mesh: PLY line " + std::to_string(line_number) + ": \"" + token.substr(0, 32) +
+                     "\" is not a number");
+    token.clear();
+  };
+  while (in.read(chunk.data(), std::streamsize(chunk.size())) || in.gcount() > 0) {
+    const size_t n = size_t(in.gcount());
+    for (size_t i = 0; i < n; ++i) {
+      const char c = chunk[i];
+      if (c == ' ' || c == '\t' || c == '\n' || c == '\r') {
+        if (!token.empty()) check();
+        line_number += c == '\n';
+      } else if (token.size() < 64) {  // longer ones are not numbers; keep the first 64 bytes
+        token.push_back(c);
+      } else {
+        token.push_back('?');
+        check();
+      }
+    }
+  }
+  if (!token.empty()) check();
+}
+
 // Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line, and
 // writes past its vertex array for a header that declares the vertex element twice (valgrind:
 // invalid write inside Importer::ReadFile; both found by tests/fuzz/mesh_fuzz.cpp), so the header
 // is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), and each
-// element named once.
+// element named once; then an ASCII body (CheckPlyAsciiBody).
 void CheckPlyHeader(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(64 << 10, '\0');
@@ -304,13 +337,25 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     Fail(path, "cannot read mesh: not a PLY header (\"ply\" ... an \"end_header\" line in the first 64 KiB)");
   std::istringstream lines(head.substr(0, end));
   std::vector<std::string> elements;
+  bool ascii = false;
+  size_t header_lines = 0;
   for (std::string line, word, name; std::getline(lines, line);) {
+    ++header_lines;
     std::istringstream words(line);
-    if (!(words >> word) || word != "element" || !(words >> name)) continue;
+    if (!(words >> word)) continue;
+    if (word == "format" && words >> name) ascii = ascii || name == "ascii";
+    if (word != "element" || !(words >> name)) continue;
     if (std::find(elements.begin(), elements.end(), name) != elements.end())
       Fail(path, "cannot read mesh: the PLY header declares the element \"" + name + "\" twice");
     elements.push_back(name);
   }
+  if (!ascii) return;
+  // The body starts after the end_header line's newline.
+  const size_t newline = head.find('\n', end);
+  if (newline == std::string::npos) return;  // nothing after the header
+  in.clear();
+  in.seekg(std::streamoff(newline + 1));
+  CheckPlyAsciiBody(path, in, header_lines + 2);
 }
 
 // Debian 12's assimp (5.2) allocates the vertex and face counts an OFF header claims before it

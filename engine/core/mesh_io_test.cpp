@@ -258,6 +258,31 @@ TEST(MeshIo, PlyElementDeclaredTwiceIsAnError) {
   ExpectReadError(dir / "twice.ply", "twice.ply: cannot read mesh: the PLY header declares the element \"vertex\" twice");
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_vertex_value_not_a_number):
+// assimp leaked the mesh it was filling when a value after the first vertex did not parse. An
+// ASCII body's tokens must be numbers; signs, exponents, nan and CRLF line ends still read.
+TEST(MeshIo, PlyAsciiBodyHoldsNumbersOnly) {
+  TempDir dir;
+  const std::string header =
+      "ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  WriteTextFile(dir / "ok.ply", header + "0 0 0\n1.5e0 -0 0\n0 1 .5\r\n0 0 1\n3 0 1 2\n3 0 2 3\n");
+  EXPECT_EQ(ReadMesh(dir / "ok.ply").triangle_count(), 2u);
+  const struct {
+    const char* name;
+    std::string body, error;
+  } bad[] = {
+      {"minus.ply", "0 0 0\n1 0 0\n0 1 -\n0 0 1\n3 0 1 2\n3 0 2 3\n", "PLY line 13: \"-\" is not a number"},
+      {"exp.ply", "0 0 0\n1 0 0\n0 1 0\n0 0 1e\n3 0 1 2\n3 0 2 3\n", "PLY line 14: \"1e\" is not a number"},
+      {"plus.ply", "0 0 0\n+1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 2 3\n", "PLY line 12: \"+1\" is not a number"},
+      {"face.ply", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 2 x\n", "PLY line 16: \"x\" is not a number"},
+  };
+  for (const auto& b : bad) {
+    WriteTextFile(dir / b.name, header + b.body);
+    ExpectReadError(dir / b.name, std::string(b.name) + ": cannot read mesh: " + b.error);
+  }
+}
+
 // Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/obj_relative_index_before_the_first_vertex):
 // `f -4 -1 -2 -3` after one vertex corrupted assimp's heap. OBJ indices are checked first: relative
 // ones, slashes and texture coordinates / normals that exist still read.
