@@ -32,11 +32,30 @@ namespace {
 }
 
 // OIIO error strings can hold several lines and end in a newline; a log wants one line, and an
-// empty message helps nobody.
-std::string Tidy(std::string msg, const char* fallback) {
-  while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back()))) msg.pop_back();
-  for (size_t i = 0; (i = msg.find('\n', i)) != std::string::npos;) msg.replace(i, 1, "; ");
-  return msg.empty() ? fallback : msg;
+// empty message helps nobody. A damaged file can make a decoder log one line per row (a fuzzed
+// TIFF: megabytes of them), so this is one linear pass that keeps the first lines up to ~512
+// bytes and counts the rest.
+std::string Tidy(const std::string& msg, const char* fallback) {
+  constexpr size_t kKeep = 512;
+  std::string out;
+  size_t dropped = 0;
+  for (size_t begin = 0; begin < msg.size();) {
+    size_t end = msg.find('\n', begin);
+    if (end == std::string::npos) end = msg.size();
+    size_t last = end;
+    while (last > begin && std::isspace(static_cast<unsigned char>(msg[last - 1]))) --last;
+    if (last > begin) {
+      if (out.size() >= kKeep) {
+        ++dropped;
+      } else {
+        if (!out.empty()) out += "; ";
+        out.append(msg, begin, std::min(last - begin, kKeep));
+      }
+    }
+    begin = end + 1;
+  }
+  if (dropped) out += "; (" + std::to_string(dropped) + " more lines)";
+  return out.empty() ? fallback : out;
 }
 
 std::optional<PixelType> PixelTypeOf(OIIO::TypeDesc t) {

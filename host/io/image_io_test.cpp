@@ -610,6 +610,19 @@ TEST(ImageIo, ImageSideOverTheLimitIsRefused) {
       << msg;
 }
 
+// Found by tests/fuzz/image_fuzz.cpp (a libFuzzer timeout): a TIFF whose every strip fails makes
+// OIIO log a line per strip, 3 MB of them, and joining them into one line took 30 s. The message
+// keeps its first lines and counts the rest.
+TEST(ImageIo, DecoderErrorOfManyLinesIsCutToItsFirst) {
+  TempDir dir;
+  ASSERT_TRUE(CopyRegression("tiff_an_error_line_per_strip", dir / "strips.tif"));
+  const std::string msg = ErrorOf([&] { ReadImage(dir / "strips.tif"); });
+  EXPECT_EQ(msg.rfind((dir / "strips.tif").string() + ": cannot read image: TIFFReadEncodedStrip failed", 0), 0u) << msg.substr(0, 300);
+  EXPECT_LT(msg.size(), 1200u) << msg.substr(0, 300);
+  EXPECT_NE(msg.find(" more lines)"), std::string::npos) << msg.substr(0, 1200);
+  EXPECT_EQ(msg.find('\n'), std::string::npos);
+}
+
 // Found by tests/fuzz/image_fuzz.cpp: a PNG whose second tEXt chunk claims 1 952 776 287 bytes in
 // a 296-byte file (libpng allocated them). The chunks are walked before libpng reads them. A whole
 // PNG still reads; one cut inside its image data is refused by the same walk.
