@@ -2,6 +2,7 @@
 // does (a message naming the file and the reason, a nonzero exit code, no output file).
 #include <fstream>
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -70,6 +71,19 @@ TEST_F(Cli, ValidationMessagesArePrintedAndExitThree) {
   r = RunCommand(best_practices + testing::ShellQuote(testing::VircamBinary().string()) + " " + remap);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("Vulkan validation"), std::string::npos) << r.err;
+}
+
+// Under tools/sanitize.sh a sanitizer report ends the CLI with exit 1, the same code as a refused
+// input, so testing::RunCommand fails the test on the report itself (a report in a real run is
+// what this guards against; here the shell prints the sanitizers' report lines instead).
+TEST(CliSanitizers, AReportInTheOutputFailsTheTest) {
+  EXPECT_NONFATAL_FAILURE(RunCommand("echo '==1==ERROR: AddressSanitizer: heap-buffer-overflow' >&2; exit 1"),
+                          "a sanitizer report (ERROR: AddressSanitizer)");
+  EXPECT_NONFATAL_FAILURE(RunCommand("echo '==1==ERROR: LeakSanitizer: detected memory leaks' >&2; exit 1"),
+                          "a sanitizer report (ERROR: LeakSanitizer)");
+  EXPECT_NONFATAL_FAILURE(RunCommand("echo 'a.cpp:3:7: runtime error: signed integer overflow'; exit 1"),
+                          "a sanitizer report (: runtime error: )");
+  EXPECT_EQ(RunCommand("echo 'error: the file has an error'; exit 1").exit_code, 1);
 }
 
 TEST_F(Cli, InverseRemapPaintsAFisheyeBackOntoThePanorama) {

@@ -129,7 +129,8 @@ class HlocRetrieve : public ::testing::Test {
       refs_.push_back("mapping/daytime_360_0/image/r" + std::to_string(i) + ".png");
     }
     PoseList refs;
-    for (int i = 0; i < 3; ++i) refs.push_back({"r" + std::to_string(i) + ".png", Pose()});
+    // Appended, not `"r" + std::to_string(i) + ".png"`: that trips GCC 12's false -Wrestrict.
+    for (int i = 0; i < 3; ++i) refs.push_back({std::string("r").append(std::to_string(i)).append(".png"), Pose()});
     WritePoses(scene() / "mapping/daytime_360_0/camera_pose.json", refs, PoseFormat::Loc360Json);
     for (const char* q : {"p0.png", "p1.png"}) WriteImage(scene() / "query_pinhole/daytime_pinhole_1/image" / q, px);
     WritePoses(scene() / "query_pinhole/daytime_pinhole_1/camera_pose.json", {{"p0.png", Pose()}, {"p1.png", Pose()}}, PoseFormat::Loc360Json);

@@ -104,6 +104,11 @@ RunResult RunCommand(const std::string& cmd, bool validation_messages_expected) 
   r.err = ReadTextFile(err);
   if (!validation_messages_expected && r.err.find("vircam: Vulkan validation: ") != std::string::npos)
     ADD_FAILURE() << "Vulkan validation messages from: " << cmd << "\n" << r.err;
+  // Under tools/sanitize.sh a report ends the command with exit 1, which a test that expects a
+  // failure would take for vircam's own: the report itself fails the test.
+  for (const char* report : {"ERROR: AddressSanitizer", "ERROR: LeakSanitizer", ": runtime error: "})
+    if (r.err.find(report) != std::string::npos || r.out.find(report) != std::string::npos)
+      ADD_FAILURE() << "a sanitizer report (" << report << ") from: " << cmd << "\n" << r.err;
   return r;
 }
 

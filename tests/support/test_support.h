@@ -49,7 +49,8 @@ void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 // Runs `cmd` through /bin/sh (std::system) with stdout and stderr captured separately.
 // exit_code is the command's exit status, or 128 + signal if a signal ended it (as the shell says).
 // A Vulkan validation message that vircam printed (VircamCommand turns validation on) is a test
-// failure, unless the test provokes them on purpose (`validation_messages_expected`).
+// failure, unless the test provokes them on purpose (`validation_messages_expected`); so is an
+// AddressSanitizer, LeakSanitizer or UndefinedBehaviorSanitizer report (tools/sanitize.sh).
 struct RunResult {
   int exit_code = -1;
   std::string out;
