@@ -5,7 +5,7 @@
 # exits 1 if any harness crashed, leaked, timed out or allocated more than 2 GB (the crashing
 # input is kept in build-fuzz/fuzz/<harness>/). First it runs vircam_sanitized_unit_tests, the unit
 # tests of the same core and parser files under the same sanitizers, and exits 1 if one fails. Usage:
-#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N] [--cpu SECONDS]
+#   tools/fuzz.sh [SECONDS] [--merge] [--only NAME[,NAME...]] [--seed N] [--runs N] [--cpu SECONDS] [--timeout S]
 #     --merge  merge the new inputs that add coverage back into tests/fuzz/corpus/<harness>/
 #              (libFuzzer -merge=1: minimized; otherwise the repo's corpus is left untouched)
 #     --only   run only these harnesses (camera_file pose pairs hloc_h5 gltf mesh image cli_spec)
@@ -16,6 +16,8 @@
 #     --cpu    run each harness until it has used this much CPU time (user + sys), in rounds of at
 #              most SECONDS wall time on the same corpus: on a shared machine a wall-time budget
 #              says little about how much fuzzing was done
+#     --timeout  an input that runs longer than S seconds of wall time is a hang (default 25); at
+#              nice 19 on a loaded machine a slow input can pass 25 s while it waits for a core
 # Environment: VIRCAM_FUZZ_BUILD_DIR (default build-fuzz), VIRCAM_FUZZ_JOBS (build jobs, default nproc).
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -26,6 +28,7 @@ ONLY=""
 SEED=0
 RUNS=-1
 CPU_TARGET=0
+TIMEOUT=25
 while (($#)); do
   case "$1" in
     --merge) MERGE=1 ;;
@@ -33,7 +36,8 @@ while (($#)); do
     --seed) SEED=$2; shift ;;
     --runs) RUNS=$2; shift ;;
     --cpu) CPU_TARGET=$2; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --timeout) TIMEOUT=$2; shift ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) SECONDS_EACH=$1 ;;
   esac
   shift
@@ -54,7 +58,7 @@ cmake --build "$BUILD" -j "${VIRCAM_FUZZ_JOBS:-$(nproc)}" --target vircam_fuzzer
 echo "sanitized unit tests: $(grep -E '^\[  PASSED  \]' "$BUILD/sanitized_unit_tests.log")"
 
 # The issue counts an allocation over 2 GB as a bug; a run stops at the first crash.
-LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=25)
+LIMITS=(-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout="$TIMEOUT")
 # Leaks inside libraries that are not vircam's, each with its reason.
 export LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 # CPU seconds (user + sys) used so far by this shell's finished children, from bash's `times`
