@@ -48,7 +48,7 @@ TEST(Job, PlansTheShardSkipsWhatExistsAndRemovesStaleTemps) {
   testing::WriteTextFile(stale, "half");
   testing::WriteTextFile(live, "half");
 
-  Job job("depth", {.shard = {0, 2}}, "poses");
+  Job job("depth", {.shard = {0, 2}, .summary = {}}, "poses");
   EXPECT_EQ(job.Plan(items), (std::vector<size_t>{0, 4}));  // 2 exists: skipped
   EXPECT_EQ(job.summary().items, 3u);
   EXPECT_EQ(job.summary().skipped, 1u);
@@ -56,15 +56,15 @@ TEST(Job, PlansTheShardSkipsWhatExistsAndRemovesStaleTemps) {
   EXPECT_FALSE(fs::exists(stale));
   EXPECT_TRUE(fs::exists(live));
 
-  Job forced("depth", {.force = true, .shard = {0, 2}}, "poses");
+  Job forced("depth", {.force = true, .shard = {0, 2}, .summary = {}}, "poses");
   EXPECT_EQ(forced.Plan(items), (std::vector<size_t>{0, 2, 4}));
-  Job other("depth", {.shard = {1, 2}}, "poses");
+  Job other("depth", {.shard = {1, 2}, .summary = {}}, "poses");
   EXPECT_EQ(other.Plan(items), (std::vector<size_t>{1, 3, 5}));
 }
 
 TEST(Job, CountsFailuresAndExitsOneAndWritesTheSummarySchema) {
   TempDir d;
-  Job job("render", {.summary = d / "s.json"}, "poses");
+  Job job("render", {.shard = {}, .summary = d / "s.json"}, "poses");
   job.summary().input = "poses.txt";
   job.summary().details = R"({"extra": 3})";
   job.Plan({{"a", {d / "a.png"}}, {"b", {d / "b.png"}}});
