@@ -108,11 +108,30 @@ bool JpegReachesEnd(std::span<const uint8_t> b) {
   }
 }
 
+// The value sizes OpenEXR 3.1 reads for its fixed-size attribute types, whatever the size field
+// says (Imf*Attribute::readValueFrom); nullopt for the others.
+std::optional<int32_t> ExrFixedValueSize(const std::string& type) {
+  static const std::pair<const char*, int32_t> kSizes[] = {
+      {"box2i", 16},  {"box2f", 16},   {"compression", 1}, {"double", 8},         {"envmap", 1},
+      {"float", 4},   {"int", 4},      {"keycode", 28},    {"lineOrder", 1},      {"m33f", 36},
+      {"m33d", 72},   {"m44f", 64},    {"m44d", 128},      {"rational", 8},       {"tiledesc", 9},
+      {"timecode", 8}, {"v2i", 8},     {"v2f", 8},         {"v2d", 16},           {"v3i", 12},
+      {"v3f", 12},    {"v3d", 24},     {"chromaticities", 32}, {"deepImageState", 1}};
+  for (const auto& [name, size] : kSizes)
+    if (type == name) return size;
+  return std::nullopt;
+}
+
 // OpenEXR allocates each header attribute at the size the file gives it (up to 2 GB for a few
 // bytes of file; found by tests/fuzz/image_fuzz.cpp), so the headers are walked first and an
 // attribute that claims more bytes than the file has left is refused. Layout: magic 76 2F 31 01,
 // version and flags (bit 12: multi-part), then headers of name\0 type\0 int32 size, value, each
 // header ended by an empty name (a multi-part file: the headers ended by an empty header).
+// OpenEXR reads the values of its known types by their own layout, not by the size field, and
+// goes on from where that ends: a chlist that ends early left it reading the channels' bytes as
+// the next attribute, whose "size" then claimed 1.6 GB (found by the same fuzzer). So where the
+// layout fixes the length, the size field must be that length: fixed-size types, a chlist's
+// channels up to its empty name, a preview's 8 + 4 w h bytes, a stringvector's strings.
 void CheckExrHeaders(const std::filesystem::path& path, uint64_t file_size) {
   std::ifstream f(path, std::ios::binary);
   uint8_t start[8] = {};
@@ -141,7 +160,42 @@ void CheckExrHeaders(const std::filesystem::path& path, uint64_t file_size) {
       const uint64_t at = uint64_t(f.tellg());
       if (size < 0 || uint64_t(size) > file_size - at)
         ReadFail(path, "EXR header: attribute " + name + " claims " + std::to_string(size) + " bytes, more than the file has");
-      f.seekg(std::streamoff(size), std::ios::cur);
+      const auto mismatch = [&](uint64_t layout) {
+        ReadFail(path, "EXR header: attribute " + name + " (" + type + ") has a size field of " + std::to_string(size) +
+                           " bytes, but its value is " + std::to_string(layout) + " bytes long");
+      };
+      const auto read_u32 = [&] {
+        uint8_t v[4] = {};
+        if (!f.read(reinterpret_cast<char*>(v), 4)) ReadFail(path, "EXR header: cut short");
+        return uint32_t(v[0]) | uint32_t(v[1]) << 8 | uint32_t(v[2]) << 16 | uint32_t(v[3]) << 24;
+      };
+      if (const std::optional<int32_t> fixed = ExrFixedValueSize(type); fixed && size != *fixed) mismatch(uint64_t(*fixed));
+      if (type == "chlist") {  // channels of name\0 + 16 bytes, ended by an empty name
+        uint64_t length = 0;
+        for (std::string channel;; length += channel.size() + 1 + 16) {
+          read_name(channel);
+          if (channel.empty()) break;
+          if (length + channel.size() + 1 + 16 > uint64_t(size)) mismatch(length + channel.size() + 1 + 16);
+          f.seekg(16, std::ios::cur);
+        }
+        if (length + 1 != uint64_t(size)) mismatch(length + 1);
+      } else if (type == "preview") {  // width, height, then 4 bytes per pixel
+        if (size < 8) mismatch(8);
+        const uint64_t w = read_u32(), h = read_u32(), pixels = w * h;  // both < 2^32: no overflow
+        if (pixels > (uint64_t(size) - 8) / 4)
+          ReadFail(path, "EXR header: attribute " + name + " (preview) claims " + std::to_string(w) + " x " +
+                             std::to_string(h) + " pixels, more than its size field of " + std::to_string(size) + " bytes holds");
+        if (8 + 4 * pixels != uint64_t(size)) mismatch(8 + 4 * pixels);
+      } else if (type == "stringvector") {  // int32 length + bytes, to the size
+        for (uint64_t length = 0; length < uint64_t(size);) {
+          const uint32_t n = read_u32();
+          if (n > 0x7FFFFFFFu || length + 4 + n > uint64_t(size)) mismatch(length + 4 + n);
+          length += 4 + n;
+          f.seekg(std::streamoff(n), std::ios::cur);
+        }
+      }
+      f.clear();
+      f.seekg(std::streamoff(at + uint64_t(size)));
     }
     if (!multipart) return;
   }

@@ -599,6 +599,40 @@ TEST(ImageIo, ExrAttributeLargerThanTheFileIsRefused) {
   }
 }
 
+// Found by tests/fuzz/image_fuzz.cpp: OpenEXR reads a chlist by its own layout, to the empty channel
+// name, and goes on from there; one that ends before its size field says made it read the rest
+// as another attribute whose size claimed 1.6 GB, and allocate it. Where the layout fixes a
+// value's length the size field must equal it: the fuzzer's file, and an OIIO-written EXR whose
+// channels' or compression's size field is made larger (the bytes are still in the file), are
+// refused; the untouched file reads.
+TEST(ImageIo, ExrAttributeSizeMustBeItsLayoutsSize) {
+  TempDir dir;
+  ASSERT_TRUE(CopyRegression("exr_chlist_shorter_than_its_size", dir / "fuzz.exr"));
+  EXPECT_NE(ErrorOf([&] { ProbeImage(dir / "fuzz.exr"); })
+                .find("fuzz.exr: cannot read image: EXR header: attribute nels (chlist) has a size field of 55 bytes, but its "
+                      "value is 19 bytes long"),
+            std::string::npos);
+  WriteImage(dir / "ok.exr", Noise(8, 4, 3, PixelType::F32));
+  const std::string good = testing::ReadTextFile(dir / "ok.exr");
+  EXPECT_EQ(ReadImage(dir / "ok.exr").width, 8);
+  const auto bump_size = [&](const std::string& attribute, const std::string& file) {
+    std::string bytes = good;
+    const size_t at = bytes.find(attribute);
+    if (at == std::string::npos) return false;
+    bytes[at + attribute.size()] = char(uint8_t(bytes[at + attribute.size()]) + 4);  // the size's low byte
+    testing::WriteTextFile(dir / file, bytes);
+    return true;
+  };
+  ASSERT_TRUE(bump_size(std::string("channels\0chlist\0", 16), "chlist.exr"));
+  ASSERT_TRUE(bump_size(std::string("compression\0compression\0", 24), "compression.exr"));
+  EXPECT_NE(ErrorOf([&] { ReadImage(dir / "chlist.exr"); }).find("attribute channels (chlist) has a size field of 59 bytes, but its value is 55 bytes long"),
+            std::string::npos)
+      << ErrorOf([&] { ReadImage(dir / "chlist.exr"); });
+  EXPECT_NE(ErrorOf([&] { ReadImage(dir / "compression.exr"); }).find("attribute compression (compression) has a size field of 5 bytes, but its value is 1 bytes long"),
+            std::string::npos)
+      << ErrorOf([&] { ReadImage(dir / "compression.exr"); });
+}
+
 // Found by tests/fuzz/image_fuzz.cpp: a BMP 4 456 456 pixels wide and 6 high (under the pixel
 // limit) made OpenImageIO allocate 3.4 GB for a chunk of 256 of its scanlines. Sides are bounded.
 TEST(ImageIo, ImageSideOverTheLimitIsRefused) {
