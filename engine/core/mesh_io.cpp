@@ -335,6 +335,11 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   const size_t end = head.find("end_header");
   if (head.rfind("ply", 0) != 0 || end == std::string::npos || end == 0 || (head[end - 1] != '\n' && head[end - 1] != '\r'))
     Fail(path, "cannot read mesh: not a PLY header (\"ply\" ... an \"end_header\" line in the first 64 KiB)");
+  // A line that only starts with end_header ("end_header*") is not the end to assimp, which then
+  // reads a binary body as header and crashes (a SEGV found by tests/fuzz/mesh_fuzz.cpp).
+  for (size_t i = end + 10; i < head.size() && head[i] != '\n'; ++i)
+    if (head[i] != ' ' && head[i] != '\t' && head[i] != '\r')
+      Fail(path, "cannot read mesh: the PLY header's end_header line holds more than end_header");
   std::istringstream lines(head.substr(0, end));
   std::vector<std::string> elements;
   bool ascii = false;

@@ -250,6 +250,21 @@ TEST(MeshIo, OffLinesAreCheckedBeforeAssimpReadsThem) {
 
 // Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_vertex_element_twice): assimp
 // wrote past its vertex array for a PLY header that declares the vertex element twice.
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_end_header_line_with_more):
+// a binary PLY whose header ends in "end_header*" crashed assimp (SEGV), which does not take that
+// line for the end. The line must be end_header alone (spaces and a CR may follow).
+TEST(MeshIo, PlyEndHeaderLineHoldsNothingElse) {
+  TempDir dir;
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  WriteTextFile(dir / "ok.ply", header + "end_header \r\n" + body);
+  EXPECT_EQ(ReadMesh(dir / "ok.ply").triangle_count(), 1u);
+  WriteTextFile(dir / "star.ply", header + "end_header*\n" + body);
+  ExpectReadError(dir / "star.ply", "star.ply: cannot read mesh: the PLY header's end_header line holds more than end_header");
+}
+
 TEST(MeshIo, PlyElementDeclaredTwiceIsAnError) {
   TempDir dir;
   WriteTextFile(dir / "twice.ply",
