@@ -466,7 +466,21 @@ void CheckObjIndices(const std::filesystem::path& path) {
     std::istringstream words(line);
     if (!(words >> token)) continue;
     if (token == "v" || token == "vt" || token == "vn") {
-      ++count[token == "v" ? 0 : token == "vt" ? 1 : 2];
+      // Numbers only, at least 3 for v / vn (x y z [w | r g b]) and 1 for vt: assimp leaked its
+      // meshes after a `v` line of fewer (found by tests/fuzz/mesh_fuzz.cpp).
+      const std::string keyword = token;
+      int numbers = 0;
+      for (; words >> token; ++numbers) {
+        char* end = nullptr;
+        std::strtod(token.c_str(), &end);
+        if (end != token.c_str() + token.size())
+          Fail(path, "cannot read mesh: OBJ line " + std::to_string(number) + ": " + keyword + " value \"" +
+                         token.substr(0, 32) + "\" is not a number");
+      }
+      if (numbers < (keyword == "vt" ? 1 : 3))
+        Fail(path, "cannot read mesh: OBJ line " + std::to_string(number) + ": " + keyword + " needs " +
+                       (keyword == "vt" ? "1 number (u [v [w]])" : "3 numbers (x y z)") + ", not " + std::to_string(numbers));
+      ++count[keyword == "v" ? 0 : keyword == "vt" ? 1 : 2];
       continue;
     }
     if (token != "f" && token != "l" && token != "p") continue;

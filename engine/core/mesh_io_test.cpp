@@ -303,7 +303,7 @@ TEST(MeshIo, PlyAsciiBodyHoldsNumbersOnly) {
 // ones, slashes and texture coordinates / normals that exist still read.
 TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
   TempDir dir;
-  WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf -3/1/1 -2//1 -1/-1/-1\nf 1 2 3\n");
+  WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0 # a comment\nv 0 1 0 0.5 0.5 0.5\r\nvt 0 0\nvn 0 0 1e0\nf -3/1/1 -2//1 -1/-1/-1\nf 1 2 3\n");
   EXPECT_EQ(ReadMesh(dir / "ok.obj").triangle_count(), 2u);
   const struct {
     const char* name;
@@ -314,6 +314,10 @@ TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
       {"ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", "OBJ line 3: f index \"3\" names no vertex (2 defined before the line)"},
       {"uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n", "OBJ line 4: f index \"1\" names no texture coordinate (0 defined"},
       {"junk.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 x\n", "OBJ line 4: l index \"x\" names no vertex"},
+      // tests/fuzz/regressions/mesh/obj_v_line_of_one_number, reduced: assimp leaked its meshes after a short v line.
+      {"short_v.obj", "v 0 0 0\nv 1\nf 1\ng b\nf 2\n", "OBJ line 2: v needs 3 numbers (x y z), not 1"},
+      {"empty_vt.obj", "v 0 0 0\nvt\nf 1\n", "OBJ line 2: vt needs 1 number (u [v [w]]), not 0"},
+      {"word_v.obj", "v 0 0 1property float\nf 1\n", "OBJ line 1: v value \"1property\" is not a number"},
   };
   for (const auto& b : bad) {
     WriteTextFile(dir / b.name, b.text);
