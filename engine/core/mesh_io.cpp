@@ -322,11 +322,20 @@ void CheckPlyAsciiBody(const std::filesystem::path& path, std::ifstream& in, siz
   if (!token.empty()) check();
 }
 
+// The bytes one value of a PLY property type takes in a binary body (the PLY format's types and
+// their sized aliases); 1 for a name that is none of them.
+uint64_t PlyTypeBytes(const std::string& type) {
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32") return 4;
+  if (type == "double" || type == "float64") return 8;
+  return 1;
+}
+
 // Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line, and
 // writes past its vertex array for a header that declares the vertex element twice (valgrind:
 // invalid write inside Importer::ReadFile; both found by tests/fuzz/mesh_fuzz.cpp), so the header
-// is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), and each
-// element named once; then an ASCII body (CheckPlyAsciiBody).
+// is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), each
+// element named once, its count within what the body can hold; then an ASCII body (CheckPlyAsciiBody).
 void CheckPlyHeader(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(64 << 10, '\0');
@@ -341,7 +350,14 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     if (head[i] != ' ' && head[i] != '\t' && head[i] != '\r')
       Fail(path, "cannot read mesh: the PLY header's end_header line holds more than end_header");
   std::istringstream lines(head.substr(0, end));
-  std::vector<std::string> elements;
+  struct Element {
+    std::string name;
+    uint64_t count = 0;
+    std::string count_text;  // its digits, for the error
+    uint64_t properties = 0;
+    uint64_t binary_bytes = 0;  // of one instance: each property's size, a list's count's
+  };
+  std::vector<Element> elements;
   bool ascii = false;
   size_t header_lines = 0;
   for (std::string line, word, name; std::getline(lines, line);) {
@@ -349,14 +365,42 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     std::istringstream words(line);
     if (!(words >> word)) continue;
     if (word == "format" && words >> name) ascii = ascii || name == "ascii";
+    if (word == "property" && !elements.empty() && words >> name) {
+      if (name == "list") words >> name;  // a list holds at least its count
+      ++elements.back().properties;
+      elements.back().binary_bytes += PlyTypeBytes(name);
+    }
     if (word != "element" || !(words >> name)) continue;
-    if (std::find(elements.begin(), elements.end(), name) != elements.end())
-      Fail(path, "cannot read mesh: the PLY header declares the element \"" + name + "\" twice");
-    elements.push_back(name);
+    for (const Element& e : elements)
+      if (e.name == name) Fail(path, "cannot read mesh: the PLY header declares the element \"" + name + "\" twice");
+    std::string count;
+    words >> count;
+    Element e;
+    e.name = name;
+    // Leading digits, as assimp reads them; too many for 64 bits is more than any body holds.
+    const auto [digits_end, ec] = std::from_chars(count.data(), count.data() + count.size(), e.count);
+    if (ec == std::errc::result_out_of_range) e.count = UINT64_MAX;
+    e.count_text = count.substr(0, std::min<size_t>(size_t(digits_end - count.data()), 32));
+    elements.push_back(e);
   }
-  if (!ascii) return;
   // The body starts after the end_header line's newline.
   const size_t newline = head.find('\n', end);
+  // Assimp walks an element's every instance even past the end of the file, one seek each: hours
+  // for "element face 46666666666666" (a hang found by tests/fuzz/mesh_fuzz.cpp). An instance
+  // takes at least its properties' binary sizes, or one number of 1 byte per property in ASCII,
+  // and at least 1 byte even without properties; so the counts must fit in the body's bytes.
+  in.clear();
+  in.seekg(0, std::ios::end);
+  const uint64_t file_bytes = uint64_t(std::max<std::streamoff>(in.tellg(), 0));
+  const uint64_t body_bytes = newline == std::string::npos ? 0 : file_bytes - std::min<uint64_t>(file_bytes, newline + 1);
+  uint64_t needed = 0;
+  for (const Element& e : elements) {
+    const uint64_t each = std::max<uint64_t>(ascii ? e.properties : e.binary_bytes, 1);
+    if (e.count > body_bytes || e.count * each > body_bytes - std::min(needed, body_bytes))
+      Fail(path, "cannot read mesh: the PLY header's element \"" + e.name + "\" counts " + e.count_text + " instances, more than the " + std::to_string(body_bytes) + " bytes after its header hold");
+    needed += e.count * each;
+  }
+  if (!ascii) return;
   if (newline == std::string::npos) return;  // nothing after the header
   in.clear();
   in.seekg(std::streamoff(newline + 1));

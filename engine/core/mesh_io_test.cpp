@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
+#include <string>
 
 #include <Eigen/Geometry>
 #include <tiny_gltf.h>
@@ -263,6 +265,43 @@ TEST(MeshIo, PlyEndHeaderLineHoldsNothingElse) {
   EXPECT_EQ(ReadMesh(dir / "ok.ply").triangle_count(), 1u);
   WriteTextFile(dir / "star.ply", header + "end_header*\n" + body);
   ExpectReadError(dir / "star.ply", "star.ply: cannot read mesh: the PLY header's end_header line holds more than end_header");
+}
+
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_face_count_past_the_body):
+// assimp walked "element face 46666666666666" instance by instance past the end of the file, for
+// hours. A count must fit in the bytes after the header: 1 per ASCII property, each property's size
+// in binary. Files that are exactly full still read.
+TEST(MeshIo, PlyElementCountsMustFitTheBody) {
+  TempDir dir;
+  const Mesh tetra = Tetra();
+  WritePly(dir / "ascii.ply", tetra, false);
+  WritePly(dir / "binary.ply", tetra, true);
+  EXPECT_EQ(ReadMesh(dir / "ascii.ply").triangle_count(), 4u);
+  EXPECT_EQ(ReadMesh(dir / "binary.ply").triangle_count(), 4u);
+  // Binary: 100 bytes, 4 vertices of 12 and 4 faces of 13; a face needs at least its list's 1-byte
+  // count, so 8 vertices (96 + 4) pass this check, 9 do not.
+  std::ifstream in(dir / "binary.ply", std::ios::binary);
+  std::string binary((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  binary.replace(binary.find("element vertex 4"), 16, "element vertex 9");
+  WriteTextFile(dir / "binary9.ply", binary);
+  ExpectReadError(dir / "binary9.ply",
+                  "binary9.ply: cannot read mesh: the PLY header's element \"vertex\" counts 9 instances, more than the "
+                  "100 bytes after its header hold");
+  // The fuzzer's case: a face count past what the body holds, here with no property after it.
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  WriteTextFile(dir / "faces.ply", head + "element face 46666666666666ist\nend_header\n" + body);
+  ExpectReadError(dir / "faces.ply", "faces.ply: cannot read mesh: the PLY header's element \"face\" counts 46666666666666 "
+                                     "instances, more than the 26 bytes after its header hold");
+  WriteTextFile(dir / "huge.ply", head + "element face 99999999999999999999999\nproperty list uchar int vertex_indices\n"
+                                         "end_header\n" + body);
+  ExpectReadError(dir / "huge.ply", "counts 99999999999999999999999 instances");
+  // ASCII counts one byte per property: 3 vertices of 3 bytes leave 17 of the 26 for faces of 1.
+  WriteTextFile(dir / "fits.ply", head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + body);
+  EXPECT_EQ(ReadMesh(dir / "fits.ply").triangle_count(), 1u);
+  WriteTextFile(dir / "eighteen.ply", head + "element face 18\nproperty list uchar int vertex_indices\nend_header\n" + body);
+  ExpectReadError(dir / "eighteen.ply", "eighteen.ply: cannot read mesh: the PLY header's element \"face\" counts 18 instances, more "
+                                    "than the 26 bytes after its header hold");
 }
 
 TEST(MeshIo, PlyElementDeclaredTwiceIsAnError) {
