@@ -499,7 +499,8 @@ void CheckOffHeader(const std::filesystem::path& path) {
 // an ASan allocator check failed in assimp's delete). So the indices of every face, line and point
 // (f, l, p: v[/vt[/vn]]) are checked first, as OBJ defines them: nonzero integers, positive ones
 // counted from the first v / vt / vn of the file, negative ones back from the last one defined
-// before the line; each must name one that exists.
+// before the line; each must name one that exists. Words that assimp would take for one of these
+// statements by their first letter are refused.
 void CheckObjIndices(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string line, token;
@@ -527,7 +528,16 @@ void CheckObjIndices(const std::filesystem::path& path) {
       ++count[keyword == "v" ? 0 : keyword == "vt" ? 1 : 2];
       continue;
     }
-    if (token != "f" && token != "l" && token != "p") continue;
+    if (token != "f" && token != "l" && token != "p" && token != "fo") {
+      // Assimp goes by a line's first letter: "fx 1 2 3" and "f1 2 3 4" are faces to it, "lod 1" a
+      // line, whose indices the check above would skip (an OBJ whose "f2 3" named a missing vertex
+      // made it leak, found by tests/fuzz/mesh_fuzz.cpp). So such a word is refused.
+      static const char* const kRead[] = {"face", "line", "point", "vertex"};
+      if (const char* c = std::strchr("flpv", token[0]); c && *c && token != "vp")
+        Fail(path, "cannot read mesh: OBJ line " + std::to_string(number) + ": \"" + token.substr(0, 32) +
+                       "\" is not an OBJ statement (assimp would read the line as a " + kRead[c - "flpv"] + ")");
+      continue;
+    }
     const std::string keyword = token;
     while (words >> token) {
       size_t start = 0;

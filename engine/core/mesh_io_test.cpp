@@ -342,7 +342,8 @@ TEST(MeshIo, PlyAsciiBodyHoldsNumbersOnly) {
 // ones, slashes and texture coordinates / normals that exist still read.
 TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
   TempDir dir;
-  WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0 # a comment\nv 0 1 0 0.5 0.5 0.5\r\nvt 0 0\nvn 0 0 1e0\nf -3/1/1 -2//1 -1/-1/-1\nf 1 2 3\n");
+  WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0 # a comment\nv 0 1 0 0.5 0.5 0.5\r\nvt 0 0\nvn 0 0 1e0\nvp 0.5\n"
+                                "o thing\ng a b\nusemtl m\ns off\nf -3/1/1 -2//1 -1/-1/-1\nfo 1 2 3\n");
   EXPECT_EQ(ReadMesh(dir / "ok.obj").triangle_count(), 2u);
   const struct {
     const char* name;
@@ -357,6 +358,13 @@ TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
       {"short_v.obj", "v 0 0 0\nv 1\nf 1\ng b\nf 2\n", "OBJ line 2: v needs 3 numbers (x y z), not 1"},
       {"empty_vt.obj", "v 0 0 0\nvt\nf 1\n", "OBJ line 2: vt needs 1 number (u [v [w]]), not 0"},
       {"word_v.obj", "v 0 0 1property float\nf 1\n", "OBJ line 1: v value \"1property\" is not a number"},
+      // tests/fuzz/regressions/mesh/obj_face_keyword_with_more, reduced: assimp reads "f2 3" as a
+      // face (by its first letter) and leaked its meshes for the missing vertex it names.
+      {"f2.obj", "v 0 0 0\nf 1\ng b\nf2 3\n", "OBJ line 4: \"f2\" is not an OBJ statement (assimp would read the line as a face)"},
+      {"fx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nfx 1 2 9\n", "OBJ line 4: \"fx\" is not an OBJ statement (assimp would read the line as a face)"},
+      {"lod.obj", "v 0 0 0\nlod 1\n", "OBJ line 2: \"lod\" is not an OBJ statement (assimp would read the line as a line)"},
+      {"vx.obj", "v 0 0 0\nvx 1 0 0\n", "OBJ line 2: \"vx\" is not an OBJ statement (assimp would read the line as a vertex)"},
+      {"fo.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nfo 1 2 4\n", "OBJ line 4: fo index \"4\" names no vertex (3 defined before the line)"},
   };
   for (const auto& b : bad) {
     WriteTextFile(dir / b.name, b.text);
