@@ -335,7 +335,8 @@ uint64_t PlyTypeBytes(const std::string& type) {
 // writes past its vertex array for a header that declares the vertex element twice (valgrind:
 // invalid write inside Importer::ReadFile; both found by tests/fuzz/mesh_fuzz.cpp), so the header
 // is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), each
-// element named once, its count within what the body can hold; then an ASCII body (CheckPlyAsciiBody).
+// element line whole and named once, its count within what the body can hold; then an ASCII body
+// (CheckPlyAsciiBody).
 void CheckPlyHeader(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(64 << 10, '\0');
@@ -370,17 +371,23 @@ void CheckPlyHeader(const std::filesystem::path& path) {
       ++elements.back().properties;
       elements.back().binary_bytes += PlyTypeBytes(name);
     }
-    if (word != "element" || !(words >> name)) continue;
+    if (word != "element") continue;
+    // "element <name> <count>" and nothing else: assimp reads the words across line ends, so an
+    // element line without its count took the next line's number (a hang found by
+    // tests/fuzz/mesh_fuzz.cpp), a count this check would not have seen.
+    std::string count, more;
+    const bool three = words >> name >> count && !(words >> more);
+    if (!three || count.find_first_not_of("0123456789") != std::string::npos)
+      Fail(path, "cannot read mesh: PLY header line " + std::to_string(header_lines) +
+                     ": an element line holds \"element\", a name and a count, not \"" + line.substr(0, 64) + "\"");
     for (const Element& e : elements)
       if (e.name == name) Fail(path, "cannot read mesh: the PLY header declares the element \"" + name + "\" twice");
-    std::string count;
-    words >> count;
     Element e;
     e.name = name;
-    // Leading digits, as assimp reads them; too many for 64 bits is more than any body holds.
-    const auto [digits_end, ec] = std::from_chars(count.data(), count.data() + count.size(), e.count);
-    if (ec == std::errc::result_out_of_range) e.count = UINT64_MAX;
-    e.count_text = count.substr(0, std::min<size_t>(size_t(digits_end - count.data()), 32));
+    e.count_text = count.substr(0, 32);
+    // Too many digits for 64 bits is more than any body holds.
+    if (std::from_chars(count.data(), count.data() + count.size(), e.count).ec == std::errc::result_out_of_range)
+      e.count = UINT64_MAX;
     elements.push_back(e);
   }
   // The body starts after the end_header line's newline.

@@ -290,12 +290,19 @@ TEST(MeshIo, PlyElementCountsMustFitTheBody) {
   // The fuzzer's case: a face count past what the body holds, here with no property after it.
   const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
   const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
-  WriteTextFile(dir / "faces.ply", head + "element face 46666666666666ist\nend_header\n" + body);
+  WriteTextFile(dir / "faces.ply", head + "element face 46666666666666\nend_header\n" + body);
   ExpectReadError(dir / "faces.ply", "faces.ply: cannot read mesh: the PLY header's element \"face\" counts 46666666666666 "
                                      "instances, more than the 26 bytes after its header hold");
   WriteTextFile(dir / "huge.ply", head + "element face 99999999999999999999999\nproperty list uchar int vertex_indices\n"
                                          "end_header\n" + body);
   ExpectReadError(dir / "huge.ply", "counts 99999999999999999999999 instances");
+  // tests/fuzz/regressions/mesh/ply_element_count_on_the_next_line: assimp took the next line's
+  // number for a count missing from its element line. An element line holds its name and count only.
+  for (const char* element : {"element face", "element face 1 2", "element face 4x", "element face -1"}) {
+    WriteTextFile(dir / "line.ply", head + element + "\n3999999 0\nproperty list uchar int vertex_indices\nend_header\n" + body);
+    ExpectReadError(dir / "line.ply", "line.ply: cannot read mesh: PLY header line 7: an element line holds \"element\", a name "
+                                      "and a count, not \"" + std::string(element) + "\"");
+  }
   // ASCII counts one byte per property: 3 vertices of 3 bytes leave 17 of the 26 for faces of 1.
   WriteTextFile(dir / "fits.ply", head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + body);
   EXPECT_EQ(ReadMesh(dir / "fits.ply").triangle_count(), 1u);
