@@ -334,9 +334,9 @@ uint64_t PlyTypeBytes(const std::string& type) {
 // Debian 12's assimp (5.2) loops for ever on a PLY header cut before its end_header line, and
 // writes past its vertex array for a header that declares the vertex element twice (valgrind:
 // invalid write inside Importer::ReadFile; both found by tests/fuzz/mesh_fuzz.cpp), so the header
-// is checked first: its end_header within 64 KiB (real headers are a few hundred bytes), each
-// element line whole and named once, its count within what the body can hold; then an ASCII body
-// (CheckPlyAsciiBody).
+// is checked first: its end_header line within 64 KiB (real headers are a few hundred bytes) and
+// ended by a line break, each element line whole and named once, its count within what the body
+// can hold; then an ASCII body (CheckPlyAsciiBody).
 void CheckPlyHeader(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(64 << 10, '\0');
@@ -350,6 +350,12 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   for (size_t i = end + 10; i < head.size() && head[i] != '\n'; ++i)
     if (head[i] != ' ' && head[i] != '\t' && head[i] != '\r')
       Fail(path, "cannot read mesh: the PLY header's end_header line holds more than end_header");
+  // The body starts after the end_header line's newline. Without one (end_header the file's last
+  // bytes), assimp's line reader never returns once the file is 43 bytes or more (two hangs found
+  // by tests/fuzz/mesh_fuzz.cpp).
+  const size_t newline = head.find('\n', end);
+  if (newline == std::string::npos)
+    Fail(path, "cannot read mesh: the PLY header's end_header line does not end with a line break");
   std::istringstream lines(head.substr(0, end));
   struct Element {
     std::string name;
@@ -372,9 +378,8 @@ void CheckPlyHeader(const std::filesystem::path& path) {
       elements.back().binary_bytes += PlyTypeBytes(name);
     }
     if (word != "element") continue;
-    // "element <name> <count>" and nothing else: assimp reads the words across line ends, so an
-    // element line without its count took the next line's number (a hang found by
-    // tests/fuzz/mesh_fuzz.cpp), a count this check would not have seen.
+    // "element <name> <count>" and nothing else, as the format writes it, so that the count checked
+    // below is the one assimp reads.
     std::string count, more;
     const bool three = words >> name >> count && !(words >> more);
     if (!three || count.find_first_not_of("0123456789") != std::string::npos)
@@ -390,8 +395,6 @@ void CheckPlyHeader(const std::filesystem::path& path) {
       e.count = UINT64_MAX;
     elements.push_back(e);
   }
-  // The body starts after the end_header line's newline.
-  const size_t newline = head.find('\n', end);
   // Assimp walks an element's every instance even past the end of the file, one seek each: hours
   // for "element face 46666666666666" (a hang found by tests/fuzz/mesh_fuzz.cpp). An instance
   // takes at least its properties' binary sizes, or one number of 1 byte per property in ASCII,
@@ -399,7 +402,7 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   in.clear();
   in.seekg(0, std::ios::end);
   const uint64_t file_bytes = uint64_t(std::max<std::streamoff>(in.tellg(), 0));
-  const uint64_t body_bytes = newline == std::string::npos ? 0 : file_bytes - std::min<uint64_t>(file_bytes, newline + 1);
+  const uint64_t body_bytes = file_bytes - std::min<uint64_t>(file_bytes, newline + 1);
   uint64_t needed = 0;
   for (const Element& e : elements) {
     const uint64_t each = std::max<uint64_t>(ascii ? e.properties : e.binary_bytes, 1);
@@ -408,7 +411,6 @@ void CheckPlyHeader(const std::filesystem::path& path) {
     needed += e.count * each;
   }
   if (!ascii) return;
-  if (newline == std::string::npos) return;  // nothing after the header
   in.clear();
   in.seekg(std::streamoff(newline + 1));
   CheckPlyAsciiBody(path, in, header_lines + 2);

@@ -265,6 +265,12 @@ TEST(MeshIo, PlyEndHeaderLineHoldsNothingElse) {
   EXPECT_EQ(ReadMesh(dir / "ok.ply").triangle_count(), 1u);
   WriteTextFile(dir / "star.ply", header + "end_header*\n" + body);
   ExpectReadError(dir / "star.ply", "star.ply: cannot read mesh: the PLY header's end_header line holds more than end_header");
+  // tests/fuzz/regressions/mesh/ply_end_header_without_line_break_*: with end_header as its last
+  // bytes, a file of 43 bytes or more made assimp's line reader spin for ever.
+  for (const char* end : {"end_header", "end_header  ", "end_header\r"}) {
+    WriteTextFile(dir / "last.ply", "ply\nformat ascii 1.0\ncomment 11 bytes\n" + std::string(end));
+    ExpectReadError(dir / "last.ply", "last.ply: cannot read mesh: the PLY header's end_header line does not end with a line break");
+  }
 }
 
 // Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_face_count_past_the_body):
@@ -296,8 +302,7 @@ TEST(MeshIo, PlyElementCountsMustFitTheBody) {
   WriteTextFile(dir / "huge.ply", head + "element face 99999999999999999999999\nproperty list uchar int vertex_indices\n"
                                          "end_header\n" + body);
   ExpectReadError(dir / "huge.ply", "counts 99999999999999999999999 instances");
-  // tests/fuzz/regressions/mesh/ply_element_count_on_the_next_line: assimp took the next line's
-  // number for a count missing from its element line. An element line holds its name and count only.
+  // An element line holds its name and count only, so that the count checked is the one assimp reads.
   for (const char* element : {"element face", "element face 1 2", "element face 4x", "element face -1"}) {
     WriteTextFile(dir / "line.ply", head + element + "\n3999999 0\nproperty list uchar int vertex_indices\nend_header\n" + body);
     ExpectReadError(dir / "line.ply", "line.ply: cannot read mesh: PLY header line 7: an element line holds \"element\", a name "
