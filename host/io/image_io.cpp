@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -226,6 +227,25 @@ void CheckPngChunks(const std::filesystem::path& path, uint64_t file_size) {
   }
 }
 
+// OpenImageIO 2.4's BMP reader decodes RLE8 and RLE4 data whatever the bits per pixel, and for 16,
+// 24 or 32 it reads far outside its buffer (a SEGV found by tests/fuzz/image_fuzz.cpp). The BMP
+// format defines RLE8 for 8 bits per pixel and RLE4 for 4 only, so the info header (40 bytes or
+// more, from byte 14: bits per pixel at 28, compression at 30) is checked for that first.
+void CheckBmpHeader(const std::filesystem::path& path, uint64_t file_size) {
+  if (file_size < 34) return;
+  std::ifstream f(path, std::ios::binary);
+  uint8_t h[34] = {};
+  if (!f.read(reinterpret_cast<char*>(h), sizeof h) || h[0] != 'B' || h[1] != 'M') return;  // not BMP
+  const auto u32 = [&](int at) { return uint32_t(h[at]) | uint32_t(h[at + 1]) << 8 | uint32_t(h[at + 2]) << 16 | uint32_t(h[at + 3]) << 24; };
+  if (u32(14) < 40) return;  // the OS/2 core header has no compression field
+  const unsigned bits = unsigned(h[28]) | unsigned(h[29]) << 8;
+  const uint32_t compression = u32(30);
+  for (const auto& [code, name, needs] : {std::tuple{1u, "RLE8", 8u}, std::tuple{2u, "RLE4", 4u}})
+    if (compression == code && bits != needs)
+      ReadFail(path, std::string("BMP compression ") + name + " needs " + std::to_string(needs) + " bits per pixel, not " +
+                         std::to_string(bits));
+}
+
 std::vector<uint8_t> ReadBytes(const std::filesystem::path& path) {
   std::ifstream f(path, std::ios::binary);
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -278,6 +298,7 @@ OpenedImage OpenImage(const std::filesystem::path& path) {
   if (file_size == 0) ReadFail(path, "file is empty");
   CheckExrHeaders(path, file_size);
   CheckPngChunks(path, file_size);
+  CheckBmpHeader(path, file_size);
 
   // Keep alpha as stored: by default OIIO premultiplies PNG/TIFF colour by alpha on read.
   OIIO::ImageSpec config;

@@ -676,5 +676,43 @@ TEST(ImageIo, PngChunkLongerThanTheFileIsRefused) {
   EXPECT_NE(cut.find("cut.png: cannot read image: PNG chunk IDAT at byte "), std::string::npos) << cut;
 }
 
+// A BMP of w x 1 pixels, 8 bits per pixel with a 2-colour palette (0: blue-green-red 10 20 30,
+// 1: 200 100 50), whose pixel data is `data`, encoded as `compression` says.
+std::string Bmp8(int w, uint32_t compression, const std::string& data) {
+  std::string b = "BM";
+  const auto u16 = [&](unsigned v) { b += char(v & 255), b += char(v >> 8 & 255); };
+  const auto u32 = [&](uint32_t v) { u16(v & 0xFFFF), u16(v >> 16); };
+  u32(uint32_t(54 + 8 + data.size())), u32(0), u32(54 + 8);                // file size, reserved, pixel offset
+  u32(40), u32(uint32_t(w)), u32(1), u16(1), u16(8), u32(compression);     // info header
+  u32(uint32_t(data.size())), u32(2835), u32(2835), u32(2), u32(0);        // image size, dpm, colours
+  b += std::string("\x0a\x14\x1e\x00\xc8\x64\x32\x00", 8);             // the palette, BGRx
+  return b + data;
+}
+
+// Found by tests/fuzz/image_fuzz.cpp (tests/fuzz/regressions/image/bmp_rle8_at_24_bits): OIIO
+// decoded RLE8 data of a 24-bit BMP and read far outside its buffer. RLE8 is for 8 bits per pixel
+// only, RLE4 for 4: other pairs are refused; an RLE8 BMP of 8 bits reads, to its palette's colours.
+TEST(ImageIo, BmpRunLengthCodingMustFitItsBitsPerPixel) {
+  TempDir dir;
+  // 4 pixels: uncompressed 0 1 1 0; RLE8: a run of 3 of colour 1, a run of 1 of colour 0, end of bitmap.
+  testing::WriteTextFile(dir / "raw.bmp", Bmp8(4, 0, std::string("\x00\x01\x01\x00", 4)));
+  testing::WriteTextFile(dir / "rle8.bmp", Bmp8(4, 1, std::string("\x03\x01\x01\x00\x00\x01", 6)));
+  const Image raw = ReadImage(dir / "raw.bmp"), rle = ReadImage(dir / "rle8.bmp");
+  ASSERT_EQ(raw.width, 4);
+  ASSERT_EQ(rle.width, 4);
+  const int want[4] = {0, 1, 1, 0}, want_rle[4] = {1, 1, 1, 0};
+  for (int x = 0; x < 4; ++x) {
+    EXPECT_EQ(raw.get(x, 0, 0), want[x] ? 50.f : 30.f) << x;  // red
+    EXPECT_EQ(rle.get(x, 0, 2), want_rle[x] ? 200.f : 10.f) << x;  // blue
+  }
+  ASSERT_TRUE(CopyRegression("bmp_rle8_at_24_bits", dir / "fuzz.bmp"));
+  EXPECT_NE(ErrorOf([&] { ProbeImage(dir / "fuzz.bmp"); }).find("fuzz.bmp: cannot read image: BMP compression RLE8 needs 8 bits per pixel, not 24"),
+            std::string::npos);
+  std::string rle4 = Bmp8(4, 2, std::string("\x04\x11\x00\x01", 4));
+  testing::WriteTextFile(dir / "rle4.bmp", rle4);
+  EXPECT_NE(ErrorOf([&] { ReadImage(dir / "rle4.bmp"); }).find("rle4.bmp: cannot read image: BMP compression RLE4 needs 4 bits per pixel, not 8"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace vircam
