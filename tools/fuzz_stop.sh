@@ -1,14 +1,30 @@
 #!/usr/bin/env bash
-# tools/fuzz_stop.sh H: stops a running `tools/fuzz.sh --only H` mid-round (SIGINT to libFuzzer, which
-# prints its final stats) and merges its work corpus into tests/fuzz/corpus/H (libFuzzer -merge=1);
-# prints the executions (all rounds), cov and ft (last line) and the CPU s (rounds done + the
-# interrupted one), as tools/fuzz.sh would have at the end (docs/reliability.md, Fuzzing).
+# tools/fuzz_stop.sh H [--at SECONDS]: stops a running `tools/fuzz.sh --only H` mid-round (SIGINT to
+# libFuzzer, which prints its final stats) and merges its work corpus into tests/fuzz/corpus/H
+# (libFuzzer -merge=1); prints the executions (all rounds), cov and ft (last line) and the CPU s
+# (rounds done + the interrupted one), as tools/fuzz.sh would have at the end (docs/reliability.md,
+# Fuzzing). With --at, it first waits (checking every 20 s) until the run has used SECONDS of CPU,
+# rather than the end of the round in which tools/fuzz.sh's --cpu would stop it; if the run ends
+# first (a find), it says so and leaves it.
 set -euo pipefail
 h=$1
+at=${3:-0}
+[ "${2:-}" = "--at" ] || at=0
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd); B=${VIRCAM_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}; W=$B/fuzz/$h
+tick=$(getconf CLK_TCK)
+# CPU s of the live fuzzer process (0 between rounds) and of the rounds done.
+live_cpu() {
+  local p
+  p=$(pgrep -f "^$B/vircam_fuzz_$h " | head -1 || true)
+  if [ -n "$p" ]; then awk -v t=$tick '{printf "%.1f", ($14 + $15) / t}' /proc/$p/stat 2>/dev/null || echo 0; else echo 0; fi
+}
+done_cpu() { awk -v a="$(cat $W/cpu_now 2>/dev/null || cat $W/cpu_start)" -v b="$(cat $W/cpu_start)" 'BEGIN{printf "%.1f", a-b}'; }
+while awk -v a="$(done_cpu)" -v b="$(live_cpu)" -v t=$at 'BEGIN { exit !(a + b < t) }'; do
+  pgrep -f "tools/fuzz.sh .*--only $h\$" >/dev/null || { echo "$h: tools/fuzz.sh ended before $at CPU s (see its output)"; exit 1; }
+  sleep 20
+done
 fz=$(pgrep -f "^$B/vircam_fuzz_$h " | head -1 || true)
 sh=$(pgrep -f "tools/fuzz.sh .*--only $h\$" | head -1 || true)
-tick=$(getconf CLK_TCK)
 cpu_live=0
 if [ -n "$fz" ]; then
   read -r ut st < <(awk '{print $14, $15}' /proc/$fz/stat)
