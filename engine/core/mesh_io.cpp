@@ -515,10 +515,35 @@ void CheckObjIndices(const std::filesystem::path& path) {
   std::string line, token;
   int64_t count[3] = {0, 0, 0};  // v, vt, vn defined so far
   static const char* const kKind[3] = {"vertex", "texture coordinate", "normal"};
-  for (size_t number = 1; std::getline(in, line); ++number) {
+  for (size_t next = 1; std::getline(in, line);) {
+    const size_t number = next++;
+    // Assimp joins a line that ends with a backslash to the next one, as they stand.
+    for (std::string more; !line.empty();) {
+      const size_t cut = line.back() == '\r' ? line.size() - 1 : line.size();
+      if (cut == 0 || line[cut - 1] != '\\' || !std::getline(in, more)) break;
+      line.resize(cut - 1);
+      line += more;
+      ++next;
+    }
     if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
     std::istringstream words(line);
     if (!(words >> token)) continue;
+    if (token == "mtllib") {
+      // Assimp 5.2 leaks when a material library names a folder (`mtllib sub/`, `mtllib .`; found
+      // by tests/fuzz/mesh_fuzz.cpp). vircam reads no OBJ materials, so a folder is refused; the
+      // name as assimp reads it ends at a NUL byte, as a C string does.
+      std::string rest;
+      std::getline(words >> std::ws, rest);
+      const std::string first = rest.substr(0, rest.find_first_of(" \t\r"));
+      for (std::string name : {first, rest}) {
+        name.resize(std::min(name.find('\0'), name.find_last_not_of(" \t\r") + 1));
+        std::error_code ec;
+        if (!name.empty() && (name.back() == '/' || std::filesystem::is_directory(path.parent_path() / name, ec)))
+          Fail(path, "cannot read mesh: OBJ line " + std::to_string(number) + ": mtllib \"" + name.substr(0, 64) +
+                         "\" is a folder, not a material library");
+      }
+      continue;
+    }
     if (token == "v" || token == "vt" || token == "vn") {
       // Numbers only, at least 3 for v / vn (x y z [w | r g b]) and 1 for vt: assimp leaked its
       // meshes after a `v` line of fewer (found by tests/fuzz/mesh_fuzz.cpp).

@@ -357,6 +357,10 @@ TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
   WriteTextFile(dir / "ok.obj", "v 0 0 0\nv 1 0 0 # a comment\nv 0 1 0 0.5 0.5 0.5\r\nvt 0 0\nvn 0 0 1e0\nvp 0.5\n"
                                 "o thing\ng a b\nusemtl m\ns off\nf -3/1/1 -2//1 -1/-1/-1\nfo 1 2 3\n");
   EXPECT_EQ(ReadMesh(dir / "ok.obj").triangle_count(), 2u);
+  // A material library that is missing, or a file, still reads (vircam reads no OBJ materials).
+  WriteTextFile(dir / "m.mtl", "newmtl m\nKd 1 0 0\n");
+  WriteTextFile(dir / "mtl.obj", "mtllib m.mtl\nmtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 \\\n0\nusemtl m\nf 1 2 3\n");
+  EXPECT_EQ(ReadMesh(dir / "mtl.obj").triangle_count(), 1u);
   const struct {
     const char* name;
     std::string text, error;
@@ -377,6 +381,13 @@ TEST(MeshIo, ObjIndicesAreCheckedBeforeAssimpReadsThem) {
       {"lod.obj", "v 0 0 0\nlod 1\n", "OBJ line 2: \"lod\" is not an OBJ statement (assimp would read the line as a line)"},
       {"vx.obj", "v 0 0 0\nvx 1 0 0\n", "OBJ line 2: \"vx\" is not an OBJ statement (assimp would read the line as a vertex)"},
       {"fo.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nfo 1 2 4\n", "OBJ line 4: fo index \"4\" names no vertex (3 defined before the line)"},
+      // Assimp joins a line ending in a backslash to the next: "f 1 2\\" + "3" is "f 1 23".
+      {"joined.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\\\n3\n", "OBJ line 4: f index \"23\" names no vertex (3 defined"},
+      {"joined_v.obj", "v 0 0 0 \\\r\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "OBJ line 1: v value \"v\" is not a number"},
+      // tests/fuzz/regressions/mesh/obj_mtllib_names_a_folder, reduced: assimp leaked for a
+      // material library that is a folder ("vEEEE/" up to a NUL byte).
+      {"mtl_fuzz.obj", std::string("mtllib vEEEE/\0" "7\0", 16), "OBJ line 1: mtllib \"vEEEE/\" is a folder, not a material library"},
+      {"mtl_dot.obj", "mtllib .\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "OBJ line 1: mtllib \".\" is a folder, not a material library"},
   };
   for (const auto& b : bad) {
     WriteTextFile(dir / b.name, b.text);
