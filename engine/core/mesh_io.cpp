@@ -350,6 +350,11 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   for (size_t i = end + 10; i < head.size() && head[i] != '\n'; ++i)
     if (head[i] != ' ' && head[i] != '\t' && head[i] != '\r')
       Fail(path, "cannot read mesh: the PLY header's end_header line holds more than end_header");
+  // A header is text: a NUL in "format ascii\0..." hid the word ascii from the checks below while
+  // assimp still read the body as ASCII, and leaked on it (found by tests/fuzz/mesh_fuzz.cpp).
+  for (size_t i = 0; i < end; ++i)
+    if (const unsigned char c = static_cast<unsigned char>(head[i]); c < 0x20 && !std::isspace(c))
+      Fail(path, "cannot read mesh: the PLY header holds a control byte (" + std::to_string(c) + ") at byte " + std::to_string(i));
   // The body starts after the end_header line's newline. Without one (end_header the file's last
   // bytes), assimp's line reader never returns once the file is 43 bytes or more (two hangs found
   // by tests/fuzz/mesh_fuzz.cpp).

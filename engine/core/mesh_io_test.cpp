@@ -316,6 +316,20 @@ TEST(MeshIo, PlyElementCountsMustFitTheBody) {
                                     "than the 26 bytes after its header hold");
 }
 
+// Found by tests/fuzz/mesh_fuzz.cpp (tests/fuzz/regressions/mesh/ply_nul_in_the_format_line): a
+// NUL after "format ascii" hid the format from vircam's checks, not from assimp, which then leaked
+// on the body's "0x". A header holds no control bytes but spaces, tabs and line ends.
+TEST(MeshIo, PlyHeaderIsText) {
+  TempDir dir;
+  const std::string rest = "element vertex 4\nproperty float x\nend_header\n0x\nl\r\n3\n";
+  WriteTextFile(dir / "nul.ply", std::string("ply\nformat ascii\0", 18) + rest);
+  ExpectReadError(dir / "nul.ply", "nul.ply: cannot read mesh: the PLY header holds a control byte (0) at byte 16");
+  WriteTextFile(dir / "bell.ply", "ply\nformat ascii 1.0\ncomment \a\n" + rest);
+  ExpectReadError(dir / "bell.ply", "bell.ply: cannot read mesh: the PLY header holds a control byte (7) at byte 29");
+  WriteTextFile(dir / "tab.ply", "ply\r\nformat\tascii 1.0\r\n" + rest);
+  ExpectReadError(dir / "tab.ply", "tab.ply: cannot read mesh: PLY line 6: \"0x\" is not a number");
+}
+
 TEST(MeshIo, PlyElementDeclaredTwiceIsAnError) {
   TempDir dir;
   WriteTextFile(dir / "twice.ply",
