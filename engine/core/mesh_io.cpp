@@ -354,7 +354,8 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   // assimp still read the body as ASCII, and leaked on it (found by tests/fuzz/mesh_fuzz.cpp).
   for (size_t i = 0; i < end; ++i)
     if (const unsigned char c = static_cast<unsigned char>(head[i]); c < 0x20 && !std::isspace(c))
-      Fail(path, "cannot read mesh: the PLY header holds a control byte (" + std::to_string(c) + ") at byte " + std::to_string(i));
+      Fail(path, "cannot read mesh: the PLY header holds a control byte (" + std::to_string(c) + ") at byte " +
+                     std::to_string(i));
   // The body starts after the end_header line's newline. Without one (end_header the file's last
   // bytes), assimp's line reader never returns once the file is 43 bytes or more (two hangs found
   // by tests/fuzz/mesh_fuzz.cpp).
@@ -412,7 +413,8 @@ void CheckPlyHeader(const std::filesystem::path& path) {
   for (const Element& e : elements) {
     const uint64_t each = std::max<uint64_t>(ascii ? e.properties : e.binary_bytes, 1);
     if (e.count > body_bytes || e.count * each > body_bytes - std::min(needed, body_bytes))
-      Fail(path, "cannot read mesh: the PLY header's element \"" + e.name + "\" counts " + e.count_text + " instances, more than the " + std::to_string(body_bytes) + " bytes after its header hold");
+      Fail(path, "cannot read mesh: the PLY header's element \"" + e.name + "\" counts " + e.count_text +
+                     " instances, more than the " + std::to_string(body_bytes) + " bytes after its header hold");
     needed += e.count * each;
   }
   if (!ascii) return;
