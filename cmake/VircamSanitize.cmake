@@ -65,8 +65,16 @@ if(VIRCAM_SANITIZE AND NOT VIRCAM_SANITIZE STREQUAL "OFF")
     if(NOT IS_ABSOLUTE "${_vircam_asan}" OR NOT EXISTS "${_vircam_asan}")
       message(FATAL_ERROR "VIRCAM_SANITIZE: ${CMAKE_CXX_COMPILER} has no ASan runtime (libasan.so)")
     endif()
+    # libstdc++ too: loaded only later, by the module, it leaves ASan's __cxa_throw interceptor
+    # unresolved, and the first C++ exception aborts the process with a CHECK failure and no message.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                    OUTPUT_VARIABLE _vircam_stdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(_vircam_preload ${_vircam_asan})
+    if(IS_ABSOLUTE "${_vircam_stdcxx}" AND EXISTS "${_vircam_stdcxx}")
+      string(APPEND _vircam_preload ":${_vircam_stdcxx}")
+    endif()
     set(VIRCAM_SANITIZE_PYTHON_ENVIRONMENT
-        LD_PRELOAD=set:${_vircam_asan} ASAN_OPTIONS=string_append::detect_leaks=0)
+        LD_PRELOAD=set:${_vircam_preload} ASAN_OPTIONS=string_append::detect_leaks=0)
   endif()
 
   cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL _vircam_sanitize_directory ${PROJECT_SOURCE_DIR})

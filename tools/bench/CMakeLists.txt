@@ -25,6 +25,9 @@ if(VIRCAM_BUILD_TESTS AND TARGET vircam_python)
                    --cpp $<TARGET_FILE:vircam_bench_batch>)
   set_tests_properties(bench_python_smoke PROPERTIES LABELS "bench;python"
                        ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:vircam_python>;PYTHONDONTWRITEBYTECODE=1")
+  if(VIRCAM_SANITIZE_PYTHON_ENVIRONMENT)  # cmake/VircamSanitize.cmake: ASan's runtime preloaded
+    set_tests_properties(bench_python_smoke PROPERTIES ENVIRONMENT_MODIFICATION "${VIRCAM_SANITIZE_PYTHON_ENVIRONMENT}")
+  endif()
 endif()
 
 # vircam crop's pipeline against its stages measured alone (issue 3); docs/performance.md.
@@ -88,4 +91,7 @@ if(VIRCAM_BUILD_TESTS AND TARGET vircam_python)
            COMMAND env FRAMES=4 WIDTH=128 QUERIES=1 CROPS=1
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/retrieval_bench.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/retrieval_smoke 0)
   set_tests_properties(bench_retrieval_smoke PROPERTIES LABELS "gpu;bench;python" TIMEOUT 300)
+  if(VIRCAM_SANITIZE_PYTHON_ENVIRONMENT)
+    set_tests_properties(bench_retrieval_smoke PROPERTIES ENVIRONMENT_MODIFICATION "${VIRCAM_SANITIZE_PYTHON_ENVIRONMENT}")
+  endif()
 endif()
