@@ -357,8 +357,8 @@ void CheckPlyHeader(const std::filesystem::path& path) {
       Fail(path, "cannot read mesh: the PLY header holds a control byte (" + std::to_string(c) + ") at byte " +
                      std::to_string(i));
   // The body starts after the end_header line's newline. Without one (end_header the file's last
-  // bytes), assimp's line reader never returns once the file is 43 bytes or more (two hangs found
-  // by tests/fuzz/mesh_fuzz.cpp).
+  // bytes), assimp's line reader can spin for ever: "ply", "format ascii 1.0", a line of 11 bytes
+  // (not a comment), "end_header" does (two hangs found by tests/fuzz/mesh_fuzz.cpp).
   const size_t newline = head.find('\n', end);
   if (newline == std::string::npos)
     Fail(path, "cannot read mesh: the PLY header's end_header line does not end with a line break");

@@ -266,9 +266,10 @@ TEST(MeshIo, PlyEndHeaderLineHoldsNothingElse) {
   WriteTextFile(dir / "star.ply", header + "end_header*\n" + body);
   ExpectReadError(dir / "star.ply", "star.ply: cannot read mesh: the PLY header's end_header line holds more than end_header");
   // tests/fuzz/regressions/mesh/ply_end_header_without_line_break_*: with end_header as its last
-  // bytes, a file of 43 bytes or more made assimp's line reader spin for ever.
+  // bytes, some files made assimp's line reader spin for ever (a line of 11 bytes before end_header
+  // does, tests/fuzz/assimp_alone.cpp; this test checks that vircam refuses them all).
   for (const char* end : {"end_header", "end_header  ", "end_header\r"}) {
-    WriteTextFile(dir / "last.ply", "ply\nformat ascii 1.0\ncomment 11 bytes\n" + std::string(end));
+    WriteTextFile(dir / "last.ply", "ply\nformat ascii 1.0\naaaaaaaaaaa\n" + std::string(end));
     ExpectReadError(dir / "last.ply", "last.ply: cannot read mesh: the PLY header's end_header line does not end with a line break");
   }
 }
